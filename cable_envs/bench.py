@@ -1,0 +1,118 @@
+"""Speed benchmarks: ``python -m cable_envs.bench`` prints a table.
+
+Each figure is the best of several repeats (the machines are shared and noisy), and
+where a reference is named it is timed in the same process and printed as a ratio.
+Nothing here is asserted: this is a measurement, not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from .model import Gantry, Payload, Scenario, load_scenario, tension_factor
+from .model.payload import Attachment
+from .model.reference import numpy_pulling_maps, numpy_tf_closed_form
+
+__all__ = ["main", "ring_scenario"]
+
+
+def _best(fn: Callable[[], object], repeats: int = 5) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def ring_scenario(m: int) -> Scenario:
+    """``m`` gantries on tangents of a circle around a regular ``m``-gon payload."""
+    ang = 2 * np.pi * np.arange(m) / m
+    outline = 0.2 * np.column_stack([np.cos(ang), np.sin(ang)])
+    agents = [Gantry(f"G{i}", 1.2 * np.cos(a) + 0.5 * np.sin(a), 1.2 * np.sin(a) - 0.5 * np.cos(a),
+                     a + np.pi / 2, 1.0) for i, a in enumerate(ang)]
+    payload = Payload(outline, (0.0, 0.0), tuple(Attachment.vertex(i) for i in range(m)))
+    return Scenario(agents, payload, (-1.0, 1.0, -1.0, 1.0), f"ring{m}")
+
+
+def random_configurations(scenario: Scenario, n: int, seed: int = 0):
+    """``n`` random poses inside the arena's middle and random base coordinates."""
+    rng = np.random.default_rng(seed)
+    xmin, xmax, ymin, ymax = scenario.arena
+    poses = np.column_stack([
+        rng.uniform(0.5 * xmin, 0.5 * xmax, n), rng.uniform(0.5 * ymin, 0.5 * ymax, n),
+        rng.uniform(-np.pi, np.pi, n)])
+    lo, hi = scenario.base_bounds
+    return poses, lo + (hi - lo) * rng.random((n, scenario.base_dim))
+
+
+def bench_model(n: int) -> list[tuple[str, str, str]]:
+    rows = []
+    scen = load_scenario("paper")
+    poses, base = random_configurations(scen, n)
+    scen.tension_factor(poses[:8], base[:8])  # compile
+    t_fast = _best(lambda: scen.tension_factor(poses, base))
+    n_ref = min(n, 200_000)
+
+    def reference():
+        winches = scen._rails[0] + base[:n_ref, :, None] * scen._rails[1]
+        return numpy_tf_closed_form(numpy_pulling_maps(poses[:n_ref], winches, scen.attachments))
+
+    t_ref = _best(reference, 3) * n / n_ref
+    rows.append((f"configs -> TF, paper scenario, {n:.0e} configs", f"{n / t_fast / 1e6:.1f} M/s",
+                 f"{t_ref / t_fast:.0f}x plain numpy ({n / t_ref / 1e6:.2f} M/s)"))
+    pose, b = poses[0], base[0]
+    scen.evaluate(pose, b)
+    k = 2000
+    t1 = _best(lambda: [scen.tension_factor(poses[i:i + 1], base[i:i + 1]) for i in range(k)])
+    rows.append(("one config -> TF (Scenario.tension_factor)", f"{t1 / k * 1e6:.2f} us", ""))
+    t2 = _best(lambda: [scen.evaluate(poses[i], base[i]) for i in range(k // 4)])
+    rows.append(("one config -> TF, closure, tensions, geometry (evaluate)",
+                 f"{t2 / (k // 4) * 1e6:.2f} us", ""))
+    ring = ring_scenario(6)
+    rp, rb = random_configurations(ring, 20_000, seed=1)
+    P = ring.pulling_map(rp, rb)
+    tension_factor(P[:4])
+    t_lp = _best(lambda: tension_factor(P), 3)
+    k_h = 500
+    tension_factor(P[:2], method="highs")
+    t_h = _best(lambda: tension_factor(P[:k_h], method="highs"), 3)
+    closed = np.mean(tension_factor(P) > 0)
+    rows.append(("exact max-min LP, 6 gantries (compiled simplex)",
+                 f"{len(P) / t_lp:,.0f} solves/s",
+                 f"{(t_h / k_h) / (t_lp / len(P)):.0f}x HiGHS reused model ({k_h / t_h:,.0f}/s);"
+                 f" {closed:.0%} closed"))
+    return rows
+
+
+def print_table(rows: list[tuple[str, str, str]], title: str) -> None:
+    w0 = max(len(r[0]) for r in rows + [("what", "", "")])
+    w1 = max(len(r[1]) for r in rows + [("", "speed", "")])
+    print(f"\n{title}")
+    print(f"| {'what':<{w0}} | {'speed':>{w1}} | reference |")
+    print(f"|{'-' * (w0 + 2)}|{'-' * (w1 + 2)}|-----------|")
+    for a, b, c in rows:
+        print(f"| {a:<{w0}} | {b:>{w1}} | {c} |")
+
+
+SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {"model": bench_model}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m cable_envs.bench", description=__doc__)
+    p.add_argument("--quick", action="store_true", help="1e5 instead of 1e6 configurations")
+    p.add_argument("--only", nargs="*", choices=list(SECTIONS), help="sections to run")
+    args = p.parse_args(argv)
+    n = 100_000 if args.quick else 1_000_000
+    for name in args.only or list(SECTIONS):
+        print_table(SECTIONS[name](n), f"cable-envs benchmark: {name} (one core, best of repeats)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""The physics and analysis layer: numpy, scipy and numba only (never gymnasium)."""
+
+from .agents import Agent, FixedWinch, Gantry, MobileBase
+from .closure import (
+    TF_METHODS,
+    Closure,
+    classify_closure,
+    tension_distribution,
+    tension_factor,
+    wrench_closure,
+)
+from .payload import Attachment, Payload
+from .scenario import Evaluation, Scenario
+from .scenario_file import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_from_dict
+from .statics import (
+    cable_end_frame,
+    payload_body_twist,
+    pulling_constraint,
+    pulling_map_screw,
+    team_jacobian,
+)
+
+__all__ = [
+    "BUILTIN_SCENARIOS",
+    "TF_METHODS",
+    "Agent",
+    "Attachment",
+    "Closure",
+    "Evaluation",
+    "FixedWinch",
+    "Gantry",
+    "MobileBase",
+    "Payload",
+    "Scenario",
+    "ScenarioError",
+    "cable_end_frame",
+    "classify_closure",
+    "load_scenario",
+    "payload_body_twist",
+    "pulling_constraint",
+    "pulling_map_screw",
+    "scenario_from_dict",
+    "team_jacobian",
+    "tension_distribution",
+    "tension_factor",
+    "wrench_closure",
+]

@@ -1,0 +1,36 @@
+"""Plain vectorised-numpy reference implementations.
+
+Independent of the compiled kernels (no shared code beyond numpy), they serve as the
+second algorithm in the tests and as the baseline the benchmark compares against.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["numpy_pulling_maps", "numpy_tf_closed_form"]
+
+
+def numpy_pulling_maps(poses: NDArray, winches: NDArray, attachments: NDArray) -> NDArray:
+    """Pulling maps ``(N, 3, m)`` (payload frame) with nothing but numpy broadcasting."""
+    phi = poses[:, 2]
+    R = np.stack([np.stack([np.cos(phi), -np.sin(phi)], -1),
+                  np.stack([np.sin(phi), np.cos(phi)], -1)], -2)  # (N, 2, 2)
+    r_world = np.einsum("nij,mj->nmi", R, attachments)
+    d = winches - (poses[:, None, :2] + r_world)
+    u_world = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    u = np.einsum("nji,nmj->nmi", R, u_world)  # R^T u
+    mom = attachments[None, :, 0] * u[..., 1] - attachments[None, :, 1] * u[..., 0]
+    return np.concatenate([u, mom[..., None]], axis=-1).transpose(0, 2, 1)
+
+
+def numpy_tf_closed_form(P: NDArray) -> NDArray:
+    """TF of ``(N, n, n + 1)`` maps by ``h_i = (-1)^i det(P without column i)``."""
+    m = P.shape[-1]
+    h = np.stack([(-1) ** i * np.linalg.det(np.delete(P, i, axis=-1)) for i in range(m)], -1)
+    a = np.abs(h)
+    amax = a.max(-1)
+    same = np.all(h > 0, -1) | np.all(h < 0, -1)
+    ok = same & (a.min(-1) > 1e-12 * amax) & (amax > 1e-12)
+    return np.where(ok, a.min(-1) / np.where(amax > 0, amax, 1.0), -1.0)

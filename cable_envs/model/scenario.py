@@ -1,0 +1,319 @@
+"""A scenario: agents + payload + arena, the object every other layer works with.
+
+Base coordinates ("base" below) are the concatenation of every agent's decision
+variables, in agent order. For a gantry-only scenario (the paper's) that is one
+carriage travel ``l1`` per agent, so ``base`` has shape ``(m,)`` and batches ``(N, m)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import kernels
+from .agents import Agent, Gantry
+from .closure import Closure
+from .payload import Payload
+from .validation import as_finite_array
+
+__all__ = ["Evaluation", "Scenario", "pulling_map_from"]
+
+
+def pulling_map_from(
+    poses: NDArray[np.float64],
+    winches: NDArray[np.float64],
+    attachments: NDArray[np.float64],
+    length_scale: float = 1.0,
+) -> NDArray[np.float64]:
+    """Pulling maps ``(..., 3, m)`` in the payload frame from poses ``(..., 3)``, world
+    winch positions ``(..., m, 2)`` and payload-frame attachments ``(..., m, 2)``.
+
+    Column ``i`` is ``[u_i ; r_i x u_i]``, ``u_i`` the unit vector from the attachment to
+    the winch in ``{o}``. A cable shorter than ``LENGTH_TOL * length_scale`` gives a zero
+    column, which the closure code classifies as degenerate.
+    """
+    c, s = np.cos(poses[..., 2])[..., None], np.sin(poses[..., 2])[..., None]
+    ax, ay = attachments[..., 0], attachments[..., 1]
+    wx = poses[..., 0, None] + c * ax - s * ay
+    wy = poses[..., 1, None] + s * ax + c * ay
+    dx, dy = winches[..., 0] - wx, winches[..., 1] - wy
+    length = np.hypot(dx, dy)
+    inv = np.where(length > kernels.LENGTH_TOL * length_scale, 1.0 / np.maximum(length, 1e-300),
+                   0.0)
+    ux = (c * dx + s * dy) * inv  # R^T u
+    uy = (-s * dx + c * dy) * inv
+    return np.stack([ux, uy, ax * uy - ay * ux], axis=-2)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything about one configuration: TF, closure and the cable geometry."""
+
+    tf: float
+    status: Closure
+    tensions: NDArray[np.float64]  # (m,), max 1; zeros without closure
+    winches: NDArray[np.float64]  # (m, 2) world
+    attachments_world: NDArray[np.float64]  # (m, 2) world
+    cable_lengths: NDArray[np.float64]  # (m,)
+    cable_angles: NDArray[np.float64]  # (m,) world angle of the cable, winch -> payload
+
+    @property
+    def closed(self) -> bool:
+        return self.status == Closure.CLOSED
+
+
+@dataclass
+class Scenario:
+    """Agents pulling one planar payload inside a rectangular arena.
+
+    Parameters
+    ----------
+    agents : list of Agent
+        One cable each, in order; their names must be unique.
+    payload : Payload
+        Its attachment specifications are matched to ``agents`` in order.
+    arena : (xmin, xmax, ymin, ymax)
+        Where the payload's COM may go (trajectories are validated against it).
+    name : str
+        Shown in figures and errors.
+    """
+
+    agents: list[Agent]
+    payload: Payload
+    arena: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0)
+    name: str = "scenario"
+    _rails: tuple | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.agents = list(self.agents)
+        names = [a.name for a in self.agents]
+        if len(set(names)) != len(names):
+            raise ValueError(f"scenario {self.name!r}: agent names must be unique, got {names}")
+        m = len(self.agents)
+        k = len(self.payload.attachment_specs)
+        if k != m:
+            raise ValueError(
+                f"scenario {self.name!r}: {m} agents but {k} payload attachments; "
+                "each agent needs exactly one attachment"
+            )
+        if m < 1:
+            raise ValueError(f"scenario {self.name!r}: needs at least one agent")
+        xmin, xmax, ymin, ymax = (float(v) for v in self.arena)
+        if not (xmin < xmax and ymin < ymax):
+            raise ValueError(f"scenario {self.name!r}: arena must have xmin < xmax, ymin < ymax")
+        self.arena = (xmin, xmax, ymin, ymax)
+        self._refresh()
+
+    def _refresh(self) -> None:
+        rails = [a.rail() for a in self.agents]
+        att = self.payload.attachments
+        lc = float(max(np.abs(att).max(), 1e-3))
+        if all(r is not None for r in rails) and all(a.dof == 1 for a in self.agents):
+            origin = np.ascontiguousarray([r[0] for r in rails], dtype=float)
+            direction = np.ascontiguousarray([r[1] for r in rails], dtype=float)
+            self._rails = (origin, direction)
+        else:
+            self._rails = None
+        self._attach = np.ascontiguousarray(att)
+        self._inv_lc = 1.0 / lc
+        lo, hi = zip(*(a.base_bounds() for a in self.agents))
+        self._lo = np.concatenate(lo)
+        self._hi = np.concatenate(hi)
+        self._slices = []
+        start = 0
+        for a in self.agents:
+            self._slices.append(slice(start, start + a.dof))
+            start += a.dof
+
+    # ------------------------------------------------------------------ names
+    @property
+    def num_agents(self) -> int:
+        """Number of agents (= cables) ``m``."""
+        return len(self.agents)
+
+    @property
+    def agent_names(self) -> list[str]:
+        return [a.name for a in self.agents]
+
+    @property
+    def base_dim(self) -> int:
+        """Length of the base-coordinate vector (``m`` for gantries only)."""
+        return int(self._lo.size)
+
+    @property
+    def base_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Lower and upper bounds ``(base_dim,)`` of the base coordinates."""
+        return self._lo.copy(), self._hi.copy()
+
+    @property
+    def is_gantry_only(self) -> bool:
+        return all(isinstance(a, Gantry) for a in self.agents)
+
+    @property
+    def attachments(self) -> NDArray[np.float64]:
+        """Attachment points ``(m, 2)`` in the payload frame, relative to the COM."""
+        return self._attach.copy()
+
+    def mid_base(self) -> NDArray[np.float64]:
+        """Every agent in the middle of its range (mid-stroke for gantries)."""
+        return 0.5 * (self._lo + self._hi)
+
+    def with_payload(self, payload: Payload) -> Scenario:
+        """A copy with another payload (e.g. other attachment points)."""
+        return Scenario(self.agents, payload, self.arena, self.name)
+
+    # ------------------------------------------------------------- validation
+    def check_base(self, base: ArrayLike, what: str = "base coordinates") -> NDArray[np.float64]:
+        """Validate base coordinates ``(..., base_dim)``: finite and inside the bounds."""
+        b = as_finite_array(base, what)
+        if b.ndim == 0 or b.shape[-1] != self.base_dim:
+            raise ValueError(
+                f"{what} must have shape (..., {self.base_dim}) for scenario {self.name!r}, "
+                f"got {b.shape}"
+            )
+        tol = 1e-9
+        bad = (b < self._lo - tol) | (b > self._hi + tol)
+        if np.any(bad):
+            idx = np.argwhere(bad)[0]
+            j = int(idx[-1])
+            raise ValueError(
+                f"{what}[{', '.join(str(int(i)) for i in idx)}] = {b[tuple(idx)]:.6g} is outside "
+                f"the range [{self._lo[j]:.6g}, {self._hi[j]:.6g}] of "
+                f"{self._coordinate_name(j)}"
+            )
+        return b
+
+    def _coordinate_name(self, j: int) -> str:
+        for a, sl in zip(self.agents, self._slices):
+            if sl.start <= j < sl.stop:
+                return f"agent {a.name!r} ({a.kind}) coordinate {j - sl.start}"
+        return f"coordinate {j}"
+
+    @staticmethod
+    def check_poses(poses: ArrayLike, what: str = "poses") -> NDArray[np.float64]:
+        p = as_finite_array(poses, what)
+        if p.ndim == 0 or p.shape[-1] != 3:
+            raise ValueError(f"{what} must have shape (..., 3) = (x, y, phi), got {p.shape}")
+        return p
+
+    # -------------------------------------------------------------- geometry
+    def winch_positions(self, base: ArrayLike) -> NDArray[np.float64]:
+        """World positions ``(m, 2)`` (or ``(..., m, 2)``) of the cable exit points."""
+        b = self.check_base(base)
+        if self._rails is not None:
+            origin, direction = self._rails
+            return origin + b[..., :, None] * direction
+        flat = b.reshape(-1, self.base_dim)
+        out = np.array([[a.winch(row[sl]) for a, sl in zip(self.agents, self._slices)]
+                        for row in flat])
+        return out.reshape(*b.shape[:-1], self.num_agents, 2)
+
+    def attachment_world(self, pose: ArrayLike) -> NDArray[np.float64]:
+        """World positions ``(..., m, 2)`` of the attachment points for COM poses."""
+        p = self.check_poses(pose)
+        c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
+        ax, ay = self._attach[:, 0], self._attach[:, 1]
+        x = p[..., 0, None] + c[..., None] * ax - s[..., None] * ay
+        y = p[..., 1, None] + s[..., None] * ax + c[..., None] * ay
+        return np.stack([x, y], axis=-1)
+
+    def pulling_map(self, pose: ArrayLike, base: ArrayLike) -> NDArray[np.float64]:
+        """Pulling map ``(3, m)`` in the payload frame (paper eq. 10-12), batched too.
+
+        Column ``i`` is ``[u_i ; r_i x u_i]`` with ``u_i`` the unit vector from the
+        attachment to the winch and ``r_i`` the attachment about the COM, both in ``{o}``.
+        A zero-length cable gives a zero column (classified as degenerate).
+        """
+        p = self.check_poses(pose)
+        return pulling_map_from(p, self.winch_positions(base), self._attach, 1.0 / self._inv_lc)
+
+    # ------------------------------------------------------------ batched TF
+    def closure(
+        self, poses: ArrayLike, base: ArrayLike, method: str = "exact"
+    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.float64]]:
+        """TF ``(N,)``, :class:`Closure` status ``(N,)`` and tensions ``(N, m)``.
+
+        ``poses (N, 3)`` and ``base (N, base_dim)`` (either may be a single row, which is
+        broadcast). This is the fast batched path: configurations go straight to TF in
+        compiled code without building the pulling maps in Python.
+        """
+        p = self.check_poses(poses).reshape(-1, 3)
+        b = self.check_base(base).reshape(-1, self.base_dim)
+        if len(p) != len(b):
+            if len(p) == 1:
+                p = np.broadcast_to(p, (len(b), 3))
+            elif len(b) == 1:
+                b = np.broadcast_to(b, (len(p), self.base_dim))
+            else:
+                raise ValueError(f"poses ({len(p)} rows) and base ({len(b)} rows) must match")
+        return self._closure_unchecked(p, b, method)
+
+    def _closure_unchecked(self, p, b, method="exact"):
+        n_cfg, m = len(p), self.num_agents
+        tf = np.empty(n_cfg)
+        status = np.empty(n_cfg, dtype=np.int8)
+        f = np.zeros((n_cfg, m))
+        if method == "exact" and self._rails is not None:
+            p = np.ascontiguousarray(p, dtype=float)
+            b = np.ascontiguousarray(b, dtype=float)
+            origin, direction = self._rails
+            kernels.closure_of_rails(p, b, origin, direction, self._attach, self._inv_lc,
+                                     False, tf, status, f)
+            return tf, status, f
+        from .closure import _evaluate
+
+        tf, status, f, _ = _evaluate(self.pulling_map(p, b), method)
+        return tf, status, f
+
+    def tension_factor(
+        self, poses: ArrayLike, base: ArrayLike, method: str = "exact"
+    ) -> NDArray[np.float64]:
+        """TF ``(N,)`` float64 of configurations ``poses (N, 3)``, ``base (N, base_dim)``.
+
+        ``-1`` where there is no wrench closure. For four gantries this runs the
+        closed-form compiled kernel, which also validates the inputs on the fly (no
+        pulling maps are materialised, no extra pass over the arrays).
+        """
+        if method == "exact" and self._rails is not None and self.num_agents == 4:
+            p = np.ascontiguousarray(poses, dtype=float)
+            b = np.ascontiguousarray(base, dtype=float)
+            if p.ndim == 2 and p.shape[1] == 3 and b.shape == (len(p), 4):
+                tf = np.empty(len(p))
+                status = np.empty(len(p), dtype=np.int8)
+                origin, direction = self._rails
+                n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
+                                                  self._attach, self._inv_lc, tf, status)
+                if n_bad == 0:
+                    return tf
+                self.check_poses(p)  # raises with the position of the bad value
+                self.check_base(b)
+        return self.closure(poses, base, method)[0]
+
+    def evaluate(self, pose: ArrayLike, base: ArrayLike) -> Evaluation:
+        """TF, closure, tensions and cable geometry of one configuration."""
+        p = self.check_poses(pose)
+        b = self.check_base(base)
+        if p.shape != (3,) or b.shape != (self.base_dim,):
+            raise ValueError(f"evaluate takes one pose (3,) and one base ({self.base_dim},)")
+        tf, status, f = self._closure_unchecked(p[None], b[None])
+        e = self.winch_positions(b)
+        a = self.attachment_world(p)
+        d = a - e
+        return Evaluation(
+            tf=float(tf[0]),
+            status=Closure(int(status[0])),
+            tensions=f[0],
+            winches=e,
+            attachments_world=a,
+            cable_lengths=np.hypot(d[:, 0], d[:, 1]),
+            cable_angles=np.arctan2(d[:, 1], d[:, 0]),
+        )
+
+    def joints(self, pose: ArrayLike, base: ArrayLike) -> list[NDArray[np.float64]]:
+        """Each agent's joint vector ``q_i`` (base coordinates, ``theta2``, ``l3``) by IK."""
+        b = self.check_base(base)
+        a = self.attachment_world(self.check_poses(pose))
+        return [ag.inverse_kinematics(b[sl], a[i])
+                for i, (ag, sl) in enumerate(zip(self.agents, self._slices))]

@@ -1,0 +1,195 @@
+"""Scenario TOML files: parsing with errors that name the file and the field.
+
+Schema (every length in metres, angles in degrees)::
+
+    name = "my-robot"                      # optional
+    [arena]                                # optional, default the 2 m x 2 m frame
+    x = [xmin, xmax]
+    y = [ymin, ymax]
+    [payload]
+    outline = [[x, y], ...]                # >= 3 vertices, drawing frame
+    com = [x, y]                           # centre of mass, drawing frame
+    [[agents]]                             # one table per agent, in cable order
+    name = "A"
+    kind = "gantry"                        # "gantry", "fixed" or "mobile"
+    start = [x0, y0]                       # gantry: rail start
+    angle_deg = 0.0                        # gantry: rail direction phi0
+    stroke = 1.0                           # gantry: rail length (> 0)
+    position = [x, y]                      # fixed: winch position
+    x_range = [lo, hi]                     # mobile: box of the vehicle
+    y_range = [lo, hi]
+    attachment = { vertex = 1 }            # or { edge = 1, fraction = 0.5 }
+                                           # or { point = [x, y] }
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from .agents import Agent, FixedWinch, Gantry, MobileBase
+from .payload import Attachment, Payload
+from .scenario import Scenario
+
+__all__ = ["BUILTIN_SCENARIOS", "ScenarioError", "load_scenario", "scenario_from_dict"]
+
+BUILTIN_DIR = Path(__file__).parent / "scenarios"
+BUILTIN_SCENARIOS = tuple(sorted(p.stem for p in BUILTIN_DIR.glob("*.toml")))
+
+
+class ScenarioError(ValueError):
+    """A scenario file or table is malformed; the message names the file and field."""
+
+
+class _Fields:
+    def __init__(self, table: Any, where: str, source: str) -> None:
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{source}: {where} must be a table, got {type(table).__name__}")
+        self.table, self.where, self.source = table, where, source
+        self.used: set[str] = set()
+
+    def fail(self, key: str, msg: str) -> ScenarioError:
+        path = f"{self.where}.{key}" if self.where else key
+        return ScenarioError(f"{self.source}: {path}: {msg}")
+
+    def get(self, key: str, default: Any = ...) -> Any:
+        self.used.add(key)
+        if key not in self.table:
+            if default is ...:
+                raise self.fail(key, "required field is missing")
+            return default
+        return self.table[key]
+
+    def number(self, key: str, default: Any = ..., positive: bool = False) -> float:
+        v = self.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.fail(key, f"must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise self.fail(key, f"must be positive, got {v!r}")
+        return float(v)
+
+    def pair(self, key: str, default: Any = ..., increasing: bool = False) -> tuple[float, float]:
+        v = self.get(key, default)
+        ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in v
+        )
+        if not ok:
+            raise self.fail(key, f"must be two finite numbers [a, b], got {v!r}")
+        if increasing and not v[0] < v[1]:
+            raise self.fail(key, f"must be increasing [lo, hi], got {v!r}")
+        return float(v[0]), float(v[1])
+
+    def string(self, key: str, default: Any = ...) -> str:
+        v = self.get(key, default)
+        if not isinstance(v, str) or not v:
+            raise self.fail(key, f"must be a non-empty string, got {v!r}")
+        return v
+
+    def finish(self) -> None:
+        extra = sorted(set(self.table) - self.used)
+        if extra:
+            raise self.fail(extra[0], f"unknown field (known: {', '.join(sorted(self.used))})")
+
+
+def _attachment(spec: Any, where: str, source: str, n_vertices: int) -> Attachment:
+    f = _Fields(spec, where, source)
+    keys = set(spec)
+    if keys == {"vertex"}:
+        v = f.get("vertex")
+        if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v < n_vertices:
+            raise f.fail("vertex", f"must be an integer in 0..{n_vertices - 1}, got {v!r}")
+        return Attachment.vertex(v)
+    if keys == {"edge", "fraction"}:
+        e = f.get("edge")
+        if not isinstance(e, int) or isinstance(e, bool) or not 0 <= e < n_vertices:
+            raise f.fail("edge", f"must be an integer in 0..{n_vertices - 1}, got {e!r}")
+        frac = f.number("fraction")
+        if not 0.0 <= frac <= 1.0:
+            raise f.fail("fraction", f"must be in [0, 1], got {frac!r}")
+        return Attachment.edge(e, frac)
+    if keys == {"point"}:
+        return Attachment.at(*f.pair("point"))
+    raise ScenarioError(
+        f"{source}: {where}: give exactly one of {{vertex = i}}, {{edge = i, fraction = s}} "
+        f"or {{point = [x, y]}}, got keys {sorted(keys)}"
+    )
+
+
+def _agent(table: Any, i: int, source: str, n_vertices: int) -> tuple[Agent, Attachment]:
+    where = f"agents[{i}]"
+    f = _Fields(table, where, source)
+    name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"agent{i}")
+    kind = f.string("kind", default="gantry")
+    if kind == "gantry":
+        x0, y0 = f.pair("start")
+        agent: Agent = Gantry(name, x0, y0, math.radians(f.number("angle_deg")),
+                              f.number("stroke", positive=True))
+    elif kind == "fixed":
+        agent = FixedWinch(name, *f.pair("position"))
+    elif kind == "mobile":
+        agent = MobileBase(name, f.pair("x_range", increasing=True),
+                           f.pair("y_range", increasing=True))
+    else:
+        raise f.fail("kind", f"unknown agent kind {kind!r} (gantry, fixed or mobile)")
+    att = _attachment(f.get("attachment"), f"{where}.attachment", source, n_vertices)
+    f.finish()
+    return agent, att
+
+
+def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML table; ``source`` names it in errors."""
+    top = _Fields(data, "", source)
+    name = top.string("name", default=Path(source).stem or "scenario")
+    arena = _Fields(top.get("arena", {}), "arena", source)
+    ax = arena.pair("x", default=[-1.0, 1.0], increasing=True)
+    ay = arena.pair("y", default=[-1.0, 1.0], increasing=True)
+    arena.finish()
+    pay = _Fields(top.get("payload"), "payload", source)
+    outline = pay.get("outline")
+    if not (isinstance(outline, list) and len(outline) >= 3 and all(
+        isinstance(v, list) and len(v) == 2
+        and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c)
+                for c in v) for v in outline)):
+        raise pay.fail("outline", "must be a list of at least 3 [x, y] pairs of finite numbers")
+    com = pay.pair("com")
+    pay.finish()
+    agents_raw = top.get("agents")
+    if not isinstance(agents_raw, list) or not agents_raw:
+        raise top.fail("agents", "must be a non-empty array of tables ([[agents]])")
+    top.finish()
+    pairs = [_agent(t, i, source, len(outline)) for i, t in enumerate(agents_raw)]
+    payload = Payload(outline, com, tuple(att for _, att in pairs))
+    try:
+        return Scenario([a for a, _ in pairs], payload, (*ax, *ay), name)
+    except ValueError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+
+
+def load_scenario(name_or_path: str | Path = "paper") -> Scenario:
+    """Load a built-in scenario by name (``"paper"``) or a scenario TOML file by path."""
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    text = str(name_or_path)
+    if text in BUILTIN_SCENARIOS:
+        path = BUILTIN_DIR / f"{text}.toml"
+    else:
+        path = Path(text)
+        if not path.exists():
+            raise ScenarioError(
+                f"scenario {text!r} is neither a built-in name {list(BUILTIN_SCENARIOS)} "
+                "nor an existing TOML file"
+            )
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file: {exc}") from None
+    return scenario_from_dict(data, str(path))
