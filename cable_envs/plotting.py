@@ -6,8 +6,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .model import Gantry, MobileBase, Scenario
-from .model.scenario import pulling_map_from
 from .model.closure import tension_factor
+from .model.scenario import pulling_map_from
 
 __all__ = ["draw_configuration"]
 

@@ -31,7 +31,8 @@ DEGENERATE = 2
 SIGN_TOL = 1e-12  # |h_i| <= SIGN_TOL * max|h| counts as zero (boundary of the workspace)
 RANK_TOL = 1e-12  # Gram determinant of the row-normalised P below this: rank loss
 LENGTH_TOL = 1e-9  # cable shorter than LENGTH_TOL * characteristic length: degenerate
-LP_TOL = 1e-11  # pivot and reduced-cost tolerance of the simplex
+LP_TOL = 1e-11  # reduced-cost tolerance of the simplex
+PIVOT_TOL = 1e-9  # smallest pivot element the simplex accepts
 TF_TOL = 1e-9  # an LP optimum t* below this means no strictly positive tension exists
 
 # Only reassociation-type flags: inputs are validated before they get here, and keeping
@@ -234,14 +235,18 @@ def maxmin_simplex(P, f):
 
     All constraints are written as ``A x <= b`` with ``b >= 0`` (``P f = 0`` as two
     inequalities), so the slack basis is feasible at ``f = 0, t = 0`` and no phase one
-    is needed. Bland's rule keeps the many degenerate pivots at the origin from cycling.
-    ``f`` receives the optimal tensions.
+    is needed. That vertex is massively degenerate (every ``b_i = 0`` row is active), and
+    degenerate pivots on tiny elements wreck a dense tableau, so the ratio test runs on a
+    slightly perturbed right-hand side (distinct ``b_i + eps_i``: no ties, no cycling)
+    while a second column carries the true ``b`` through the same pivots. The final basis
+    is optimal for the true problem too (reduced costs do not depend on ``b``), and the
+    true column gives the exact ``t*`` and ``f``.
     """
     n, m = P.shape
     nv = m + 1
     nr = 2 * n + 2 * m
     rhs = nv + nr
-    T = np.zeros((nr + 1, rhs + 1))
+    T = np.zeros((nr + 1, rhs + 2))
     basis = np.empty(nr, dtype=np.int64)
     for i in range(n):
         for j in range(m):
@@ -252,46 +257,48 @@ def maxmin_simplex(P, f):
         T[2 * n + j, m] = 1.0
         T[2 * n + m + j, j] = 1.0
         T[2 * n + m + j, rhs] = 1.0
+        T[2 * n + m + j, rhs + 1] = 1.0
     for r in range(nr):
         T[r, nv + r] = 1.0
         basis[r] = nv + r
+        T[r, rhs] += 1e-7 * (1.0 + 0.618033988749895 * r % 1.0)
     T[nr, m] = -1.0
-    for _ in range(50 * (nr + nv)):
+    for _ in range(20 * (nr + nv)):
         e = -1
+        most = -LP_TOL
         for j in range(rhs):
-            if T[nr, j] < -LP_TOL:
+            if T[nr, j] < most:
+                most = T[nr, j]
                 e = j
-                break
         if e < 0:
             break
         leave = -1
         best = np.inf
         for r in range(nr):
             a = T[r, e]
-            if a > LP_TOL:
+            if a > PIVOT_TOL:
                 ratio = T[r, rhs] / a
-                if ratio < best - 1e-13 or (ratio <= best + 1e-13 and leave >= 0
-                                             and basis[r] < basis[leave]):
+                if ratio < best or (ratio == best and a > T[leave, e]):
                     best = ratio
                     leave = r
         if leave < 0:
             break  # unbounded cannot happen (t <= f_i <= 1); guard only
         piv = T[leave, e]
-        for j in range(rhs + 1):
+        for j in range(rhs + 2):
             T[leave, j] /= piv
         for r in range(nr + 1):
             if r != leave:
                 a = T[r, e]
                 if a != 0.0:
-                    for j in range(rhs + 1):
+                    for j in range(rhs + 2):
                         T[r, j] -= a * T[leave, j]
         basis[leave] = e
     for j in range(m):
         f[j] = 0.0
     for r in range(nr):
         if basis[r] < m:
-            f[basis[r]] = T[r, rhs]
-    return T[nr, rhs]
+            f[basis[r]] = max(T[r, rhs + 1], 0.0)
+    return T[nr, rhs + 1]
 
 
 @nb.njit(cache=True)

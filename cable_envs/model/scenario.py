@@ -205,9 +205,9 @@ class Scenario:
         if self._rails is not None:
             origin, direction = self._rails
             return origin + b[..., :, None] * direction
-        flat = b.reshape(-1, self.base_dim)
+        flat = b.reshape(int(np.prod(b.shape[:-1])), self.base_dim)
         out = np.array([[a.winch(row[sl]) for a, sl in zip(self.agents, self._slices)]
-                        for row in flat])
+                        for row in flat]).reshape(len(flat), self.num_agents, 2)
         return out.reshape(*b.shape[:-1], self.num_agents, 2)
 
     def attachment_world(self, pose: ArrayLike) -> NDArray[np.float64]:
@@ -240,7 +240,8 @@ class Scenario:
         compiled code without building the pulling maps in Python.
         """
         p = self.check_poses(poses).reshape(-1, 3)
-        b = self.check_base(base).reshape(-1, self.base_dim)
+        b = self.check_base(base)
+        b = b.reshape(int(np.prod(b.shape[:-1])), self.base_dim)
         if len(p) != len(b):
             if len(p) == 1:
                 p = np.broadcast_to(p, (len(b), 3))

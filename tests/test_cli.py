@@ -1,0 +1,29 @@
+import csv
+
+import numpy as np
+
+from cable_envs.cli import main
+
+
+def test_figures_cli_writes_png_and_csv(tmp_path):
+    assert main(["figures", "--out", str(tmp_path), "--only", "6", "7"]) == 0
+    for stem in ("fig6_attachment_sweep", "fig7_base_sweep"):
+        png = tmp_path / f"{stem}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        rows = list(csv.DictReader(open(tmp_path / f"{stem}.csv")))
+        assert len(rows) == 61 * 61
+        tf = np.array([float(r["tf"]) for r in rows])
+        assert np.all((tf == -1) | ((tf > 0) & (tf <= 1))) and np.any(tf == -1) and np.any(tf > 0)
+
+
+def test_figures_cli_unknown_figure(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path), "--only", "99"]) == 2
+    assert "unknown figure" in capsys.readouterr().err
+
+
+def test_bench_prints_a_table(capsys):
+    from cable_envs.bench import main as bench
+
+    assert bench(["--quick"]) == 0
+    out = capsys.readouterr().out
+    assert "configs -> TF" in out and "solves/s" in out and "x plain numpy" in out
