@@ -1,5 +1,10 @@
-"""cable-envs: analysis and RL environments for cooperating mobile cable robots."""
+"""cable-envs: analysis and RL environments for cooperating mobile cable robots.
 
+Importing the package registers ``cable_envs/GantryTransport-v0`` with Gymnasium. The
+physics layer :mod:`cable_envs.model` never imports gymnasium.
+"""
+
+from . import envs  # noqa: F401  (registers the environments)
 from .model import load_scenario
 
 __version__ = "0.1.0"

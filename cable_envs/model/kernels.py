@@ -302,6 +302,29 @@ def maxmin_simplex(P, f):
 
 
 @nb.njit(cache=True)
+def closure4_of_columns(P, f):
+    """Closed-form TF of a planar 3x4 map of unit force columns, without any allocation
+    (the per-step path of the environments). Same tolerances as the batched kernel."""
+    h0 = _det3(P[0, 1], P[1, 1], P[2, 1], P[0, 2], P[1, 2], P[2, 2], P[0, 3], P[1, 3], P[2, 3])
+    h1 = -_det3(P[0, 0], P[1, 0], P[2, 0], P[0, 2], P[1, 2], P[2, 2], P[0, 3], P[1, 3], P[2, 3])
+    h2 = _det3(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1], P[0, 3], P[1, 3], P[2, 3])
+    h3 = -_det3(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1], P[0, 2], P[1, 2], P[2, 2])
+    e0, e1, e2, e3 = abs(h0), abs(h1), abs(h2), abs(h3)
+    amax = max(max(e0, e1), max(e2, e3))
+    amin = min(min(e0, e1), min(e2, e3))
+    pos = (h0 > 0.0) and (h1 > 0.0) and (h2 > 0.0) and (h3 > 0.0)
+    neg = (h0 < 0.0) and (h1 < 0.0) and (h2 < 0.0) and (h3 < 0.0)
+    if amax <= RANK_TOL:
+        f[:] = 0.0
+        return -1.0, DEGENERATE
+    if not (pos or neg) or amin <= SIGN_TOL * amax:
+        f[:] = 0.0
+        return -1.0, OPEN
+    f[0], f[1], f[2], f[3] = e0 / amax, e1 / amax, e2 / amax, e3 / amax
+    return amin / amax, CLOSED
+
+
+@nb.njit(cache=True)
 def closure_core(P, use_lp, f):
     """TF and status of one pulling map ``P (n, m)``; tensions into ``f`` (max 1, or 0).
 
@@ -359,31 +382,44 @@ def closure_of_matrices(P, use_lp, tf, status, tensions):
 
 
 @nb.njit(cache=True)
+def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles):
+    """World-frame pulling map of one rail configuration into ``P (3, m)``, with each
+    cable's length and world angle (winch to attachment). Returns True when a cable is
+    too short to have a direction (degenerate)."""
+    m = origin.shape[0]
+    s, c = sincos(pose[2])
+    min_len2 = (LENGTH_TOL / inv_lc) ** 2
+    short = False
+    for j in range(m):
+        rx = c * attach[j, 0] - s * attach[j, 1]
+        ry = s * attach[j, 0] + c * attach[j, 1]
+        vx = origin[j, 0] + rail_s[j] * direction[j, 0] - pose[0] - rx
+        vy = origin[j, 1] + rail_s[j] * direction[j, 1] - pose[1] - ry
+        len2 = vx * vx + vy * vy
+        short = short or len2 <= min_len2
+        length = np.sqrt(len2)
+        lengths[j] = length
+        angles[j] = np.arctan2(-vy, -vx)
+        inv = 1.0 / max(length, np.sqrt(min_len2))
+        P[0, j] = vx * inv
+        P[1, j] = vy * inv
+        P[2, j] = (rx * vy - ry * vx) * inv * inv_lc
+    return short
+
+
+@nb.njit(cache=True)
 def closure_of_rails(poses, rail_s, origin, direction, attach, inv_lc, use_lp, tf, status,
                      tensions):
     """Configurations to TF for any number of rail agents (pulling map in a buffer).
 
     Same arguments as :func:`closure_of_rails4` with ``m`` rails, plus ``tensions (N, m)``.
     """
-    n_cfg = poses.shape[0]
     m = origin.shape[0]
     P = np.empty((3, m))
-    min_len2 = (LENGTH_TOL / inv_lc) ** 2
-    for k in range(n_cfg):
-        s, c = sincos(poses[k, 2])
-        short = False
-        for j in range(m):
-            rx = c * attach[j, 0] - s * attach[j, 1]
-            ry = s * attach[j, 0] + c * attach[j, 1]
-            vx = origin[j, 0] + rail_s[k, j] * direction[j, 0] - poses[k, 0] - rx
-            vy = origin[j, 1] + rail_s[k, j] * direction[j, 1] - poses[k, 1] - ry
-            len2 = vx * vx + vy * vy
-            short = short or len2 <= min_len2
-            inv = 1.0 / np.sqrt(max(len2, min_len2))
-            P[0, j] = vx * inv
-            P[1, j] = vy * inv
-            P[2, j] = (rx * vy - ry * vx) * inv * inv_lc
-        if short:
+    lengths = np.empty(m)
+    angles = np.empty(m)
+    for k in range(poses.shape[0]):
+        if rail_map(poses[k], rail_s[k], origin, direction, attach, inv_lc, P, lengths, angles):
             tf[k] = -1.0
             status[k] = DEGENERATE
             tensions[k, :] = 0.0

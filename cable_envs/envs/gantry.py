@@ -1,0 +1,192 @@
+"""``cable_envs/GantryTransport-v0``: gantries keep a moving payload in wrench closure.
+
+Description
+-----------
+A planar payload follows a prescribed trajectory (one pose per step of ``dt``). Each of
+the ``m`` gantries carries a winch along its rail; the agent chooses where the carriages
+go. A carriage moves at most ``v_max * dt`` per step and stays within its stroke. The
+reward is the tension factor (TF) of the new configuration: how evenly the cables share
+the load (1 is perfect), ``closure_reward`` (default -1) when the cables cannot hold the
+payload (no wrench closure).
+
+Action space
+------------
+``Box(-1, 1, (m,), float32)``. ``action_mode="position"`` (default): the target carriage
+position of each gantry, -1 and 1 the ends of its stroke, **0 mid-stroke**.
+``action_mode="velocity"``: the carriage velocity as a fraction of ``v_max``. Values
+outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ``ValueError``.
+
+Observation space
+-----------------
+``Box(float32)`` of finite bounds; the parts chosen by ``obs_include`` in this order:
+
+=========  ====================  ==========================================================
+part       size                  elements
+=========  ====================  ==========================================================
+pose       3                     payload COM ``x, y`` (arena bounds), ``phi`` in [-pi, pi]
+path       3 K                   next ``K`` poses relative to the current: ``dx, dy, dphi``
+gantries   m                     carriage positions scaled to [-1, 1]
+cables     2 m                   cable world angles (winch to payload) then cable lengths
+tf         1                     TF of the current configuration (-1 outside closure)
+=========  ====================  ==========================================================
+
+``env.unwrapped.observation_names`` names every element.
+
+Episode
+-------
+One pass along the trajectory: ``T - 1`` steps, then ``terminated=True``. With no
+trajectory configured, ``reset(seed=...)`` draws a random smooth one from the seed (train
+on a distribution, test on held-out seeds or named trajectories). ``reset(options=...)``
+takes ``{"trajectory": name or (T, 3) poses, "initial_positions": (m,) l1}``.
+
+Info
+----
+``tf``, ``closed``, ``tensions`` (m, max 1), ``cable_lengths``, ``cable_angles``,
+``gantry_positions`` (l1 in metres), ``motion`` (sum |dl1| this step), ``step``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..model.kernels import CLOSED
+from ..trajectories import load_trajectory, make_trajectory, validate_trajectory
+from .core import EnvConfig, GantryCore
+
+__all__ = ["GantryTransportEnv", "check_action", "resolve_trajectory"]
+
+RESET_OPTIONS = ("trajectory", "initial_positions")
+
+
+def resolve_trajectory(value: Any, arena) -> np.ndarray:
+    """A trajectory option: a named trajectory, a ``.npy``/``.csv`` path or poses."""
+    if isinstance(value, str):
+        if value.endswith((".npy", ".csv")):
+            return load_trajectory(value, arena)
+        return validate_trajectory(make_trajectory(value), arena)
+    return validate_trajectory(value, arena)
+
+
+def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
+    """Actions as float64 of ``shape``; NaN/inf or a wrong shape raise ``ValueError``."""
+    if isinstance(action, np.ndarray) and action.size == shape[-1] * (shape[0] if len(shape) > 1 else 1):
+        a = action.reshape(shape).astype(np.float64)  # fast path: the common case
+        if np.isfinite(a).all():
+            return a
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} must be numeric: {exc}") from None
+    if a.shape != shape:
+        if a.size == int(np.prod(shape)) and a.ndim <= len(shape) + 1:
+            a = a.reshape(shape)
+        else:
+            raise ValueError(f"{what} must have shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} contains NaN or inf: {a}")
+    return a
+
+
+class GantryTransportEnv(gym.Env):
+    """Single-agent gantry reconfiguration along a payload trajectory (see module docs)."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, initial_positions=None, **config: Any):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                             f"got {render_mode!r}")
+        try:
+            self.config = EnvConfig(**config)
+        except TypeError as exc:
+            raise ValueError(f"GantryTransport: unknown option: {exc}") from None
+        self.core = GantryCore(self.config, 1, initial_positions)
+        self.render_mode = render_mode
+        m = self.core.m
+        self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
+        lo, hi = self.core.feature_bounds()
+        idx = self.core.obs_index
+        self.observation_space = spaces.Box(lo[idx].astype(np.float32), hi[idx].astype(np.float32),
+                                            dtype=np.float32)
+        self._obs_lo, self._obs_hi = self.observation_space.low, self.observation_space.high
+        self.observation_names = [self.core.feature_names()[i] for i in idx]
+        self._renderer = None
+        self._has_reset = False
+
+    @property
+    def scenario(self):
+        return self.core.scenario
+
+    @property
+    def trajectory(self) -> np.ndarray:
+        """The current episode's poses ``(T, 3)`` (a copy)."""
+        return self.core.traj[0, : self.core.t_len[0]].copy()
+
+    def _obs(self) -> np.ndarray:
+        o = self.core.features[0, self.core.obs_select].astype(np.float32)
+        return np.clip(o, self._obs_lo, self._obs_hi, out=o)
+
+    def _info(self) -> dict[str, Any]:
+        c = self.core
+        return {
+            "tf": float(c.tf[0]),
+            "closed": bool(c.status[0] == CLOSED),
+            "tensions": c.tensions[0].copy(),
+            "cable_lengths": c.lengths[0].copy(),
+            "cable_angles": c.angles[0].copy(),
+            "gantry_positions": c.l1[0].copy(),
+            "motion": float(c.motion[0]),
+            "step": int(c.k[0]),
+        }
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"reset: unknown option(s) {unknown}; known: {list(RESET_OPTIONS)}")
+        core = self.core
+        if "initial_positions" in options:
+            core.l1_init = core.scenario.check_base(
+                np.asarray(options["initial_positions"], dtype=float).reshape(-1),
+                "initial_positions")
+        if options.get("trajectory") is not None:
+            traj = resolve_trajectory(options["trajectory"], core.scenario.arena)
+        elif core.named is not None:
+            traj = core.named
+        else:
+            traj = core.draw_trajectories([self.np_random])[0]
+        core.reset(np.array([0]), [traj])
+        self._has_reset = True
+        return self._obs(), self._info()
+
+    def step(self, action):
+        if not self._has_reset:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = check_action(action, (1, self.core.m))
+        terminated = bool(self.core.step(a)[0])
+        if self.render_mode == "human":
+            self.render()
+        return self._obs(), float(self.core.reward[0]), terminated, False, self._info()
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode to make()")
+            return None
+        if self._renderer is None:
+            from .rendering import Renderer
+
+            self._renderer = Renderer(self.core.scenario, self.render_mode)
+        c = self.core
+        k = int(c.k[0])
+        path = c.traj[0, k: c.t_len[0]]
+        return self._renderer.draw(path[0], c.l1[0], path, k, float(c.tf[0]))
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

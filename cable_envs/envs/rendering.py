@@ -1,0 +1,50 @@
+"""Matplotlib renderer shared by the environments (arena, rails, cables, payload, path)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..plotting import draw_configuration
+
+
+class Renderer:
+    """Draws one configuration with the path ahead; ``rgb_array`` or an on-screen window."""
+
+    def __init__(self, scenario, render_mode: str, size_px: int = 480) -> None:
+        import matplotlib
+
+        if render_mode == "rgb_array":
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            self.fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+            FigureCanvasAgg(self.fig)
+        else:
+            import matplotlib.pyplot as plt
+
+            if matplotlib.get_backend().lower() == "agg":
+                pass  # headless: draw off-screen, show() is a no-op
+            self.fig = plt.figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+        self.ax = self.fig.add_subplot(111)
+        self.scenario, self.mode = scenario, render_mode
+
+    def draw(self, pose, l1, path, step: int, tf: float):
+        self.ax.clear()
+        self.ax.plot(path[:, 0], path[:, 1], color="tab:blue", lw=1, alpha=0.6)
+        draw_configuration(self.ax, self.scenario, pose, l1, show_tf=False)
+        label = f"TF = {tf:.3f}" if tf > 0 else "TF = -1 (no wrench closure)"
+        self.ax.set_title(f"step {step}: {label}", fontsize=9)
+        self.fig.canvas.draw()
+        if self.mode == "rgb_array":
+            buf = np.asarray(self.fig.canvas.buffer_rgba())
+            return np.ascontiguousarray(buf[..., :3])
+        import matplotlib.pyplot as plt
+
+        plt.pause(0.001)
+        return None
+
+    def close(self) -> None:
+        if self.mode != "rgb_array":
+            import matplotlib.pyplot as plt
+
+            plt.close(self.fig)

@@ -1,0 +1,207 @@
+"""``gantry_v0``: one PettingZoo agent per gantry, a shared team reward (the TF).
+
+The dynamics, trajectories and seeding are those of ``cable_envs/GantryTransport-v0``
+(the same compiled core), so for the same seed and actions both give identical rewards.
+
+Agents are named after the scenario's agents (``"A"``, ``"B"``, ...). Each acts with its
+own target position, ``Box(-1, 1, (1,), float32)`` (0 is mid-stroke).
+
+Observation modes:
+
+``"global"``
+    Every agent sees the single-agent env's full observation.
+``"local"``
+    What one robot could sense: the payload pose and path ahead, its own carriage
+    position, its own cable angle and length, and a one-hot agent id (so one shared
+    policy can tell the gantries apart).
+
+``max_cycles`` truncates an episode after that many steps (default: the trajectory).
+Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec, wrappers
+
+from ..envs.core import EnvConfig, GantryCore
+from ..envs.gantry import RESET_OPTIONS, check_action, resolve_trajectory
+from ..model.kernels import CLOSED
+
+__all__ = ["env", "parallel_env", "raw_env"]
+
+OBS_MODES = ("global", "local")
+
+
+class GantryParallelEnv(ParallelEnv):
+    """Parallel gantry transport, one agent per gantry (see the module docs)."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "name": "gantry_v0", "render_fps": 10,
+                "is_parallelizable": True}
+
+    def __init__(self, obs_mode: str = "local", max_cycles: int | None = None,
+                 render_mode: str | None = None, initial_positions=None, **config: Any) -> None:
+        if obs_mode not in OBS_MODES:
+            raise ValueError(f"gantry_v0: obs_mode must be one of {OBS_MODES}, got {obs_mode!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"gantry_v0: render_mode must be one of "
+                             f"{self.metadata['render_modes']} or None, got {render_mode!r}")
+        if max_cycles is not None and (isinstance(max_cycles, bool) or not isinstance(
+                max_cycles, (int, np.integer)) or max_cycles < 1):
+            raise ValueError(f"gantry_v0: max_cycles must be a positive integer, got {max_cycles!r}")
+        try:
+            self.config = EnvConfig(**config)
+        except TypeError as exc:
+            raise ValueError(f"gantry_v0: unknown option: {exc}") from None
+        self.core = GantryCore(self.config, 1, initial_positions)
+        self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
+        self.possible_agents = list(self.core.scenario.agent_names)
+        self.agents: list[str] = []
+        m, K = self.core.m, self.core.K
+        lo, hi = self.core.feature_bounds()
+        names = self.core.feature_names()
+        if obs_mode == "global":
+            idx = [self.core.obs_index] * m
+        else:
+            c = 3 + 3 * K
+            idx = [np.r_[0:c, c + i, c + m + i, c + 2 * m + i] for i in range(m)]
+        self._index = idx
+        self._obs_spaces = {}
+        self.observation_names = {}
+        for i, a in enumerate(self.possible_agents):
+            extra = m if obs_mode == "local" else 0
+            low = np.concatenate([lo[idx[i]], np.zeros(extra)]).astype(np.float32)
+            high = np.concatenate([hi[idx[i]], np.ones(extra)]).astype(np.float32)
+            self._obs_spaces[a] = spaces.Box(low, high, dtype=np.float32)
+            self.observation_names[a] = [names[j] for j in idx[i]] + (
+                [f"is_{b}" for b in self.possible_agents] if extra else [])
+        self._act_spaces = {a: spaces.Box(-1.0, 1.0, (1,), np.float32)
+                            for a in self.possible_agents}
+        self._onehot = np.eye(m, dtype=np.float32)
+        self._rng, _ = seeding.np_random(None)
+        self._renderer = None
+        self._cycles = 0
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._act_spaces[agent]
+
+    @property
+    def scenario(self):
+        return self.core.scenario
+
+    def state(self) -> np.ndarray:
+        """The global observation (for centralised critics)."""
+        return self.core.features[0, self.core.obs_index].astype(np.float32)
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        f = self.core.features[0]
+        out = {}
+        for i, a in enumerate(self.possible_agents):
+            o = f[self._index[i]].astype(np.float32)
+            if self.obs_mode == "local":
+                o = np.concatenate([o, self._onehot[i]])
+            sp = self._obs_spaces[a]
+            out[a] = np.clip(o, sp.low, sp.high)
+        return out
+
+    def _infos(self) -> dict[str, dict[str, Any]]:
+        c = self.core
+        tf, closed = float(c.tf[0]), bool(c.status[0] == CLOSED)
+        return {a: {"tf": tf, "closed": closed, "tension": float(c.tensions[0, i]),
+                    "cable_length": float(c.lengths[0, i]), "cable_angle": float(c.angles[0, i]),
+                    "gantry_position": float(c.l1[0, i]), "step": int(c.k[0])}
+                for i, a in enumerate(self.possible_agents)}
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self._rng, _ = seeding.np_random(seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            # a warning, not an error: pettingzoo.test.parallel_api_test passes a dummy
+            # {"options": 1} and requires reset to accept it
+            warnings.warn(f"gantry_v0 reset: ignoring unknown option(s) {unknown}; known: "
+                          f"{list(RESET_OPTIONS)}", stacklevel=2)
+        core = self.core
+        if "initial_positions" in options:
+            core.l1_init = core.scenario.check_base(
+                np.asarray(options["initial_positions"], dtype=float).reshape(-1),
+                "initial_positions")
+        if options.get("trajectory") is not None:
+            traj = resolve_trajectory(options["trajectory"], core.scenario.arena)
+        elif core.named is not None:
+            traj = core.named
+        else:
+            traj = core.draw_trajectories([self._rng])[0]
+        core.reset(np.array([0]), [traj])
+        self.agents = list(self.possible_agents)
+        self._cycles = 0
+        return self._observations(), self._infos()
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("gantry_v0: step() after the episode ended; call reset()")
+        unknown = sorted(set(actions) - set(self.possible_agents))
+        if unknown:
+            raise ValueError(f"gantry_v0: unknown agent(s) {unknown}; agents: {self.possible_agents}")
+        missing = [a for a in self.agents if a not in actions or actions[a] is None]
+        if missing:
+            raise ValueError(f"gantry_v0: no action for agent(s) {missing}")
+        a = np.empty((1, self.core.m))
+        for i, name in enumerate(self.possible_agents):
+            a[0, i] = check_action(actions[name], (1,), f"action of agent {name!r}")[0]
+        terminated = bool(self.core.step(a)[0])
+        self._cycles += 1
+        truncated = (not terminated and self.max_cycles is not None
+                     and self._cycles >= self.max_cycles)
+        r = float(self.core.reward[0])
+        obs, infos = self._observations(), self._infos()
+        rewards = {n: r for n in self.agents}
+        terms = {n: terminated for n in self.agents}
+        truncs = {n: truncated for n in self.agents}
+        if terminated or truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terms, truncs, infos
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from ..envs.rendering import Renderer
+
+            self._renderer = Renderer(self.core.scenario, self.render_mode)
+        c = self.core
+        k = int(c.k[0])
+        path = c.traj[0, k: c.t_len[0]]
+        return self._renderer.draw(path[0], c.l1[0], path, k, float(c.tf[0]))
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(**kwargs: Any) -> GantryParallelEnv:
+    """The Parallel API environment (keyword arguments as in :class:`GantryParallelEnv`)."""
+    return GantryParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any):
+    """The AEC environment without wrappers (``parallel_to_aec`` of :func:`parallel_env`)."""
+    return parallel_to_aec(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any):
+    """The AEC environment with PettingZoo's order-enforcing wrapper."""
+    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))

@@ -1,0 +1,238 @@
+"""Payload trajectories: ``(T, 3)`` arrays of COM poses ``(x, y, phi)`` at a fixed ``dt``.
+
+Named trajectories (:data:`NAMED`) are fixed curves; :func:`random_smooth` draws a smooth
+random one from a seed, inside the arena with bounded speed and turn rate. Any ``(T, 3)``
+array a user passes is checked by :func:`validate_trajectory`, and :func:`load_trajectory`
+reads ``.npy`` or ``.csv`` files of poses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "NAMED",
+    "circle",
+    "figure_eight",
+    "line",
+    "load_trajectory",
+    "make_trajectory",
+    "paper_fig8",
+    "random_smooth",
+    "random_smooth_params",
+    "validate_trajectory",
+    "waypoints",
+]
+
+N_HARMONICS = 3
+N_PARAMS = 3 + 3 * 3 * N_HARMONICS  # centre (x, y, phi) + per axis (weight, freq, phase)
+
+
+def line(start: ArrayLike, end: ArrayLike, T: int = 100) -> NDArray[np.float64]:
+    """Straight line from pose ``start`` to pose ``end`` (rotation interpolated linearly)."""
+    s = np.linspace(0.0, 1.0, _check_T(T))[:, None]
+    return (1 - s) * np.asarray(start, dtype=float) + s * np.asarray(end, dtype=float)
+
+
+def circle(center: ArrayLike = (0.0, 0.0), radius: float = 0.25, T: int = 100,
+           turns: float = 1.0, phi: float = 0.0, spin: float = 0.0) -> NDArray[np.float64]:
+    """Circle of ``turns`` revolutions; orientation ``phi + spin * angle travelled``."""
+    a = np.linspace(0.0, 2 * np.pi * turns, _check_T(T))
+    c = np.asarray(center, dtype=float)
+    return np.column_stack([c[0] + radius * np.cos(a), c[1] + radius * np.sin(a), phi + spin * a])
+
+
+def figure_eight(center: ArrayLike = (0.0, 0.0), a: float = 0.3, b: float = 0.2, T: int = 100,
+                 phi_amplitude: float = 0.3) -> NDArray[np.float64]:
+    """Lissajous figure-eight ``(a sin t, b sin 2t)``; orientation swings by ``phi_amplitude``."""
+    t = np.linspace(0.0, 2 * np.pi, _check_T(T))
+    c = np.asarray(center, dtype=float)
+    return np.column_stack([c[0] + a * np.sin(t), c[1] + b * np.sin(2 * t),
+                            phi_amplitude * np.sin(t)])
+
+
+def waypoints(points: ArrayLike, T: int = 100) -> NDArray[np.float64]:
+    """Piecewise-linear path through poses ``points (k, 3)``, evenly spaced by arclength
+    (rotation counted as arclength at 0.2 m per radian so pure turns take time too)."""
+    P = np.asarray(points, dtype=float)
+    if P.ndim != 2 or P.shape[1] != 3 or len(P) < 2 or not np.all(np.isfinite(P)):
+        raise ValueError(f"waypoints must be a finite (k >= 2, 3) array of poses, got {P.shape}")
+    seg = np.hypot(np.diff(P[:, 0]), np.diff(P[:, 1])) + 0.2 * np.abs(np.diff(P[:, 2]))
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.linspace(0.0, cum[-1], _check_T(T))
+    return np.column_stack([np.interp(s, cum, P[:, j]) for j in range(3)])
+
+
+def paper_fig8(T: int = 100) -> NDArray[np.float64]:
+    """The paper's Fig. 8 case: it starts at (-0.1, 0.1, 30 deg), which is outside the
+    wrench-closure workspace of the mid-stroke gantries, and sweeps to (0.25, -0.15, -10 deg)
+    through (0.1, 0.2, 10 deg)."""
+    pts = [[-0.1, 0.1, np.radians(30)], [0.1, 0.2, np.radians(10)],
+           [0.25, -0.15, np.radians(-10)]]
+    return waypoints(pts, T)
+
+
+def _check_T(T: int) -> int:
+    if isinstance(T, bool) or not isinstance(T, (int, np.integer)) or T < 2:
+        raise ValueError(f"a trajectory needs T >= 2 poses (an integer), got {T!r}")
+    return int(T)
+
+
+def random_smooth_params(rng: np.random.Generator) -> NDArray[np.float64]:
+    """Draw the ``N_PARAMS`` numbers that define one :func:`random_smooth` trajectory."""
+    return rng.random(N_PARAMS)
+
+
+@nb.njit(cache=True)
+def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speed, max_turn, max_rot, out):
+    """Sum-of-sinusoids trajectories from ``params (B, N_PARAMS)`` into ``out (B, T, 3)``.
+
+    Scalar libm calls per element: one trajectory comes out bit-identical whether it is
+    computed alone (single env) or in a batch (vector env).
+    """
+    H = 3
+    duration = (T - 1) * dt
+    for b in range(params.shape[0]):
+        p = params[b]
+        c0 = cx + 0.3 * half_x * (2 * p[0] - 1)
+        c1 = cy + 0.3 * half_y * (2 * p[1] - 1)
+        c2 = 0.5 * max_rot * (2 * p[2] - 1)
+        centre = (c0, c1, c2)
+        for axis in range(3):
+            base = 3 + axis * 3 * H
+            wsum = 0.0
+            dsum = 0.0
+            for h in range(H):
+                w = p[base + h]
+                om = 2 * math.pi * (0.25 + 0.75 * p[base + H + h]) * (h + 1) / duration
+                wsum += w
+                dsum += w * om
+            if axis == 0:
+                amp = min(0.5 * (0.7 * half_x - abs(c0 - cx)), max_speed / math.sqrt(2.0) * wsum / dsum)
+            elif axis == 1:
+                amp = min(0.5 * (0.7 * half_y - abs(c1 - cy)), max_speed / math.sqrt(2.0) * wsum / dsum)
+            else:
+                amp = min(0.5 * (max_rot - abs(c2)), max_turn * wsum / dsum)
+            scale = amp / wsum
+            for t in range(T):
+                out[b, t, axis] = centre[axis]
+            for h in range(H):
+                om = 2 * math.pi * (0.25 + 0.75 * p[base + H + h]) * (h + 1) / duration
+                ph = 2 * math.pi * p[base + 2 * H + h]
+                a = scale * p[base + h]
+                # sin(om t + ph) - sin(ph) by the angle-addition recurrence (two sincos
+                # per harmonic instead of one per pose): every trajectory starts at its
+                # centre, and the values do not depend on the batch it is computed in
+                sd, cd = math.sin(om * dt), math.cos(om * dt)
+                sn, cs = math.sin(ph), math.cos(ph)
+                s0 = sn
+                for t in range(T):
+                    out[b, t, axis] += a * (sn - s0)
+                    sn, cs = sn * cd + cs * sd, cs * cd - sn * sd
+
+
+def random_smooth(seed: int | np.random.Generator | None = None, T: int = 100, dt: float = 0.1,
+                  arena: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0),
+                  max_speed: float = 0.2, max_turn_rate: float = 0.5,
+                  max_rotation: float = np.pi / 4) -> NDArray[np.float64]:
+    """A random smooth trajectory: three random harmonics per axis.
+
+    Parameters
+    ----------
+    seed : int or Generator
+        Same seed, same trajectory.
+    T, dt : int, float
+        Number of poses and time step.
+    arena : (xmin, xmax, ymin, ymax)
+        The COM stays within the middle 70% of it.
+    max_speed : float
+        Bound on the COM speed in m/s (guaranteed by construction: the amplitudes are
+        scaled so the sum of amplitude x frequency is within it).
+    max_turn_rate, max_rotation : float
+        Bounds on ``|phi_dot|`` (rad/s) and ``|phi|`` (rad).
+    """
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    params = random_smooth_params(rng)[None]
+    return random_batch(params, _check_T(T), dt, arena, max_speed, max_turn_rate, max_rotation)[0]
+
+
+def random_batch(params: NDArray, T: int, dt: float, arena, max_speed: float = 0.2,
+                 max_turn_rate: float = 0.5, max_rotation: float = np.pi / 4) -> NDArray:
+    """Evaluate :func:`random_smooth` trajectories for parameter rows ``params (B, P)``."""
+    xmin, xmax, ymin, ymax = arena
+    out = np.empty((len(params), T, 3))
+    _eval_random(np.ascontiguousarray(params, dtype=float), T, float(dt), 0.5 * (xmax - xmin),
+                 0.5 * (ymax - ymin), 0.5 * (xmin + xmax), 0.5 * (ymin + ymax), float(max_speed),
+                 float(max_turn_rate), float(max_rotation), out)
+    return out
+
+
+NAMED: dict[str, Callable[[int], NDArray[np.float64]]] = {
+    "paper": paper_fig8,
+    "line": lambda T=100: line([-0.3, -0.2, 0.0], [0.3, 0.2, np.radians(20)], T),
+    "circle": lambda T=100: circle((0.0, 0.0), 0.25, T),
+    "figure_eight": lambda T=100: figure_eight((0.0, 0.0), 0.3, 0.2, T),
+    "waypoints": lambda T=100: waypoints([[-0.3, -0.3, 0.0], [0.3, -0.2, 0.4], [0.2, 0.3, -0.2],
+                                          [-0.3, 0.2, 0.0]], T),
+    # hard: the payload circles fast relative to the gantries' maximum velocity
+    "fast_circle": lambda T=40: circle((0.0, 0.0), 0.3, T, turns=1.0, spin=0.25),
+    "fast_eight": lambda T=50: figure_eight((0.0, 0.0), 0.35, 0.25, T, phi_amplitude=0.5),
+}
+
+
+def make_trajectory(name: str, T: int | None = None) -> NDArray[np.float64]:
+    """A named trajectory (see :data:`NAMED`), with ``T`` poses if given."""
+    if name not in NAMED:
+        raise ValueError(f"unknown trajectory {name!r}; named ones: {sorted(NAMED)}")
+    return NAMED[name]() if T is None else NAMED[name](T)
+
+
+def validate_trajectory(poses: ArrayLike, arena: tuple[float, float, float, float] | None = None,
+                        what: str = "trajectory") -> NDArray[np.float64]:
+    """Check a user trajectory: shape ``(T >= 2, 3)``, finite, COM inside the arena."""
+    try:
+        p = np.array(poses, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} must be a numeric (T, 3) array of poses: {exc}") from None
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
+        raise ValueError(f"{what} must have shape (T >= 2, 3) = poses (x, y, phi), got {p.shape}")
+    bad = ~np.isfinite(p)
+    if bad.any():
+        t, j = np.argwhere(bad)[0]
+        raise ValueError(f"{what} has a non-finite value at pose {t}, column {'xyz'[j]}")
+    if arena is not None:
+        xmin, xmax, ymin, ymax = arena
+        out = (p[:, 0] < xmin) | (p[:, 0] > xmax) | (p[:, 1] < ymin) | (p[:, 1] > ymax)
+        if out.any():
+            t = int(np.argmax(out))
+            raise ValueError(f"{what} leaves the arena x in [{xmin}, {xmax}], y in [{ymin}, {ymax}] "
+                             f"at pose {t}: ({p[t, 0]:.4g}, {p[t, 1]:.4g})")
+    return p
+
+
+def load_trajectory(path: str | Path, arena=None) -> NDArray[np.float64]:
+    """Read poses from a ``.npy`` file or a ``.csv`` file (columns x, y, phi; a header
+    line is skipped) and validate them."""
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"trajectory file {path} does not exist")
+    try:
+        if path.suffix == ".npy":
+            data = np.load(path, allow_pickle=False)
+        elif path.suffix == ".csv":
+            first = path.read_text().splitlines()[:1]
+            skip = 1 if first and any(c.isalpha() for c in first[0]) else 0
+            data = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
+        else:
+            raise ValueError(f"trajectory file {path}: use .npy or .csv, got {path.suffix!r}")
+    except (OSError, ValueError) as exc:
+        if str(exc).startswith("trajectory file"):
+            raise
+        raise ValueError(f"trajectory file {path}: cannot read poses: {exc}") from None
+    return validate_trajectory(data, arena, what=f"trajectory file {path}")
