@@ -71,6 +71,9 @@ def bench_model(n: int) -> list[tuple[str, str, str]]:
     k = 2000
     t1 = _best(lambda: [scen.tension_factor(poses[i:i + 1], base[i:i + 1]) for i in range(k)])
     rows.append(("one config -> TF (Scenario.tension_factor)", f"{t1 / k * 1e6:.2f} us", ""))
+    t3 = _best(lambda: [scen.tf_and_closure(poses[i], base[i]) for i in range(k)])
+    rows.append(("one config -> TF and closure (Scenario.tf_and_closure)",
+                 f"{t3 / k * 1e6:.2f} us", ""))
     t2 = _best(lambda: [scen.evaluate(poses[i], base[i]) for i in range(k // 4)])
     rows.append(("one config -> TF, closure, tensions, geometry (evaluate)",
                  f"{t2 / (k // 4) * 1e6:.2f} us", ""))
@@ -100,7 +103,51 @@ def print_table(rows: list[tuple[str, str, str]], title: str) -> None:
         print(f"| {a:<{w0}} | {b:>{w1}} | {c} |")
 
 
-SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {"model": bench_model}
+def _steps_per_second(step, reset, n: int) -> float:
+    reset()
+
+    def run():
+        for _ in range(n):
+            if step():
+                reset()
+
+    return n / _best(run, 3)
+
+
+def bench_envs(n: int) -> list[tuple[str, str, str]]:
+    import gymnasium as gym
+
+    from .envs import GantryTransportEnv, GantryTransportVectorEnv
+    from .multi import gantry_v0
+
+    steps = 20_000 if n >= 1_000_000 else 5_000
+    rows = []
+    cart = gym.make("CartPole-v1").unwrapped
+    cart_rate = _steps_per_second(lambda: cart.step(0)[2], lambda: cart.reset(seed=0), steps)
+    env = GantryTransportEnv()
+    a = np.zeros(4, np.float32)
+    rate = _steps_per_second(lambda: env.step(a)[2], lambda: env.reset(seed=0), steps)
+    rows.append(("GantryTransport-v0 step (no wrappers)", f"{rate:,.0f} steps/s",
+                 f"{rate / cart_rate:.2f}x CartPole-v1 raw step ({cart_rate:,.0f}/s)"))
+    vec = GantryTransportVectorEnv(1024)
+    vec.reset(seed=0)
+    va = np.zeros((1024, 4), np.float32)
+    k = 300 if n >= 1_000_000 else 100
+    t = _best(lambda: [vec.step(va) for _ in range(k)], 3)
+    rows.append(("batched VectorEnv, 1024 envs (incl. autoresets)",
+                 f"{1024 * k / t / 1e6:.2f} M steps/s", ""))
+    par = gantry_v0.parallel_env(obs_mode="local")
+    acts = {ag: np.zeros(1, np.float32) for ag in par.possible_agents}
+    prate = _steps_per_second(lambda: not par.step(acts)[0] or not par.agents,
+                              lambda: par.reset(seed=0), steps // 2)
+    rows.append(("PettingZoo parallel gantry_v0 step (4 agents, local obs)",
+                 f"{prate:,.0f} steps/s", ""))
+    return rows
+
+
+SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
+    "model": bench_model, "envs": bench_envs,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

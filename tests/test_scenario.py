@@ -133,3 +133,17 @@ def test_bad_single_evaluate(paper):
     ev = paper.evaluate(np.zeros(3), paper.mid_base())
     assert ev.tf == pytest.approx(paper.tension_factor(np.zeros((1, 3)), paper.mid_base()[None])[0])
     assert np.allclose(ev.cable_lengths, np.hypot(*(ev.attachments_world - ev.winches).T))
+
+
+def test_tf_and_closure_fast_path_agrees(paper):
+    from cable_envs.model import Closure
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        pose = np.array([*rng.uniform(-0.5, 0.5, 2), rng.uniform(-3, 3)])
+        base = rng.uniform(0, 1, 4)
+        tf, status = paper.tf_and_closure(pose, base)
+        tf2, st2, _ = paper.closure(pose, base)
+        assert tf == pytest.approx(tf2[0], abs=1e-12) and status == Closure(int(st2[0]))
+    with pytest.raises(ValueError, match="outside the range"):
+        paper.tf_and_closure(np.zeros(3), [0.5, 0.5, 0.5, 2.0])

@@ -67,10 +67,10 @@ class EnvConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise bad(name, f"must be a positive number, got {v!r}")
-        for name in ("horizon", "trajectory_length"):
+        for name, least in (("horizon", 0), ("trajectory_length", 2)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (0 if name == "horizon" else 2):
-                raise bad(name, f"must be an integer >= {0 if name == 'horizon' else 2}, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
+                raise bad(name, f"must be an integer >= {least}, got {v!r}")
         for name in ("closure_reward", "motion_penalty", "accel_penalty"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v)):

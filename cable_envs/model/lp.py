@@ -27,6 +27,7 @@ def _model(kind: str, n: int, m: int):
         return cache[key]
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
+    h.setOptionValue("log_to_console", False)
     h.setOptionValue("presolve", "off")
     inf = highspy.kHighsInf
     if kind == "maxmin":

@@ -292,6 +292,21 @@ class Scenario:
                 self.check_base(b)
         return self.closure(poses, base, method)[0]
 
+    def tf_and_closure(self, pose: ArrayLike, base: ArrayLike) -> tuple[float, Closure]:
+        """TF and :class:`Closure` of one configuration, the fast way (a few microseconds)."""
+        p = np.asarray(pose, dtype=float).reshape(1, -1)
+        b = np.asarray(base, dtype=float).reshape(1, -1)
+        if self._rails is not None and self.num_agents == 4 and p.shape == (1, 3) \
+                and b.shape == (1, 4):
+            tf = np.empty(1)
+            status = np.empty(1, dtype=np.int8)
+            origin, direction = self._rails
+            if kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
+                                         self._attach, self._inv_lc, tf, status) == 0:
+                return float(tf[0]), Closure(int(status[0]))
+        tf, status, _ = self.closure(pose, base)
+        return float(tf[0]), Closure(int(status[0]))
+
     def evaluate(self, pose: ArrayLike, base: ArrayLike) -> Evaluation:
         """TF, closure, tensions and cable geometry of one configuration."""
         p = self.check_poses(pose)

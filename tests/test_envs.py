@@ -1,0 +1,287 @@
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cable_envs  # noqa: F401  (registers the env)
+from cable_envs.envs import ENV_ID, GantryTransportEnv, GantryTransportVectorEnv
+from cable_envs.multi import gantry_v0
+from cable_envs.trajectories import NAMED, make_trajectory
+
+CONFIGS = [
+    {},
+    {"trajectory": "paper"},
+    {"action_mode": "velocity", "horizon": 2, "motion_penalty": 0.1, "accel_penalty": 0.05},
+    {"obs_include": ("pose", "gantries", "tf"), "trajectory": "fast_circle", "trajectory_length": 30},
+]
+
+
+@pytest.mark.parametrize("kwargs", CONFIGS)
+def test_gymnasium_env_checker(kwargs):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(ENV_ID, **kwargs)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("kwargs", CONFIGS)
+def test_sb3_env_checker(kwargs):
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(GantryTransportEnv(**kwargs), warn=True)
+
+
+def test_render_rgb_array():
+    env = gym.make(ENV_ID, render_mode="rgb_array", trajectory="paper")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 1  # something was drawn
+    env.close()
+
+
+def test_action_zero_is_mid_stroke_and_velocity_limit_holds():
+    env = GantryTransportEnv(trajectory="paper", v_max=0.3, dt=0.1)
+    _, info = env.reset(seed=0, options={"initial_positions": [0.0, 1.0, 0.2, 0.9]})
+    prev = info["gantry_positions"]
+    for _ in range(40):
+        _, _, _, _, info = env.step(np.zeros(4, np.float32))
+        assert np.all(np.abs(info["gantry_positions"] - prev) <= 0.03 + 1e-12)
+        prev = info["gantry_positions"]
+    assert np.allclose(prev, 0.5)
+
+
+def test_reward_is_tf_of_new_configuration(paper):
+    env = GantryTransportEnv(trajectory="paper")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    traj = env.trajectory
+    for t in range(1, 30):
+        _, r, term, trunc, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        tf = paper.tension_factor(traj[t][None], info["gantry_positions"][None])[0]
+        assert r == pytest.approx(tf, abs=1e-12) and info["tf"] == pytest.approx(tf, abs=1e-12)
+        assert info["closed"] == (tf > 0)
+        assert not trunc
+
+
+def test_episode_is_one_pass_along_trajectory():
+    env = GantryTransportEnv(trajectory="line", trajectory_length=20)
+    env.reset(seed=0)
+    for t in range(19):
+        _, _, term, _, _ = env.step(env.action_space.sample())
+        assert term == (t == 18)
+
+
+def test_random_trajectories_follow_the_seed():
+    env = GantryTransportEnv()
+    env.reset(seed=5)
+    a = env.trajectory
+    env.reset(seed=5)
+    assert np.array_equal(a, env.trajectory)
+    env.reset(seed=6)
+    assert not np.allclose(a, env.trajectory)
+    assert np.all(np.abs(a[:, :2]) < 0.71)
+
+
+def test_user_trajectory_and_files(tmp_path):
+    traj = make_trajectory("circle", 30)
+    env = GantryTransportEnv()
+    env.reset(options={"trajectory": traj})
+    assert np.allclose(env.trajectory, traj)
+    np.save(tmp_path / "t.npy", traj)
+    np.savetxt(tmp_path / "t.csv", traj, delimiter=",", header="x,y,phi", comments="")
+    for f in ("t.npy", "t.csv"):
+        env.reset(options={"trajectory": str(tmp_path / f)})
+        assert np.allclose(env.trajectory, traj)
+
+
+@pytest.mark.parametrize("traj,msg", [
+    (np.zeros((10, 2)), r"shape \(T >= 2, 3\)"),
+    (np.array([[0, 0, 0], [np.nan, 0, 0]]), "non-finite value at pose 1"),
+    (np.array([[0, 0, 0], [3.0, 0, 0]]), "leaves the arena"),
+    ("spiral", "unknown trajectory 'spiral'"),
+])
+def test_bad_trajectory_raises(traj, msg):
+    with pytest.raises(ValueError, match=msg):
+        GantryTransportEnv().reset(options={"trajectory": traj})
+
+
+def test_bad_actions_and_options():
+    env = GantryTransportEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="NaN or inf"):
+        env.step(np.array([0, np.nan, 0, 0], np.float32))
+    with pytest.raises(ValueError, match=r"shape \(1, 4\)"):
+        env.step(np.zeros(3, np.float32))
+    with pytest.raises(ValueError, match="unknown option"):
+        env.reset(options={"speed": 3})
+    with pytest.raises(ValueError, match="unknown option"):
+        GantryTransportEnv(speed=3)
+    with pytest.raises(ValueError, match="action_mode"):
+        GantryTransportEnv(action_mode="torque")
+    with pytest.raises(ValueError, match="obs_include"):
+        GantryTransportEnv(obs_include=("pose", "wind"))
+    with pytest.raises(ValueError, match="v_max"):
+        GantryTransportEnv(v_max=-1)
+    # out-of-range actions are clipped to the space
+    _, _, _, _, info = env.step(np.full(4, 7.0, np.float32))
+    env2 = GantryTransportEnv()
+    env2.reset(seed=0)
+    _, _, _, _, ref = env2.step(np.ones(4, np.float32))
+    assert np.allclose(info["gantry_positions"], ref["gantry_positions"])
+
+
+def test_fresh_objects_each_step():
+    env = GantryTransportEnv()
+    o1, i1 = env.reset(seed=0)
+    o2, _, _, _, i2 = env.step(np.zeros(4, np.float32))
+    assert o1 is not o2 and i1["tensions"] is not i2["tensions"]
+    saved = o2.copy()
+    env.step(np.ones(4, np.float32))
+    assert np.array_equal(o2, saved)
+
+
+def test_pickling_envs():
+    env = GantryTransportEnv(trajectory="paper")
+    env.reset(seed=0)
+    clone = pickle.loads(pickle.dumps(env))
+    a = np.full(4, 0.3, np.float32)
+    assert env.step(a)[1] == clone.step(a)[1]
+    p = gantry_v0.parallel_env()
+    p.reset(seed=0)
+    pickle.loads(pickle.dumps(p))
+
+
+def rollout_single(seed, actions, **kw):
+    env = GantryTransportEnv(**kw)
+    env.reset(seed=seed)
+    out = []
+    for a in actions:
+        o, r, term, _, _ = env.step(a)
+        out.append((o, r, term))
+        if term:
+            break
+    return out
+
+
+def test_vector_env_matches_single_envs():
+    n, steps = 6, 120  # longer than one episode: covers autoreset
+    vec = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                       trajectory_length=50)
+    assert isinstance(vec.unwrapped, GantryTransportVectorEnv)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1.2, 1.2, (steps, n, 4)).astype(np.float32)
+    obs, _ = vec.reset(seed=10)
+    rewards, terms, all_obs = [], [], [obs]
+    for t in range(steps):
+        o, r, te, tr, _ = vec.step(actions[t])
+        rewards.append(r)
+        terms.append(te)
+        all_obs.append(o)
+        assert not tr.any()
+    rewards, terms = np.array(rewards), np.array(terms)
+    for i in range(n):
+        single = rollout_single(10 + i, actions[:49, i], trajectory_length=50)
+        assert len(single) == 49
+        assert np.array_equal(rewards[:49, i], [s[1] for s in single])
+        assert np.array_equal(np.array(all_obs[1:50])[:, i], np.array([s[0] for s in single]))
+        assert terms[48, i] and not terms[:48, i].any()
+        # NEXT_STEP autoreset: the step after the end returns reward 0 and a fresh episode
+        assert rewards[49, i] == 0.0 and not terms[49, i]
+    vec.close()
+
+
+def test_vector_env_reset_errors():
+    v = GantryTransportVectorEnv(4)
+    with pytest.raises(ValueError, match="3 seeds for 4 envs"):
+        v.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="unknown option"):
+        v.reset(options={"foo": 1})
+    v.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(4, 4\)"):
+        v.step(np.zeros((3, 4), np.float32))
+
+
+def test_multi_agent_matches_single_agent():
+    env = GantryTransportEnv()
+    par = gantry_v0.parallel_env(obs_mode="global")
+    o_s, _ = env.reset(seed=3)
+    o_p, _ = par.reset(seed=3)
+    assert np.array_equal(o_p["A"], o_s)
+    rng = np.random.default_rng(1)
+    for _ in range(99):
+        a = rng.uniform(-1, 1, 4).astype(np.float32)
+        _, r_s, term, _, _ = env.step(a)
+        _, r_p, terms, _, _ = par.step({n: a[i:i + 1] for i, n in enumerate(par.possible_agents)})
+        assert all(v == r_s for v in r_p.values())
+        if term:
+            assert all(terms.values()) and par.agents == []
+            break
+    assert term
+
+
+def test_parallel_env_multi_step_determinism():
+    def run(seed):
+        p = gantry_v0.parallel_env()
+        obs, _ = p.reset(seed=seed)
+        rng = np.random.default_rng(7)
+        seq = [obs]
+        for _ in range(60):
+            acts = {a: rng.uniform(-1, 1, 1).astype(np.float32) for a in p.agents}
+            obs, rew, *_ = p.step(acts)
+            seq.append((obs, rew))
+        return seq
+
+    a, b, c = run(4), run(4), run(5)
+    assert repr(a) == repr(b)
+    assert repr(a) != repr(c)
+
+
+def test_local_observations_are_local():
+    p = gantry_v0.parallel_env(obs_mode="local", horizon=2)
+    obs, _ = p.reset(seed=0)
+    names = p.observation_names["B"]
+    assert "l1_B" in names and "l1_A" not in names and "tf" not in names
+    assert obs["B"][-4:].tolist() == [0, 1, 0, 0]
+    assert obs["A"].shape == p.observation_space("A").shape
+
+
+def test_multi_agent_bad_input():
+    p = gantry_v0.parallel_env()
+    p.reset(seed=0)
+    with pytest.raises(ValueError, match="unknown agent"):
+        p.step({"A": [0], "B": [0], "C": [0], "D": [0], "Z": [0]})
+    with pytest.raises(ValueError, match="no action for agent"):
+        p.step({"A": [0]})
+    with pytest.raises(ValueError, match="NaN"):
+        p.step({"A": [np.nan], "B": [0], "C": [0], "D": [0]})
+    with pytest.raises(ValueError, match="obs_mode"):
+        gantry_v0.parallel_env(obs_mode="telepathic")
+
+
+@pytest.mark.parametrize("kw", [{"obs_mode": "local"}, {"obs_mode": "global", "trajectory": "paper"}])
+def test_pettingzoo_conformance(kw):
+    from pettingzoo.test import api_test, parallel_api_test, render_test, seed_test
+
+    parallel_api_test(gantry_v0.parallel_env(**kw), num_cycles=200)
+    api_test(gantry_v0.env(**kw), num_cycles=200)
+    seed_test(lambda **k: gantry_v0.env(**kw, **k))
+    render_test(lambda render_mode=None: gantry_v0.env(render_mode=render_mode, **kw))
+
+
+def test_pettingzoo_max_cycles():
+    from pettingzoo.test import max_cycles_test
+
+    max_cycles_test(gantry_v0)
+
+
+def test_named_trajectories_inside_arena(paper):
+    from cable_envs.trajectories import validate_trajectory
+
+    for name in NAMED:
+        validate_trajectory(make_trajectory(name), paper.arena)
+    # the paper's case starts outside the mid-stroke wrench-closure workspace
+    start = make_trajectory("paper")[0]
+    assert paper.tension_factor(start[None], paper.mid_base()[None])[0] == -1
