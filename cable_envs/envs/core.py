@@ -276,6 +276,26 @@ class GantryCore:
         self.reward[idx] = 0.0
         self._evaluate(np.asarray(idx, dtype=np.int64))
 
+    def apply_options(self, options: dict) -> NDArray | None:
+        """Apply ``reset`` options; returns the given trajectory (validated) or None."""
+        if "initial_positions" in options:
+            self.l1_init = self.scenario.check_base(
+                np.asarray(options["initial_positions"], dtype=float).reshape(-1),
+                "initial_positions")
+        if options.get("trajectory") is not None:
+            from .gantry import resolve_trajectory
+
+            return resolve_trajectory(options["trajectory"], self.scenario.arena)
+        return None
+
+    def reset_one(self, rng: np.random.Generator, options: dict) -> None:
+        """Reset env 0 (the single and multi-agent envs): the option's trajectory, else the
+        configured named one, else a random one drawn from ``rng``."""
+        traj = self.apply_options(options)
+        if traj is None:
+            traj = self.named if self.named is not None else self.draw_trajectories([rng])[0]
+        self.reset(np.array([0]), [traj])
+
     def _evaluate(self, idx: NDArray) -> None:
         _evaluate(idx, self.traj, self.k, self.l1, self.origin, self.direction, self.attach,
                   self.inv_lc, self.tf, self.status, self.tensions, self.lengths, self.angles)

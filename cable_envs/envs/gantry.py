@@ -149,18 +149,7 @@ class GantryTransportEnv(gym.Env):
         unknown = sorted(set(options) - set(RESET_OPTIONS))
         if unknown:
             raise ValueError(f"reset: unknown option(s) {unknown}; known: {list(RESET_OPTIONS)}")
-        core = self.core
-        if "initial_positions" in options:
-            core.l1_init = core.scenario.check_base(
-                np.asarray(options["initial_positions"], dtype=float).reshape(-1),
-                "initial_positions")
-        if options.get("trajectory") is not None:
-            traj = resolve_trajectory(options["trajectory"], core.scenario.arena)
-        elif core.named is not None:
-            traj = core.named
-        else:
-            traj = core.draw_trajectories([self.np_random])[0]
-        core.reset(np.array([0]), [traj])
+        self.core.reset_one(self.np_random, options)
         self._has_reset = True
         return self._obs(), self._info()
 

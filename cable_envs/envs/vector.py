@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from ..model.kernels import CLOSED
 from .core import EnvConfig, GantryCore
-from .gantry import RESET_OPTIONS, GantryTransportEnv, check_action, resolve_trajectory
+from .gantry import RESET_OPTIONS, GantryTransportEnv, check_action
 
 __all__ = ["GantryTransportVectorEnv"]
 
@@ -87,12 +87,7 @@ class GantryTransportVectorEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset: {len(seeds)} seeds for {self.num_envs} envs")
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        if "initial_positions" in options:
-            self.core.l1_init = self.core.scenario.check_base(
-                np.asarray(options["initial_positions"], dtype=float).reshape(-1),
-                "initial_positions")
-        self._fixed = (resolve_trajectory(options["trajectory"], self.core.scenario.arena)
-                       if options.get("trajectory") is not None else None)
+        self._fixed = self.core.apply_options(options)
         idx = np.arange(self.num_envs)
         self.core.reset(idx, self._trajectories(idx, self._fixed))
         self._autoreset[:] = False

@@ -31,7 +31,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
 from ..envs.core import EnvConfig, GantryCore
-from ..envs.gantry import RESET_OPTIONS, check_action, resolve_trajectory
+from ..envs.gantry import RESET_OPTIONS, check_action
 from ..model.kernels import CLOSED
 
 __all__ = ["env", "parallel_env", "raw_env"]
@@ -131,18 +131,7 @@ class GantryParallelEnv(ParallelEnv):
             # {"options": 1} and requires reset to accept it
             warnings.warn(f"gantry_v0 reset: ignoring unknown option(s) {unknown}; known: "
                           f"{list(RESET_OPTIONS)}", stacklevel=2)
-        core = self.core
-        if "initial_positions" in options:
-            core.l1_init = core.scenario.check_base(
-                np.asarray(options["initial_positions"], dtype=float).reshape(-1),
-                "initial_positions")
-        if options.get("trajectory") is not None:
-            traj = resolve_trajectory(options["trajectory"], core.scenario.arena)
-        elif core.named is not None:
-            traj = core.named
-        else:
-            traj = core.draw_trajectories([self._rng])[0]
-        core.reset(np.array([0]), [traj])
+        self.core.reset_one(self._rng, options)
         self.agents = list(self.possible_agents)
         self._cycles = 0
         return self._observations(), self._infos()
