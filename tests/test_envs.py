@@ -285,3 +285,35 @@ def test_named_trajectories_inside_arena(paper):
     # the paper's case starts outside the mid-stroke wrench-closure workspace
     start = make_trajectory("paper")[0]
     assert paper.tension_factor(start[None], paper.mid_base()[None])[0] == -1
+
+
+def test_sb3_vecenv_adapter_trains_and_is_seeded():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from cable_envs.envs.sb3 import SB3VecEnv
+
+    def run():
+        venv = SB3VecEnv(4, trajectory_length=20)
+        assert isinstance(venv, VecEnv)
+        model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=3,
+                    device="cpu")
+        model.learn(256)
+        obs = venv.reset()
+        return model.predict(obs, deterministic=True)[0], obs
+
+    (a1, o1), (a2, o2) = run(), run()
+    assert np.array_equal(o1, o2) and np.allclose(a1, a2)
+
+
+def test_sb3_vecenv_same_step_reset_gives_terminal_observation():
+    from cable_envs.envs.sb3 import SB3VecEnv
+
+    venv = SB3VecEnv(3, trajectory="line", trajectory_length=5)
+    venv.seed(0)
+    first = venv.reset()
+    for _ in range(4):
+        obs, rew, done, infos = venv.step(np.zeros((3, 4), np.float32))
+    assert done.all() and all("terminal_observation" in i for i in infos)
+    assert np.allclose(obs, first)  # reset to the start of the (fixed) trajectory
+    assert not np.allclose(infos[0]["terminal_observation"], first[0])

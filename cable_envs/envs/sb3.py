@@ -1,0 +1,79 @@
+"""Stable-Baselines3 ``VecEnv`` adapter for the natively batched environment.
+
+SB3 resets finished sub-environments within the same step and hands the last
+observation over in ``infos[i]["terminal_observation"]``; this adapter does exactly that
+on top of :class:`GantryTransportVectorEnv`'s compiled core, so SB3 trains on
+thousands of environments without one Python env object per sub-environment.
+Requires ``stable-baselines3`` (the ``train`` or ``test`` extra).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from .gantry import check_action
+from .vector import GantryTransportVectorEnv
+
+__all__ = ["SB3VecEnv"]
+
+
+class SB3VecEnv(VecEnv):
+    """``SB3VecEnv(num_envs, **make_kwargs)``: SB3's VecEnv API over the batched env."""
+
+    def __init__(self, num_envs: int = 8, **kwargs: Any) -> None:
+        self.venv = GantryTransportVectorEnv(num_envs, **kwargs)
+        super().__init__(num_envs, self.venv.single_observation_space,
+                         self.venv.single_action_space)
+        self._actions: np.ndarray | None = None
+        self._seed: int | None = None
+
+    def seed(self, seed: int | None = None):
+        """Seeds for the next ``reset()`` (SB3 calls this through ``PPO(seed=...)``)."""
+        self._seed = seed
+        return [None if seed is None else seed + i for i in range(self.num_envs)]
+
+    def reset(self) -> np.ndarray:
+        obs, _ = self.venv.reset(seed=self._seed)
+        self._seed = None
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = check_action(actions, (self.num_envs, self.venv.core.m), "actions")
+
+    def step_wait(self):
+        core = self.venv.core
+        terminated = core.step(self._actions)
+        rewards = core.reward.astype(np.float32)
+        obs = self.venv._obs()
+        tf = core.tf.copy()
+        infos: list[dict[str, Any]] = [{"tf": float(tf[i])} for i in range(self.num_envs)]
+        done = np.flatnonzero(terminated)
+        for i in done:
+            infos[i]["terminal_observation"] = obs[i].copy()
+            infos[i]["TimeLimit.truncated"] = False
+        if len(done):
+            core.reset(done, self.venv._trajectories(done, self.venv._fixed))
+            obs[done] = self.venv._obs()[done]
+        return obs, rewards, terminated.copy(), infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name: str, *args, indices=None, **kwargs) -> list[Any]:
+        return [getattr(self.venv, method_name)(*args, **kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self):
+        return [self.venv.render()[0]]
