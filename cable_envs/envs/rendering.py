@@ -43,6 +43,12 @@ class Renderer:
         plt.pause(0.001)
         return None
 
+    def draw_env(self, core, i: int = 0):
+        """Draw environment ``i`` of a :class:`~cable_envs.envs.core.GantryCore`."""
+        k = int(core.k[i])
+        path = core.traj[i, k: core.t_len[i]]
+        return self.draw(path[0], core.l1[i], path, k, float(core.tf[i]))
+
     def close(self) -> None:
         if self.mode != "rgb_array":
             import matplotlib.pyplot as plt

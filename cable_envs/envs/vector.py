@@ -112,10 +112,7 @@ class GantryTransportVectorEnv(VectorEnv):
             from .rendering import Renderer
 
             self._renderer = Renderer(self.core.scenario, "rgb_array")
-        c = self.core
-        k = int(c.k[0])
-        path = c.traj[0, k: c.t_len[0]]
-        return (self._renderer.draw(path[0], c.l1[0], path, k, float(c.tf[0])),)
+        return (self._renderer.draw_env(self.core),)
 
     def close_extras(self, **kwargs: Any) -> None:
         self._renderer = None

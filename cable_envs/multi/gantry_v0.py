@@ -170,10 +170,7 @@ class GantryParallelEnv(ParallelEnv):
             from ..envs.rendering import Renderer
 
             self._renderer = Renderer(self.core.scenario, self.render_mode)
-        c = self.core
-        k = int(c.k[0])
-        path = c.traj[0, k: c.t_len[0]]
-        return self._renderer.draw(path[0], c.l1[0], path, k, float(c.tf[0]))
+        return self._renderer.draw_env(self.core)
 
     def close(self) -> None:
         if self._renderer is not None:
