@@ -11,8 +11,6 @@ class Renderer:
     """Draws one configuration with the path ahead; ``rgb_array`` or an on-screen window."""
 
     def __init__(self, scenario, render_mode: str, size_px: int = 480) -> None:
-        import matplotlib
-
         if render_mode == "rgb_array":
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
@@ -22,8 +20,6 @@ class Renderer:
         else:
             import matplotlib.pyplot as plt
 
-            if matplotlib.get_backend().lower() == "agg":
-                pass  # headless: draw off-screen, show() is a no-op
             self.fig = plt.figure(figsize=(size_px / 100, size_px / 100), dpi=100)
         self.ax = self.fig.add_subplot(111)
         self.scenario, self.mode = scenario, render_mode

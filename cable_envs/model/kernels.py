@@ -75,6 +75,15 @@ def _det3(a0, a1, a2, b0, b1, b2, c0, c1, c2):
     return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
 
 
+@nb.njit(inline="always")
+def _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3):
+    """``h_i = (-1)^i det(P without column i)`` of a 3x4 map with columns ``(a_j, b_j, c_j)``."""
+    return (_det3(a1, b1, c1, a2, b2, c2, a3, b3, c3),
+            -_det3(a0, b0, c0, a2, b2, c2, a3, b3, c3),
+            _det3(a0, b0, c0, a1, b1, c1, a3, b3, c3),
+            -_det3(a0, b0, c0, a1, b1, c1, a2, b2, c2))
+
+
 @nb.njit(inline="always", fastmath=_FAST, error_model="numpy")
 def _rail_column(x, y, s, c, ox, oy, dx, dy, px, py, l1, inv_lc):
     """Unnormalised column ``(v_x, v_y, r x v / lc)`` of one rail cable (world frame),
@@ -152,10 +161,7 @@ def closure_of_rails4(poses, rail_s, origin, direction, lo, hi, attach, inv_lc, 
             a2, b2, c2, q2 = _rail_column(x, y, s, c, ox2, oy2, dx2, dy2, px2, py2, l2, inv_lc)
             a3, b3, c3, q3 = _rail_column(x, y, s, c, ox3, oy3, dx3, dy3, px3, py3, l3, inv_lc)
             n0, n1, n2, n3 = np.sqrt(q0), np.sqrt(q1), np.sqrt(q2), np.sqrt(q3)
-            h0 = _det3(a1, b1, c1, a2, b2, c2, a3, b3, c3)
-            h1 = -_det3(a0, b0, c0, a2, b2, c2, a3, b3, c3)
-            h2 = _det3(a0, b0, c0, a1, b1, c1, a3, b3, c3)
-            h3 = -_det3(a0, b0, c0, a1, b1, c1, a2, b2, c2)
+            h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
             e0, e1, e2, e3 = abs(h0) * n0, abs(h1) * n1, abs(h2) * n2, abs(h3) * n3
             amax = max(max(e0, e1), max(e2, e3))
             amin = min(min(e0, e1), min(e2, e3))
@@ -305,10 +311,8 @@ def maxmin_simplex(P, f):
 def closure4_of_columns(P, f):
     """Closed-form TF of a planar 3x4 map of unit force columns, without any allocation
     (the per-step path of the environments). Same tolerances as the batched kernel."""
-    h0 = _det3(P[0, 1], P[1, 1], P[2, 1], P[0, 2], P[1, 2], P[2, 2], P[0, 3], P[1, 3], P[2, 3])
-    h1 = -_det3(P[0, 0], P[1, 0], P[2, 0], P[0, 2], P[1, 2], P[2, 2], P[0, 3], P[1, 3], P[2, 3])
-    h2 = _det3(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1], P[0, 3], P[1, 3], P[2, 3])
-    h3 = -_det3(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1], P[0, 2], P[1, 2], P[2, 2])
+    h0, h1, h2, h3 = _null4(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1],
+                            P[0, 2], P[1, 2], P[2, 2], P[0, 3], P[1, 3], P[2, 3])
     e0, e1, e2, e3 = abs(h0), abs(h1), abs(h2), abs(h3)
     amax = max(max(e0, e1), max(e2, e3))
     amin = min(min(e0, e1), min(e2, e3))

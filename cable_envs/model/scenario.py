@@ -277,34 +277,34 @@ class Scenario:
         closed-form compiled kernel, which also validates the inputs on the fly (no
         pulling maps are materialised, no extra pass over the arrays).
         """
-        if method == "exact" and self._rails is not None and self.num_agents == 4:
-            p = np.ascontiguousarray(poses, dtype=float)
-            b = np.ascontiguousarray(base, dtype=float)
-            if p.ndim == 2 and p.shape[1] == 3 and b.shape == (len(p), 4):
-                tf = np.empty(len(p))
-                status = np.empty(len(p), dtype=np.int8)
-                origin, direction = self._rails
-                n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
-                                                  self._attach, self._inv_lc, tf, status)
-                if n_bad == 0:
-                    return tf
-                self.check_poses(p)  # raises with the position of the bad value
-                self.check_base(b)
+        if method == "exact":
+            fast = self._closure_rails4(poses, base)
+            if fast is not None:
+                return fast[0]
         return self.closure(poses, base, method)[0]
+
+    def _closure_rails4(self, poses: ArrayLike, base: ArrayLike):
+        """``(tf, status)`` by the four-rail closed-form kernel, or None where it does not
+        apply (other agents, other shapes) or an input is bad (the caller's checks then
+        raise with the position of the bad value)."""
+        if self._rails is None or self.num_agents != 4:
+            return None
+        p = np.ascontiguousarray(poses, dtype=float)
+        b = np.ascontiguousarray(base, dtype=float)
+        if not (p.ndim == 2 and p.shape[1] == 3 and b.shape == (len(p), 4)):
+            return None
+        tf = np.empty(len(p))
+        status = np.empty(len(p), dtype=np.int8)
+        origin, direction = self._rails
+        n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
+                                          self._attach, self._inv_lc, tf, status)
+        return (tf, status) if n_bad == 0 else None
 
     def tf_and_closure(self, pose: ArrayLike, base: ArrayLike) -> tuple[float, Closure]:
         """TF and :class:`Closure` of one configuration, the fast way (a few microseconds)."""
-        p = np.asarray(pose, dtype=float).reshape(1, -1)
-        b = np.asarray(base, dtype=float).reshape(1, -1)
-        if self._rails is not None and self.num_agents == 4 and p.shape == (1, 3) \
-                and b.shape == (1, 4):
-            tf = np.empty(1)
-            status = np.empty(1, dtype=np.int8)
-            origin, direction = self._rails
-            if kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
-                                         self._attach, self._inv_lc, tf, status) == 0:
-                return float(tf[0]), Closure(int(status[0]))
-        tf, status, _ = self.closure(pose, base)
+        fast = self._closure_rails4(np.asarray(pose, dtype=float).reshape(1, -1),
+                                    np.asarray(base, dtype=float).reshape(1, -1))
+        tf, status = fast if fast is not None else self.closure(pose, base)[:2]
         return float(tf[0]), Closure(int(status[0]))
 
     def evaluate(self, pose: ArrayLike, base: ArrayLike) -> Evaluation:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["as_finite_array", "check_shape"]
+__all__ = ["as_finite_array"]
 
 
 def as_finite_array(x: ArrayLike, what: str, dtype: type = np.float64) -> NDArray:
@@ -22,10 +22,3 @@ def as_finite_array(x: ArrayLike, what: str, dtype: type = np.float64) -> NDArra
         )
     return arr
 
-
-def check_shape(arr: NDArray, shape: tuple[int | None, ...], what: str) -> None:
-    """Raise when ``arr.shape`` does not match ``shape`` (``None`` matches any size)."""
-    ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape))
-    if not ok:
-        want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
-        raise ValueError(f"{what} must have shape {want}, got {arr.shape}")
