@@ -26,6 +26,7 @@ __all__ = [
     "paper_fig8",
     "random_smooth",
     "random_smooth_params",
+    "resolve_trajectory",
     "validate_trajectory",
     "waypoints",
 ]
@@ -214,6 +215,15 @@ def validate_trajectory(poses: ArrayLike, arena: tuple[float, float, float, floa
             raise ValueError(f"{what} leaves the arena x in [{xmin}, {xmax}], y in [{ymin}, {ymax}] "
                              f"at pose {t}: ({p[t, 0]:.4g}, {p[t, 1]:.4g})")
     return p
+
+
+def resolve_trajectory(value, arena=None) -> NDArray[np.float64]:
+    """A trajectory option: a named trajectory, a ``.npy``/``.csv`` path, or poses."""
+    if isinstance(value, (str, Path)):
+        if str(value).endswith((".npy", ".csv")):
+            return load_trajectory(value, arena)
+        return validate_trajectory(make_trajectory(str(value)), arena)
+    return validate_trajectory(value, arena)
 
 
 def load_trajectory(path: str | Path, arena=None) -> NDArray[np.float64]:

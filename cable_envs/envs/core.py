@@ -12,10 +12,12 @@ penalties ``motion_penalty * sum|dl1|`` and ``accel_penalty * sum|dl1 - dl1_prev
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from gymnasium import spaces
 from numpy.typing import NDArray
 
 from ..model import Scenario, load_scenario
@@ -25,12 +27,14 @@ from ..trajectories import (
     make_trajectory,
     random_batch,
     random_smooth_params,
+    resolve_trajectory,
     validate_trajectory,
 )
 
-__all__ = ["OBS_PARTS", "EnvConfig", "GantryCore"]
+__all__ = ["OBS_PARTS", "RESET_OPTIONS", "EnvConfig", "GantryCore"]
 
 OBS_PARTS = ("pose", "path", "gantries", "cables", "tf")
+RESET_OPTIONS = ("trajectory", "initial_positions")
 ACTION_MODES = ("position", "velocity")
 
 
@@ -51,6 +55,14 @@ class EnvConfig:
     accel_penalty: float = 0.0
     payload_max_speed: float = 0.2  #: random trajectories
     payload_max_turn_rate: float = 0.5
+
+    @classmethod
+    def from_kwargs(cls, kwargs: dict, who: str = "GantryTransport") -> EnvConfig:
+        """The config from ``make`` keyword arguments; an unknown one is a ValueError."""
+        try:
+            return cls(**kwargs)
+        except TypeError as exc:
+            raise ValueError(f"{who}: unknown option: {exc}") from None
 
     def __post_init__(self) -> None:
         def bad(field: str, msg: str) -> ValueError:
@@ -276,22 +288,43 @@ class GantryCore:
         self.reward[idx] = 0.0
         self._evaluate(np.asarray(idx, dtype=np.int64))
 
-    def apply_options(self, options: dict) -> NDArray | None:
-        """Apply ``reset`` options; returns the given trajectory (validated) or None."""
+    def observation_box(self) -> spaces.Box:
+        """The observation space of the parts in ``config.obs_include``."""
+        lo, hi = self.feature_bounds()
+        idx = self.obs_index
+        return spaces.Box(lo[idx].astype(np.float32), hi[idx].astype(np.float32),
+                          dtype=np.float32)
+
+    def observation_names(self) -> list[str]:
+        """Name of each element of :meth:`observation_box`."""
+        names = self.feature_names()
+        return [names[i] for i in self.obs_index]
+
+    def apply_options(self, options: dict | None, strict: bool = True) -> NDArray | None:
+        """Apply ``reset`` options; returns the given trajectory (validated) or None.
+
+        An unknown option is a ValueError, or only a warning with ``strict=False``.
+        """
+        options = options or {}
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            msg = f"reset: unknown option(s) {unknown}; known: {list(RESET_OPTIONS)}"
+            if strict:
+                raise ValueError(msg)
+            warnings.warn(f"{msg} (ignored)", stacklevel=3)
         if "initial_positions" in options:
             self.l1_init = self.scenario.check_base(
                 np.asarray(options["initial_positions"], dtype=float).reshape(-1),
                 "initial_positions")
         if options.get("trajectory") is not None:
-            from .gantry import resolve_trajectory
-
             return resolve_trajectory(options["trajectory"], self.scenario.arena)
         return None
 
-    def reset_one(self, rng: np.random.Generator, options: dict) -> None:
+    def reset_one(self, rng: np.random.Generator, options: dict | None,
+                  strict: bool = True) -> None:
         """Reset env 0 (the single and multi-agent envs): the option's trajectory, else the
         configured named one, else a random one drawn from ``rng``."""
-        traj = self.apply_options(options)
+        traj = self.apply_options(options, strict)
         if traj is None:
             traj = self.named if self.named is not None else self.draw_trajectories([rng])[0]
         self.reset(np.array([0]), [traj])

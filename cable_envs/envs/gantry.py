@@ -54,21 +54,9 @@ import numpy as np
 from gymnasium import spaces
 
 from ..model.kernels import CLOSED
-from ..trajectories import load_trajectory, make_trajectory, validate_trajectory
 from .core import EnvConfig, GantryCore
 
-__all__ = ["GantryTransportEnv", "check_action", "resolve_trajectory"]
-
-RESET_OPTIONS = ("trajectory", "initial_positions")
-
-
-def resolve_trajectory(value: Any, arena) -> np.ndarray:
-    """A trajectory option: a named trajectory, a ``.npy``/``.csv`` path or poses."""
-    if isinstance(value, str):
-        if value.endswith((".npy", ".csv")):
-            return load_trajectory(value, arena)
-        return validate_trajectory(make_trajectory(value), arena)
-    return validate_trajectory(value, arena)
+__all__ = ["GantryTransportEnv", "check_action"]
 
 
 def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
@@ -100,20 +88,14 @@ class GantryTransportEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
-        try:
-            self.config = EnvConfig(**config)
-        except TypeError as exc:
-            raise ValueError(f"GantryTransport: unknown option: {exc}") from None
+        self.config = EnvConfig.from_kwargs(config)
         self.core = GantryCore(self.config, 1, initial_positions)
         self.render_mode = render_mode
         m = self.core.m
         self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
-        lo, hi = self.core.feature_bounds()
-        idx = self.core.obs_index
-        self.observation_space = spaces.Box(lo[idx].astype(np.float32), hi[idx].astype(np.float32),
-                                            dtype=np.float32)
+        self.observation_space = self.core.observation_box()
         self._obs_lo, self._obs_hi = self.observation_space.low, self.observation_space.high
-        self.observation_names = [self.core.feature_names()[i] for i in idx]
+        self.observation_names = self.core.observation_names()
         self._renderer = None
         self._has_reset = False
 
@@ -145,10 +127,6 @@ class GantryTransportEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            raise ValueError(f"reset: unknown option(s) {unknown}; known: {list(RESET_OPTIONS)}")
         self.core.reset_one(self.np_random, options)
         self._has_reset = True
         return self._obs(), self._info()

@@ -13,13 +13,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..model.kernels import CLOSED
 from .core import EnvConfig, GantryCore
-from .gantry import RESET_OPTIONS, GantryTransportEnv, check_action
+from .gantry import check_action
 
 __all__ = ["GantryTransportVectorEnv"]
 
@@ -40,17 +41,13 @@ class GantryTransportVectorEnv(VectorEnv):
                  initial_positions=None, **config: Any) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        try:
-            self.config = EnvConfig(**config)
-        except TypeError as exc:
-            raise ValueError(f"GantryTransport: unknown option: {exc}") from None
+        self.config = EnvConfig.from_kwargs(config)
         self.num_envs = int(num_envs)
         self.core = GantryCore(self.config, self.num_envs, initial_positions)
         self.render_mode = render_mode
-        proto = GantryTransportEnv(initial_positions=initial_positions, **config)
-        self.single_action_space = proto.action_space
-        self.single_observation_space = proto.observation_space
-        self.observation_names = proto.observation_names
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.core.m,), np.float32)
+        self.single_observation_space = self.core.observation_box()
+        self.observation_names = self.core.observation_names()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._lo = self.single_observation_space.low
@@ -78,10 +75,6 @@ class GantryTransportVectorEnv(VectorEnv):
         return self.core.draw_trajectories([self._rngs[i] for i in idx])
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            raise ValueError(f"reset: unknown option(s) {unknown}; known: {list(RESET_OPTIONS)}")
         if seed is not None:
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
             if len(seeds) != self.num_envs:

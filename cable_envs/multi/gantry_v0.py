@@ -21,7 +21,6 @@ Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC.
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
 import numpy as np
@@ -31,7 +30,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
 from ..envs.core import EnvConfig, GantryCore
-from ..envs.gantry import RESET_OPTIONS, check_action
+from ..envs.gantry import check_action
 from ..model.kernels import CLOSED
 
 __all__ = ["env", "parallel_env", "raw_env"]
@@ -55,10 +54,7 @@ class GantryParallelEnv(ParallelEnv):
         if max_cycles is not None and (isinstance(max_cycles, bool) or not isinstance(
                 max_cycles, (int, np.integer)) or max_cycles < 1):
             raise ValueError(f"gantry_v0: max_cycles must be a positive integer, got {max_cycles!r}")
-        try:
-            self.config = EnvConfig(**config)
-        except TypeError as exc:
-            raise ValueError(f"gantry_v0: unknown option: {exc}") from None
+        self.config = EnvConfig.from_kwargs(config, "gantry_v0")
         self.core = GantryCore(self.config, 1, initial_positions)
         self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
         self.possible_agents = list(self.core.scenario.agent_names)
@@ -124,14 +120,9 @@ class GantryParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
             self._rng, _ = seeding.np_random(seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            # a warning, not an error: pettingzoo.test.parallel_api_test passes a dummy
-            # {"options": 1} and requires reset to accept it
-            warnings.warn(f"gantry_v0 reset: ignoring unknown option(s) {unknown}; known: "
-                          f"{list(RESET_OPTIONS)}", stacklevel=2)
-        self.core.reset_one(self._rng, options)
+        # unknown options only warn here: pettingzoo.test.parallel_api_test passes a dummy
+        # {"options": 1} and requires reset to accept it
+        self.core.reset_one(self._rng, options, strict=False)
         self.agents = list(self.possible_agents)
         self._cycles = 0
         return self._observations(), self._infos()
