@@ -145,8 +145,33 @@ def bench_envs(n: int) -> list[tuple[str, str, str]]:
     return rows
 
 
+def bench_planners(n: int) -> list[tuple[str, str, str]]:
+    """DP configurations per second and the online planners' time per decision."""
+    from agents import make_planner, make_task, rollout
+
+    quick = n < 1_000_000
+    points = 21 if quick else 41
+    rows = []
+    for traj, T in (("paper", 100), ("circle", 200 if not quick else 100)):
+        task = make_task(traj, T=T)
+        dp = make_planner("dp", points=points)
+        rollout(dp, task)
+        i = dp.info
+        rows.append((f"DP optimum, {points}^4 grid, '{traj}' {T} poses",
+                     f"{i['configs_per_s'] / 1e6:.1f} M configs/s",
+                     f"{i['evaluations'] / 1e6:.0f} M configs, {i['seconds']:.1f} s in all"))
+    task = make_task("paper")
+    for name in ("cascaded", "receding", "greedy"):
+        rollout(make_planner(name), make_task("line", T=5))  # compile
+        res = rollout(make_planner(name), task)
+        ms = res.plan.decision_seconds * 1e3
+        rows.append((f"{name}: time per decision, 'paper'", f"{ms.mean():.2f} ms",
+                     f"median {np.median(ms):.2f} ms, max {ms.max():.2f} ms"))
+    return rows
+
+
 SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
-    "model": bench_model, "envs": bench_envs,
+    "model": bench_model, "envs": bench_envs, "planners": bench_planners,
 }
 
 

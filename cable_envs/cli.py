@@ -11,7 +11,7 @@ __all__ = ["main"]
 def _figures(args: argparse.Namespace) -> int:
     from .figures import make_figures
 
-    make_figures(args.out, args.scenario, args.only)
+    make_figures(args.out, args.scenario, args.only, trajectory=args.trajectory)
     return 0
 
 
@@ -28,10 +28,15 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", default="results/figures", help="output folder")
     f.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
     f.add_argument("--only", nargs="*", help="figure numbers to make (default: all)")
+    f.add_argument("--trajectory", default="paper",
+                   help="Fig. 8: named trajectory or a .npy/.csv file of poses")
     f.set_defaults(func=_figures)
     b = sub.add_parser("bench", help="speed benchmarks (a table)")
     b.add_argument("--quick", action="store_true", help="smaller problem sizes")
     b.set_defaults(func=_bench)
+    from agents.cli import add_parser as add_plan_parser
+
+    add_plan_parser(sub)
     return p
 
 

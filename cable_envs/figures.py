@@ -1,4 +1,4 @@
-"""The paper's figures (4-7) as PNGs with a CSV of their numbers beside each.
+"""The paper's figures (4-8) as PNGs with a CSV of their numbers beside each.
 
 ``cable-envs figures --out DIR`` runs :func:`make_figures`.
 """
@@ -159,14 +159,25 @@ def fig7(scenario: Scenario, out: Path, n: int = 61) -> list[Path]:
                          grid, va, vb, ("l1_A [m]", "l1_B [m]"), best)
 
 
-FIGURES: dict[str, Callable[[Scenario, Path], list[Path]]] = {
-    "4": fig4, "5": fig5, "6": fig6, "7": fig7,
+def fig8(scenario: Scenario, out: Path, trajectory="paper") -> list[Path]:
+    """Reconfiguration along a trajectory: cascaded optimiser and DP optimum (the planners
+    live in ``agents``, which builds on this package, hence the late import)."""
+    from agents.figure8 import fig8 as draw
+
+    return draw(scenario, out, trajectory)
+
+
+FIGURES: dict[str, Callable[..., list[Path]]] = {
+    "4": fig4, "5": fig5, "6": fig6, "7": fig7, "8": fig8,
 }
 
 
 def make_figures(out: str | Path = "results/figures", scenario: str | Scenario = "paper",
-                 which: list[str] | None = None, log=print) -> list[Path]:
-    """Write the selected figures (default all) into ``out``; returns the written paths."""
+                 which: list[str] | None = None, log=print, trajectory="paper") -> list[Path]:
+    """Write the selected figures (default all) into ``out``; returns the written paths.
+
+    ``trajectory`` (Fig. 8): a named trajectory, a ``.npy``/``.csv`` file of poses or an array.
+    """
     scen = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     out = Path(out)
     names = which or list(FIGURES)
@@ -176,7 +187,8 @@ def make_figures(out: str | Path = "results/figures", scenario: str | Scenario =
     paths: list[Path] = []
     for k, name in enumerate(names, 1):
         log(f"[{k}/{len(names)}] figure {name} ...")
-        paths += FIGURES[name](scen, out)
+        extra = {"trajectory": trajectory} if name == "8" else {}
+        paths += FIGURES[name](scen, out, **extra)
     for p in paths:
         log(f"  wrote {p}")
     return paths

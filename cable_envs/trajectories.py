@@ -184,7 +184,14 @@ NAMED: dict[str, Callable[[int], NDArray[np.float64]]] = {
     # hard: the payload circles fast relative to the gantries' maximum velocity
     "fast_circle": lambda T=40: circle((0.0, 0.0), 0.3, T, turns=1.0, spin=0.25),
     "fast_eight": lambda T=50: figure_eight((0.0, 0.0), 0.35, 0.25, T, phi_amplitude=0.5),
+    # hard and feasible at every pose, but a one-step-ahead method loses closure on it
+    "sprint_eight": lambda T=35: figure_eight((0.0, 0.0), 0.35, 0.25, T, phi_amplitude=0.6),
+    "fast_waypoints": lambda T=40: waypoints([[-0.35, -0.3, 0.3], [0.35, -0.25, -0.3],
+                                              [0.3, 0.35, 0.4], [-0.35, 0.3, -0.3]], T),
 }
+#: named trajectories with a pose that no gantry configuration holds in wrench closure
+#: (``fast_circle`` spins the payload past the workspace): closure 1.0 is impossible there
+INFEASIBLE_SOMEWHERE = ("fast_circle",)
 
 
 def make_trajectory(name: str, T: int | None = None) -> NDArray[np.float64]:

@@ -27,3 +27,18 @@ def test_bench_prints_a_table(capsys):
     assert bench(["--quick"]) == 0
     out = capsys.readouterr().out
     assert "configs -> TF" in out and "solves/s" in out and "x plain numpy" in out
+
+
+def test_fig8_on_a_user_trajectory_file(tmp_path):
+    from cable_envs.trajectories import make_trajectory
+
+    traj = tmp_path / "short.npy"
+    np.save(traj, make_trajectory("paper", 12))
+    assert main(["figures", "--out", str(tmp_path), "--only", "8", "--trajectory", str(traj)]) == 0
+    assert (tmp_path / "fig8_trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = list(csv.DictReader(open(tmp_path / "fig8_trajectory.csv")))
+    assert {r["method"] for r in rows} == {"cascaded", "dp"} and len(rows) == 2 * 12
+    tf = np.array([float(r["tf"]) for r in rows])
+    assert tf[0] == -1.0  # the paper's start is outside closure at mid-stroke
+    tens = np.array([[float(r[f"tension_{a}"]) for a in "ABCD"] for r in rows])
+    assert np.all(tens[tf > 0].max(axis=1) == 1.0) and np.all(tens[tf <= 0] == 0.0)

@@ -121,7 +121,8 @@ def optimise_design(
     n_samples: int = 4096, n_starts: int = 8, seed: int = 0,
     base: ArrayLike | None = None,
 ) -> DesignResult:
-    """Maximise TF at one pose over all base coordinates or all attachment positions.
+    """Maximise TF at one pose (or mean TF over poses ``(T, 3)``) over all base
+    coordinates or all attachment positions.
 
     ``over="base"`` searches every agent's base coordinates within their bounds;
     ``over="attachments"`` every attachment's position along the payload perimeter
@@ -136,21 +137,23 @@ def optimise_design(
     if n_samples < 1 or n_starts < 1:
         raise ValueError("optimise_design: n_samples and n_starts must be >= 1")
     rng = np.random.default_rng(seed)
-    pose = scenario.check_poses(pose)
+    poses = scenario.check_poses(pose).reshape(-1, 3)
+    n_p = len(poses)
     fixed_base = _base_or_mid(scenario, base)
     if over == "base":
         lo, hi = scenario.base_bounds
 
         def batch(x: NDArray) -> NDArray:
-            return scenario.tension_factor(np.broadcast_to(pose, (len(x), 3)), x)
+            tf = scenario.tension_factor(np.tile(poses, (len(x), 1)), np.repeat(x, n_p, axis=0))
+            return tf.reshape(len(x), n_p).mean(axis=1)
     else:
         lo, hi = np.zeros(scenario.num_agents), np.ones(scenario.num_agents)
         winches = scenario.winch_positions(fixed_base)
 
         def batch(x: NDArray) -> NDArray:
-            att = scenario.payload.perimeter_points(x)
-            return tension_factor(pulling_map_from(np.broadcast_to(pose, (len(x), 3)),
-                                                   winches, att))
+            att = np.repeat(scenario.payload.perimeter_points(x), n_p, axis=0)
+            P = pulling_map_from(np.tile(poses, (len(x), 1)), winches, att)
+            return tension_factor(P).reshape(len(x), n_p).mean(axis=1)
     x0 = lo + (hi - lo) * rng.random((n_samples, len(lo)))
     tf0 = batch(x0)
     count = n_samples

@@ -107,7 +107,8 @@ _BLOCK = 512
 def closure_of_rails4(poses, rail_s, origin, direction, lo, hi, attach, inv_lc, tf, status):
     """Closed-form TF for four cables on linear rails, straight from configurations.
 
-    ``poses (N, 3)``, ``rail_s (N, 4)`` rail coordinates within ``[lo, hi] (4,)``,
+    ``poses (N, 3)`` (or one pose ``(1, 3)`` for all), ``rail_s (N, 4)`` rail coordinates
+    within ``[lo, hi] (4,)``,
     ``origin``/``direction`` ``(4, 2)`` rails in the world frame, ``attach (4, 2)``
     payload-frame attachments about the COM, ``inv_lc`` one over the characteristic length
     (scales the moment row). Writes ``tf (N,)`` and ``status (N,)`` (``OPEN``, ``CLOSED``,
@@ -119,7 +120,6 @@ def closure_of_rails4(poses, rail_s, origin, direction, lo, hi, attach, inv_lc, 
     copied block by block into structure-of-arrays scratch so that the arithmetic loop,
     all scalars and selects, is vectorised by LLVM; input validation rides along free.
     """
-    n_cfg = poses.shape[0]
     min_len2 = (LENGTH_TOL / inv_lc) ** 2
     ox0, oy0, dx0, dy0 = origin[0, 0], origin[0, 1], direction[0, 0], direction[0, 1]
     ox1, oy1, dx1, dy1 = origin[1, 0], origin[1, 1], direction[1, 0], direction[1, 1]
@@ -134,13 +134,16 @@ def closure_of_rails4(poses, rail_s, origin, direction, lo, hi, attach, inv_lc, 
     X, Y, PH = buf[0], buf[1], buf[2]
     L0, L1, L2, L3 = buf[3], buf[4], buf[5], buf[6]
     n_bad = 0
+    n_cfg = rail_s.shape[0]
+    one_pose = poses.shape[0] == 1 and n_cfg > 1  # one pose broadcast over many bases
     for start in range(0, n_cfg, _BLOCK):
         nb_ = min(_BLOCK, n_cfg - start)
         for i in range(nb_):
             k = start + i
-            X[i] = poses[k, 0]
-            Y[i] = poses[k, 1]
-            PH[i] = poses[k, 2]
+            kp = 0 if one_pose else k
+            X[i] = poses[kp, 0]
+            Y[i] = poses[kp, 1]
+            PH[i] = poses[kp, 2]
             L0[i] = rail_s[k, 0]
             L1[i] = rail_s[k, 1]
             L2[i] = rail_s[k, 2]

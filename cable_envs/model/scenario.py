@@ -273,9 +273,10 @@ class Scenario:
     ) -> NDArray[np.float64]:
         """TF ``(N,)`` float64 of configurations ``poses (N, 3)``, ``base (N, base_dim)``.
 
-        ``-1`` where there is no wrench closure. For four gantries this runs the
-        closed-form compiled kernel, which also validates the inputs on the fly (no
-        pulling maps are materialised, no extra pass over the arrays).
+        Either may be a single row, broadcast over the other. ``-1`` where there is no
+        wrench closure. For four gantries this runs the closed-form compiled kernel,
+        which also validates the inputs on the fly (no pulling maps are materialised, no
+        extra pass over the arrays).
         """
         if method == "exact":
             fast = self._closure_rails4(poses, base)
@@ -291,10 +292,11 @@ class Scenario:
             return None
         p = np.ascontiguousarray(poses, dtype=float)
         b = np.ascontiguousarray(base, dtype=float)
-        if not (p.ndim == 2 and p.shape[1] == 3 and b.shape == (len(p), 4)):
+        if not (p.ndim == 2 and p.shape[1] == 3 and b.ndim == 2 and b.shape[1] == 4
+                and len(p) in (1, len(b))):
             return None
-        tf = np.empty(len(p))
-        status = np.empty(len(p), dtype=np.int8)
+        tf = np.empty(len(b))
+        status = np.empty(len(b), dtype=np.int8)
         origin, direction = self._rails
         n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
                                           self._attach, self._inv_lc, tf, status)

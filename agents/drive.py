@@ -1,0 +1,71 @@
+"""Drive a planner through the environments (the same numbers as :func:`agents.rollout`).
+
+The environments hold the trajectory and the limits; a driver builds the matching
+:class:`Task`, resets the environment onto it, and turns each planned position into the
+environment's action (position or velocity mode).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cable_envs.envs.core import GantryCore
+
+from .base import Planner
+from .task import Task
+
+__all__ = ["action_for", "run_in_env", "run_in_parallel_env", "task_of_core"]
+
+
+def task_of_core(core: GantryCore, name: str = "env") -> Task:
+    """The :class:`Task` of environment 0 of a (reset) :class:`GantryCore`."""
+    c = core.config
+    traj = core.traj[0, : core.t_len[0]].copy()
+    return Task(core.scenario, traj, c.dt, c.v_max, core.l1_init.copy(), name)
+
+
+def action_for(core: GantryCore, l1_next: NDArray) -> NDArray[np.float64]:
+    """The action ``(m,)`` that moves env 0 of ``core`` to ``l1_next``."""
+    if core.config.action_mode == "velocity":
+        return np.clip((l1_next - core.l1[0]) / core.vstep, -1.0, 1.0)
+    return np.clip(2.0 * (l1_next - core.lo) / (core.hi - core.lo) - 1.0, -1.0, 1.0)
+
+
+def run_in_env(planner: Planner, env, seed: int | None = None,
+               options: dict | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One episode of a Gymnasium ``GantryTransport`` env driven by ``planner``.
+
+    Returns the rewards ``(T-1,)`` and the gantry positions ``(T, m)`` the env reports.
+    """
+    env.reset(seed=seed, options=options)
+    core = env.unwrapped.core
+    planner.reset(task_of_core(core))
+    rewards, l1 = [], [core.l1[0].copy()]
+    done, t = False, 0
+    while not done:
+        nxt = planner.act(t, core.l1[0].copy())
+        _, r, term, trunc, _ = env.step(action_for(core, nxt))
+        rewards.append(r)
+        l1.append(core.l1[0].copy())
+        done, t = term or trunc, t + 1
+    return np.array(rewards), np.array(l1)
+
+
+def run_in_parallel_env(planner: Planner, env, seed: int | None = None,
+                        options: dict | None = None
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One episode of the PettingZoo ``gantry_v0`` parallel env: each gantry (agent) gets
+    its own coordinate of the planned positions. Returns shared rewards and positions."""
+    env.reset(seed=seed, options=options)
+    core = env.unwrapped.core if hasattr(env, "unwrapped") else env.core
+    planner.reset(task_of_core(core))
+    rewards, l1 = [], [core.l1[0].copy()]
+    t = 0
+    while env.agents:
+        a = action_for(core, planner.act(t, core.l1[0].copy()))
+        _, r, *_ = env.step({name: a[i: i + 1] for i, name in enumerate(env.possible_agents)})
+        rewards.append(next(iter(r.values())))
+        l1.append(core.l1[0].copy())
+        t += 1
+    return np.array(rewards), np.array(l1)

@@ -1,0 +1,71 @@
+"""Per-trajectory figures of merit of a plan (the benchmark's columns)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .task import VELOCITY_TOL, Task
+
+__all__ = ["Metrics", "path_metrics", "velocity_violations"]
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """What every method reports for one trajectory.
+
+    TF figures are over the ``T - 1`` decided configurations (poses ``1 .. T-1``, the
+    environments' rewards), ``-1`` where there is no wrench closure.
+    """
+
+    mean_tf: float
+    min_tf: float
+    final_tf: float
+    closure_fraction: float  #: share of decided steps in wrench closure
+    steps_to_closure: int | None  #: first pose index in closure (0: the start); None: never
+    total_motion: float  #: sum over gantries and steps of |dl1|, m
+    peak_speed: float  #: largest |dl1| / dt of any gantry, m/s
+    velocity_violations: int  #: (step, gantry) pairs over v_max * dt or off the stroke
+    ms_per_decision: float  #: wall time per decision (a plan-ahead method: total / (T-1))
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def velocity_violations(task: Task, l1: NDArray) -> int:
+    """Count moves faster than ``v_max`` and positions off the strokes in a plan."""
+    lo, hi = task.bounds
+    d = np.abs(np.diff(l1, axis=0))
+    fast = int((d > task.vstep + VELOCITY_TOL).sum())
+    off = int(((l1 < lo - VELOCITY_TOL) | (l1 > hi + VELOCITY_TOL)).sum())
+    return fast + off
+
+
+def path_metrics(task: Task, l1: NDArray, decision_seconds: NDArray | float
+                 ) -> tuple[Metrics, NDArray[np.float64]]:
+    """Metrics of positions ``l1 (T, m)`` along ``task``, and the TF at every pose ``(T,)``."""
+    l1 = np.asarray(l1, dtype=float)
+    if l1.shape != (task.T, task.m):
+        raise ValueError(f"a plan must have shape (T, m) = {(task.T, task.m)}, got {l1.shape}")
+    if not np.isfinite(l1).all():
+        raise ValueError("a plan has non-finite gantry positions")
+    lo, hi = task.bounds
+    tf = task.scenario.tension_factor(task.trajectory, np.clip(l1, lo, hi))
+    decided = tf[1:]
+    closed = np.flatnonzero(tf > 0)
+    d = np.abs(np.diff(l1, axis=0))
+    secs = np.asarray(decision_seconds, dtype=float)
+    ms = 1e3 * (float(secs.mean()) if secs.ndim else float(secs) / max(task.T - 1, 1))
+    return Metrics(
+        mean_tf=float(decided.mean()),
+        min_tf=float(decided.min()),
+        final_tf=float(tf[-1]),
+        closure_fraction=float((decided > 0).mean()),
+        steps_to_closure=int(closed[0]) if len(closed) else None,
+        total_motion=float(d.sum()),
+        peak_speed=float(d.max() / task.dt) if d.size else 0.0,
+        velocity_violations=velocity_violations(task, l1),
+        ms_per_decision=ms,
+    ), tf

@@ -1,0 +1,67 @@
+"""Receding-horizon optimisation (beyond the paper): plan H steps ahead, apply the first."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .base import Planner
+from .lattice import refine_in_tube, solve_lattice_dp
+from .task import Task
+
+__all__ = ["RecedingHorizonPlanner"]
+
+
+class RecedingHorizonPlanner(Planner):
+    """At each step, the best ``H``-step sequence of gantry positions against the known
+    path ahead (maximum sum of TF), of which the first move is applied.
+
+    The ``H``-step problem is solved exactly on a local lattice centred on the current
+    positions with spacing ``v_max dt / substeps``, so every move of up to ``substeps``
+    lattice cells per axis respects the velocity limit; it is the global DP
+    (:func:`agents.lattice.solve_lattice_dp`) restricted to ``H`` stages, evaluating
+    ``sum_h (2 h substeps + 1)^m`` configurations per decision (313,000 for 4 gantries,
+    H = 5, substeps = 2). The plan is then re-optimised ``refine`` times on a lattice
+    twice as fine in a tube of +-2 cells around it, as the DP optimum is.
+    """
+
+    name = "receding"
+
+    def __init__(self, horizon: int = 5, substeps: int = 2, refine: int = 3) -> None:
+        for what, v, least in (("horizon", horizon, 1), ("substeps", substeps, 1),
+                               ("refine", refine, 0)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
+                raise ValueError(f"RecedingHorizonPlanner: {what} must be an integer >= "
+                                 f"{least}, got {v!r}")
+        self.horizon, self.substeps, self.refine = int(horizon), int(substeps), int(refine)
+        self.info: dict = {}
+
+    def reset(self, task: Task) -> None:
+        super().reset(task)
+        self.info = {"evaluations": 0}
+
+    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
+        task = self.task
+        H = min(self.horizon, task.T - 1 - t)
+        q = self.substeps
+        lo, hi = task.bounds
+        h = task.vstep / q
+        axes, start = [], []
+        for j in range(task.m):
+            k = np.arange(-H * q, H * q + 1)
+            pts = l1[j] + h[j] * k
+            keep = (pts >= lo[j] - 1e-12) & (pts <= hi[j] + 1e-12)
+            axes.append(np.clip(pts[keep], lo[j], hi[j]))
+            start.append(int(np.flatnonzero(k[keep] == 0)[0]))
+        stage = lambda s, c: task.tf(t + s, c)  # noqa: E731
+        sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, q), H)
+        path = np.stack([axes[j][sol.path[:, j]] for j in range(task.m)], axis=1)
+        evals = sol.evaluations
+        spacing = h
+        for _ in range(self.refine):  # finer lattices in a tube around the plan
+            spacing = spacing / 2
+            radius = np.floor(task.vstep / spacing + 1e-9).astype(np.int64)
+            path, _, n = refine_in_tube(stage, path, spacing, radius, lo, hi, half_cells=2)
+            evals += n
+        self.info["evaluations"] += evals
+        return path[1]

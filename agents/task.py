@@ -1,0 +1,106 @@
+"""The planning problem: one scenario, one payload trajectory, the gantries' limits.
+
+A :class:`Task` is what every planner, the environments' drivers and the benchmark share,
+so a method is always compared with another on the same poses, start and limits.
+Semantics are the environments' (DESIGN.md): the configuration at pose 0 is the start
+(``initial_positions``, default mid-stroke); at each step ``t -> t + 1`` a planner picks the
+gantry positions for pose ``t + 1``, each within ``v_max * dt`` of the current one and
+within its stroke; that configuration's TF is the step's reward.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cable_envs.model import Scenario, load_scenario
+from cable_envs.trajectories import make_trajectory, resolve_trajectory
+
+__all__ = ["VELOCITY_TOL", "Task", "make_task"]
+
+#: slack on the velocity bound when checking a plan (float rounding, not a real move)
+VELOCITY_TOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """One planning problem. Use :func:`make_task` to build one from names or files."""
+
+    scenario: Scenario
+    trajectory: NDArray[np.float64]  #: ``(T, 3)`` payload poses
+    dt: float = 0.1
+    v_max: float = 0.5
+    initial_positions: NDArray[np.float64] | None = None  #: default mid-stroke
+    name: str = "custom"
+    l1_start: NDArray[np.float64] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        s = self.scenario
+        if not s.is_gantry_only:
+            raise ValueError("planners need a scenario whose agents are all gantries, got "
+                             f"{[a.kind for a in s.agents]}")
+        for what in ("dt", "v_max"):
+            v = getattr(self, what)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ValueError(f"Task: {what} must be a positive number, got {v!r}")
+        traj = resolve_trajectory(self.trajectory, s.arena)
+        object.__setattr__(self, "trajectory", traj)
+        start = (s.mid_base() if self.initial_positions is None
+                 else s.check_base(np.asarray(self.initial_positions, dtype=float).reshape(-1),
+                                   "initial_positions"))
+        object.__setattr__(self, "l1_start", start)
+
+    @property
+    def T(self) -> int:
+        """Number of poses (``T - 1`` decisions)."""
+        return len(self.trajectory)
+
+    @property
+    def m(self) -> int:
+        return self.scenario.num_agents
+
+    @property
+    def vstep(self) -> NDArray[np.float64]:
+        """Largest carriage move per step, ``v_max * dt`` for every gantry."""
+        return np.full(self.m, self.v_max * self.dt)
+
+    @property
+    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return self.scenario.base_bounds
+
+    def reachable_box(self, l1: ArrayLike, steps: int = 1) -> tuple[NDArray, NDArray]:
+        """Positions reachable from ``l1`` in ``steps`` steps: a box, clipped to the strokes."""
+        lo, hi = self.bounds
+        l1 = np.asarray(l1, dtype=float)
+        return np.maximum(lo, l1 - steps * self.vstep), np.minimum(hi, l1 + steps * self.vstep)
+
+    def toward(self, l1: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
+        """One step from ``l1`` toward ``target`` at the velocity limit (per axis)."""
+        l1 = np.asarray(l1, dtype=float)
+        lo, hi = self.bounds
+        d = np.clip(np.asarray(target, dtype=float) - l1, -self.vstep, self.vstep)
+        return np.clip(l1 + d, lo, hi)
+
+    def tf(self, t: int, l1: ArrayLike) -> NDArray[np.float64]:
+        """TF of candidate positions ``l1 (N, m)`` at pose ``t`` (-1 outside closure)."""
+        cand = np.ascontiguousarray(np.asarray(l1, dtype=float).reshape(-1, self.m))
+        return self.scenario.tension_factor(self.trajectory[t][None], cand)
+
+
+def make_task(trajectory: str | Path | ArrayLike = "paper", scenario: str | Path | Scenario = "paper",
+              T: int | None = None, dt: float = 0.1, v_max: float = 0.5,
+              initial_positions: ArrayLike | None = None, name: str | None = None) -> Task:
+    """A :class:`Task` from a named trajectory (with ``T`` poses if given), a ``.npy``/``.csv``
+    file of poses or an array, and a built-in scenario name or a scenario TOML path."""
+    scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if isinstance(trajectory, str) and not trajectory.endswith((".npy", ".csv")):
+        label = name or trajectory
+        trajectory = make_trajectory(trajectory, T)
+    else:
+        label = name or (Path(trajectory).stem if isinstance(trajectory, (str, Path)) else "custom")
+        if T is not None:
+            raise ValueError("make_task: T applies to named trajectories only")
+    return Task(scen, trajectory, dt, v_max, initial_positions, label)
