@@ -37,7 +37,17 @@ def build_parser() -> argparse.ArgumentParser:
     from agents.cli import add_parser as add_plan_parser
 
     add_plan_parser(sub)
+    _add_training_parsers(sub)
     return p
+
+
+def _add_training_parsers(sub) -> None:
+    """``train`` and ``benchmark``: their modules import SB3 only when they run."""
+    from training.benchmark import add_parser as add_benchmark
+    from training.train import add_parser as add_train
+
+    add_train(sub)
+    add_benchmark(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,191 @@
+"""Training (every algorithm and both multi-agent modes), policy files, resume, benchmark."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents import make_task, rollout  # noqa: E402
+from agents.learned import LearnedPlanner, PolicyFileError, load_bundle  # noqa: E402
+from training.config import ConfigError, dump_config, load_config  # noqa: E402
+from training.train import Trainer, train  # noqa: E402
+
+
+def tiny(name: str, **over):
+    """A shipped config shrunk to a few hundred steps on short trajectories."""
+    cfg = load_config(name, total_timesteps=over.pop("total_timesteps", 400), n_envs=2, **over)
+    cfg.env["trajectory_length"] = 12
+    cfg.eval.every = cfg.checkpoint.every = 200
+    cfg.eval.trajectories = ["validation:0"]
+    cfg.policy.net_arch = [16, 16]
+    if cfg.algo == "ppo":
+        cfg.algo_kwargs.update(n_steps=16, batch_size=32, n_epochs=2)
+    else:
+        cfg.algo_kwargs.update(learning_starts=50, buffer_size=2000, batch_size=32)
+    return cfg
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac", "td3", "ma_shared", "ma_independent"])
+def test_train_save_load_same_actions(tmp_path, name):
+    cfg = tiny(name, rounds=2) if name == "ma_independent" else tiny(name)
+    trainer = Trainer(cfg, tmp_path, progress=False, log=lambda *a: None)
+    trainer.setup(resume=False)
+    path = trainer.train()
+    assert trainer.timesteps() >= cfg.total_timesteps
+    for f in ("policy.zip", "final.zip", "checkpoint.zip", "config.toml", "eval.csv"):
+        assert (tmp_path / f).exists(), f
+    assert list((tmp_path / "logs").glob("*/progress.csv"))
+    final = load_bundle(tmp_path / "final.zip")
+    meta = final.meta
+    assert meta["algo"] == cfg.algo and meta["mode"] == cfg.mode and meta["project_version"]
+    assert load_config.__module__ and "total_timesteps" in meta["config_toml"]
+    # the numpy actor and the reloaded SB3 model act exactly as the trained model did
+    reloaded = final.sb3_models()
+    rng = np.random.default_rng(0)
+    for key, model in trainer.models.items():
+        space = model.observation_space
+        obs = rng.uniform(np.maximum(space.low, -2), np.minimum(space.high, 2), (7, *space.shape))
+        vn = trainer.vecnorms[key]
+        x = vn.normalize_obs(obs) if vn is not None else obs
+        want = model.predict(x, deterministic=True)[0]
+        np.testing.assert_allclose(final.actors[key](obs), want, atol=1e-5)
+        np.testing.assert_allclose(reloaded[key].predict(x, deterministic=True)[0], want, atol=1e-6)
+    # the saved policy drives a planner task and never breaks the velocity limit
+    res = rollout(LearnedPlanner(path), make_task("sprint_eight"))
+    assert res.metrics.velocity_violations == 0 and res.tf.shape == (35,)
+
+
+def test_training_is_reproducible(tmp_path):
+    a = train(tiny("ppo"), tmp_path / "a", progress=False, log=lambda *a: None)
+    b = train(tiny("ppo"), tmp_path / "b", progress=False, log=lambda *a: None)
+    pa, pb = load_bundle(a).actors["shared"], load_bundle(b).actors["shared"]
+    obs = np.random.default_rng(1).normal(size=(5, pa.layers[0][1][0].shape[0]))
+    np.testing.assert_array_equal(pa(obs), pb(obs))
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac", "ma_independent"])
+def test_resume_continues_from_the_checkpoint(tmp_path, name):
+    quiet = {"progress": False, "log": lambda *a: None}
+    extra = {"rounds": 4} if name == "ma_independent" else {}
+    first = tiny(name, total_timesteps=400, **extra)
+    train(first, tmp_path, **quiet)
+    ck = load_bundle(tmp_path / "checkpoint.zip").meta
+    assert ck["timesteps"] >= 400
+    more = tiny(name, total_timesteps=800, **extra)
+    t = Trainer(more, tmp_path, **quiet)
+    t.setup(resume=True)
+    assert t.timesteps() == ck["timesteps"]  # picked up where it stopped
+    if name == "sac":
+        assert t.models["shared"].replay_buffer.size() > 0  # the buffer came back too
+    t.train()
+    assert t.timesteps() >= 800
+    evals = (tmp_path / "eval.csv").read_text().splitlines()
+    steps = [int(r.split(",")[0]) for r in evals[1:]]
+    assert steps == sorted(steps) and steps[0] < 400 < steps[-1]  # old rows kept
+    assert len(list((tmp_path / "logs").glob("*_1"))) >= 1  # a new log segment
+
+
+def test_resume_without_a_checkpoint_is_a_clear_error(tmp_path):
+    t = Trainer(tiny("ppo"), tmp_path, progress=False)
+    with pytest.raises(ValueError, match="--resume: no checkpoint at"):
+        t.setup(resume=True)
+
+
+def test_bad_policy_files_name_the_file(tmp_path):
+    with pytest.raises(PolicyFileError, match="nope.zip does not exist"):
+        load_bundle(tmp_path / "nope.zip")
+    bad = tmp_path / "corrupt.zip"
+    bad.write_bytes(b"this is not a zip file")
+    with pytest.raises(PolicyFileError, match="corrupt.zip is corrupt"):
+        load_bundle(bad)
+    foreign = tmp_path / "foreign.zip"
+    with zipfile.ZipFile(foreign, "w") as z:
+        z.writestr("hello.txt", "hi")
+    with pytest.raises(PolicyFileError, match="foreign.zip is not a cable-envs policy"):
+        load_bundle(foreign)
+    half = tmp_path / "half.zip"
+    with zipfile.ZipFile(half, "w") as z:
+        z.writestr("meta.json", json.dumps({"format": 1, "models": ["shared"], "mode": "single"}))
+    with pytest.raises(PolicyFileError, match="half.zip is corrupt or incomplete"):
+        load_bundle(half)
+
+
+def test_benchmark_cli_reports_a_corrupt_policy(tmp_path, capsys):
+    from cable_envs.cli import main
+
+    (tmp_path / "pols").mkdir()
+    (tmp_path / "pols" / "broken.zip").write_bytes(b"\x00" * 10)
+    rc = main(["benchmark", "--out", str(tmp_path), "--trajectories", "line", "--seeds", "1",
+               "--policies", str(tmp_path / "pols")])
+    assert rc == 2 and "broken.zip" in capsys.readouterr().err
+
+
+def test_benchmark_end_to_end(tmp_path, capsys):
+    from cable_envs.cli import main
+    from cable_envs.trajectories import make_trajectory
+
+    pol = train(tiny("ppo"), tmp_path / "run", progress=False, log=lambda *a: None)
+    (tmp_path / "pols").mkdir()
+    (tmp_path / "pols" / "ppo.zip").write_bytes(pol.read_bytes())
+    traj = tmp_path / "short.npy"
+    np.save(traj, make_trajectory("sprint_eight", 10))
+    rc = main(["benchmark", "--out", str(tmp_path / "res"), "--trajectories", str(traj),
+               "--seeds", "2", "--policies", str(tmp_path / "pols"), "--dp-points", "21"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "[2/2]" in out
+    md = (tmp_path / "res" / "benchmark.md").read_text()
+    for m in ("static", "best_static", "greedy", "cascaded", "receding", "dp", "ppo"):
+        assert f"| {m} |" in md
+    rows = (tmp_path / "res" / "benchmark.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 * 7
+    header = rows[0].split(",")
+    dp = [r.split(",") for r in rows[1:] if r.split(",")[header.index("method")] == "dp"]
+    assert all(float(r[header.index("dp_fraction")]) == 1.0 for r in dp)
+    for png in ("tf_short.png", "positions_short.png", "overall_fraction_of_dp.png"):
+        assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_benchmark_unknown_method(tmp_path, capsys):
+    from cable_envs.cli import main
+
+    rc = main(["benchmark", "--out", str(tmp_path), "--trajectories", "line", "--methods", "magic",
+               "--policies", str(tmp_path)])
+    assert rc == 2 and "unknown method(s) ['magic']" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ configs
+def test_config_round_trip(tmp_path):
+    for name in ("ppo", "sac", "td3", "ma_shared", "ma_independent"):
+        cfg = load_config(name)
+        p = tmp_path / f"{name}.toml"
+        p.write_text(dump_config(cfg))
+        assert load_config(p).as_dict() == cfg.as_dict()
+
+
+@pytest.mark.parametrize("text,match", [
+    ('algo = "a2c"', "algo must be one of"),
+    ('colour = "red"', r"unknown key\(s\) \['colour'\]"),
+    ('seed = "zero"', "seed must be int"),
+    ('[policy]\nwidth = 3', r"unknown key\(s\) \['policy.width'\]"),
+    ('[algo_kwargs]\nlearning_rat = 0.1', r"\['learning_rat'\] not accepted by PPO"),
+    ('[algo_kwargs]\nseed = 3', r"\['seed'\] not accepted by PPO \(set by the trainer"),
+    ('[env]\nv_maxx = 1.0', r"\[env\]: GantryTransport: unknown option"),
+    ('[env]\ntrajectory = "circle"', "env.trajectory must be unset"),
+    ('[eval]\ntrajectories = ["spiral"]', "unknown evaluation trajectory 'spiral'"),
+    ('mode = "shared"\nalgo = "sac"', "the multi-agent modes train PPO only"),
+    ("seed = ", "not valid TOML"),
+])
+def test_config_errors_name_the_file_and_key(tmp_path, text, match):
+    p = tmp_path / "bad.toml"
+    p.write_text(text + "\n")
+    with pytest.raises(ConfigError, match=match) as err:
+        load_config(p)
+    assert "bad.toml" in str(err.value)
+
+
+def test_missing_config_lists_the_shipped_ones():
+    with pytest.raises(ConfigError, match=r"does not exist \(shipped: \[.*'ppo'"):
+        load_config("no_such_config")

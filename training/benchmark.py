@@ -1,0 +1,286 @@
+"""``cable-envs benchmark`` (or ``python -m training.benchmark``): every method on held-out
+trajectories, against the DP optimum.
+
+Methods: the planners (static, best static, greedy, cascaded optimiser, receding horizon,
+DP optimum) and every trained policy found in ``--policies`` (single-agent and
+decentralised). Cases: each trajectory of ``--trajectories`` from ``--seeds`` starts
+(seed 0 starts at mid-stroke, the paper's Fig. 8 case; seed ``s > 0`` at gantry positions
+drawn uniformly from the strokes with that seed). No policy trained on any of them: they
+train on random trajectories of their own seed streams, and ``test:<k>`` trajectories come
+from a reserved seed range (:data:`training.evaluation.SEED_BASES`).
+
+Writes ``benchmark.md`` (a table per trajectory and overall), ``benchmark.csv`` (one row per
+case and method) and plots (TF and gantry positions over time per trajectory, a bar chart
+of the overall fractions of the DP optimum) into ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agents import Planner, Result, Task, make_planner, rollout
+from agents.cli import format_table  # noqa: F401  (same column conventions as 'plan')
+from agents.learned import LearnedPlanner, PolicyFileError, load_bundle
+from cable_envs.io import atomic_write_text, save_figure, write_csv
+from cable_envs.model import Scenario, load_scenario
+
+from .evaluation import make_eval_tasks
+
+__all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR", "SHIPPED_CONFIGS", "main",
+           "run_benchmark"]
+
+POLICY_DIR = Path(__file__).parent / "policies"
+#: configs whose policies ship in POLICY_DIR (``--retrain`` trains these)
+SHIPPED_CONFIGS = ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_independent")
+DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", "test:0",
+                        "test:1", "fast_eight", "sprint_eight", "fast_waypoints")
+#: fast payload relative to v_max: a myopic method loses TF or closure there
+HARD = ("fast_eight", "sprint_eight", "fast_waypoints")
+PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp")
+_ENV = {"trajectory_length": 60, "payload_max_speed": 0.3, "payload_max_turn_rate": 0.6}
+
+
+@dataclass
+class Case:
+    trajectory: str
+    seed: int
+    task: Task
+
+
+def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
+    """Held-out cases: every trajectory from ``seeds`` starting configurations."""
+    base = make_eval_tasks(list(trajectories), {"scenario": scenario.name, **_ENV}, scenario)
+    lo, hi = scenario.base_bounds
+    cases = []
+    for spec, task in zip(trajectories, base):
+        for s in range(seeds):
+            start = None
+            if s > 0:
+                rng = np.random.default_rng([s, zlib.crc32(spec.encode())])
+                start = lo + (hi - lo) * rng.random(len(lo))
+            cases.append(Case(spec, s, Task(scenario, task.trajectory, task.dt, task.v_max,
+                                            start, spec)))
+    return cases
+
+
+def load_policies(folder: Path, scenario: Scenario, log=print) -> dict[str, Path]:
+    """Policy files in ``folder`` trained on ``scenario`` (others are skipped, with a note)."""
+    found = {}
+    for path in sorted(Path(folder).glob("*.zip")):
+        meta = load_bundle(path).meta  # a corrupt file raises, naming it
+        trained_on = meta.get("env", {}).get("scenario", "paper")
+        if trained_on != scenario.name:
+            log(f"  skipping {path.name}: trained on scenario {trained_on!r}, not {scenario.name!r}")
+            continue
+        found[meta.get("name", path.stem)] = path
+    return found
+
+
+def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, Planner]:
+    out: dict[str, Planner] = {}
+    for m in methods:
+        if m in policies:
+            out[m] = LearnedPlanner(policies[m], m)
+        elif m in ("dp", "greedy"):
+            out[m] = make_planner(m, points=dp_points)
+        else:
+            out[m] = make_planner(m)
+    return out
+
+
+def _summary(rows: list[dict], methods: list[str], key_rows) -> list[list]:
+    table = []
+    for m in methods:
+        r = [x for x in key_rows(rows) if x["method"] == m]
+        if not r:
+            continue
+        tf = np.array([x["mean_tf"] for x in r])
+        ratio = np.array([x["dp_fraction"] for x in r], dtype=float)
+        table.append([m, f"{tf.mean():.4f} ± {tf.std():.4f}",
+                      f"{np.nanmean(ratio):.1%}" if np.isfinite(ratio).any() else "n/a",
+                      f"{np.mean([x['closure_fraction'] for x in r]):.1%}",
+                      f"{np.min([x['min_tf'] for x in r]):.3f}",
+                      str(int(np.sum([x['velocity_violations'] for x in r]))),
+                      f"{np.mean([x['ms_per_decision'] for x in r]):.3f}"])
+    return table
+
+
+def _md_table(rows: list[list]) -> str:
+    head = ["method", "mean TF (± over seeds)", "of DP optimum", "closure", "min TF",
+            "velocity violations", "ms / decision"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]) -> list[Path]:
+    from cable_envs.figures import _plt
+
+    plt = _plt()
+    paths = []
+    for traj, by_method in results.items():
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for m, r in by_method.items():
+            t = np.arange(r.task.T) * r.task.dt
+            ax.plot(t, r.tf, label=m, lw=1.2, ls="--" if m == "dp" else "-")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("tension factor (-1: no closure)")
+        ax.set_title(f"TF over time, '{traj}' (seed 0)")
+        ax.legend(fontsize=7, ncol=3)
+        paths.append(save_figure(fig, out / "plots" / f"tf_{_stem(traj)}.png"))
+        plt.close(fig)
+        any_r = next(iter(by_method.values()))
+        names = any_r.task.scenario.agent_names
+        fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.6), sharey=True)
+        for j, (ax, n) in enumerate(zip(np.atleast_1d(axes), names)):
+            for m, r in by_method.items():
+                ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.l1[:, j], label=m, lw=1)
+            ax.set_title(f"gantry {n}")
+            ax.set_xlabel("t [s]")
+        np.atleast_1d(axes)[0].set_ylabel("l1 [m]")
+        np.atleast_1d(axes)[-1].legend(fontsize=6)
+        fig.suptitle(f"gantry positions, '{traj}' (seed 0)")
+        paths.append(save_figure(fig, out / "plots" / f"positions_{_stem(traj)}.png"))
+        plt.close(fig)
+    fig, ax = plt.subplots(figsize=(9, 4))
+    names = [r[0] for r in summary]
+    vals = [float(r[2].rstrip("%")) / 100 if r[2] != "n/a" else np.nan for r in summary]
+    ax.bar(names, vals, color=["0.5" if n in PLANNER_METHODS else "tab:blue" for n in names])
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_ylabel("mean TF / DP optimum's")
+    ax.set_title("overall fraction of the DP optimum (grey: planners, blue: policies)")
+    ax.tick_params(axis="x", rotation=30)
+    paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_dp.png"))
+    plt.close(fig)
+    return paths
+
+
+def _stem(spec: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in Path(spec).stem)
+
+
+def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES, seeds: int = 3,
+                  methods: list[str] | None = None, policies: str | Path | dict = POLICY_DIR,
+                  scenario: str | Scenario = "paper", dp_points: int = 31, log=print) -> Path:
+    """Run the benchmark; returns the path of ``benchmark.md``."""
+    t_start = time.perf_counter()
+    scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    out = Path(out)
+    pol = policies if isinstance(policies, dict) else load_policies(Path(policies), scen, log)
+    methods = list(methods or [*PLANNER_METHODS, *pol])
+    unknown = [m for m in methods if m not in PLANNER_METHODS and m not in pol]
+    if unknown:
+        raise ValueError(f"benchmark: unknown method(s) {unknown}; planners: "
+                         f"{list(PLANNER_METHODS)}, policies found: {list(pol)}")
+    if "dp" not in methods:
+        methods.append("dp")  # every ratio needs it
+    planners = _planners(methods, dp_points, pol)
+    cases = make_cases(trajectories, seeds, scen)
+    rows: list[dict] = []
+    seed0: dict[str, dict[str, Result]] = {}
+    for k, case in enumerate(cases, 1):
+        t0 = time.perf_counter()
+        res = {m: rollout(planners[m], case.task) for m in ["dp"] + [m for m in methods if m != "dp"]}
+        dp_tf = res["dp"].metrics.mean_tf
+        for m in methods:
+            d = res[m].metrics.as_dict()
+            rows.append({"trajectory": case.trajectory, "seed": case.seed, "method": m,
+                         "hard": case.trajectory in HARD, **d,
+                         "dp_fraction": d["mean_tf"] / dp_tf if dp_tf > 0 else float("nan")})
+        if case.seed == 0:
+            seed0[case.trajectory] = {m: res[m] for m in methods}
+        best = max((m for m in methods if m != "dp"), key=lambda m: res[m].metrics.mean_tf)
+        log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed}: DP {dp_tf:.3f}, best other "
+            f"{best} {res[best].metrics.mean_tf:.3f} ({time.perf_counter() - t0:.1f} s)")
+    cols = list(rows[0])
+    write_csv(out / "benchmark.csv", cols, [[r[c] for c in cols] for r in rows])
+    overall = _summary(rows, methods, lambda rs: rs)
+    hard = _summary(rows, methods, lambda rs: [r for r in rs if r["hard"]])
+    parts = ["# cable-envs benchmark", "",
+             f"Scenario `{scen.name}`; {len(trajectories)} held-out trajectories x {seeds} starts "
+             f"(seed 0: mid-stroke); DP optimum on a {dp_points}-point grid per stroke, refined. "
+             "Mean TF counts -1 for every step outside wrench closure; 'of DP optimum' is "
+             "the mean over cases of mean TF / DP's mean TF (cases with DP > 0). "
+             "ms / decision: wall time of one decision on one core (plan-ahead methods: "
+             "their planning time spread over the steps).", "",
+             "## Overall", "", _md_table(overall), "",
+             f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",
+             _md_table(hard) if hard else "(none in this run)", ""]
+    for traj in dict.fromkeys(c.trajectory for c in cases):
+        tab = _summary(rows, methods, lambda rs, tr=traj: [r for r in rs if r["trajectory"] == tr])
+        parts += [f"## `{traj}`" + (" (hard)" if traj in HARD else ""), "", _md_table(tab), ""]
+    parts += [f"Wall time of the whole benchmark: {time.perf_counter() - t_start:.0f} s.", ""]
+    md = atomic_write_text(out / "benchmark.md", "\n".join(parts))
+    plots = _plots(out, seed0, overall)
+    log(_md_table(overall))
+    log(f"wrote {md}, {out / 'benchmark.csv'} and {len(plots)} plots in {out / 'plots'} "
+        f"({time.perf_counter() - t_start:.0f} s)")
+    return md
+
+
+def retrain(names=SHIPPED_CONFIGS, runs: Path = Path("results/runs"), ship: bool = False,
+            log=print) -> dict[str, Path]:
+    """Train the shipped configs (into ``runs/<name>``); ``ship`` copies the policies into
+    :data:`POLICY_DIR`. Returns ``{name: policy file}``."""
+    from cable_envs.io import atomic_write_bytes
+
+    from .train import train
+
+    out = {}
+    for k, name in enumerate(names, 1):
+        t0 = time.perf_counter()
+        log(f"[retrain {k}/{len(names)}] {name}")
+        path = train(name, runs / name)
+        out[load_bundle(path).meta["name"]] = path
+        log(f"  {name}: trained in {time.perf_counter() - t0:.0f} s")
+        if ship:
+            atomic_write_bytes(POLICY_DIR / f"{name}.zip", path.read_bytes())
+    return out
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("benchmark", help="planners and trained policies vs the DP optimum")
+    p.add_argument("--out", default="results", help="output folder")
+    p.add_argument("--trajectories", nargs="+", default=list(DEFAULT_TRAJECTORIES),
+                   help="named trajectories, test:<k> random ones, or .npy/.csv files")
+    p.add_argument("--seeds", type=int, default=3, help="starts per trajectory (seed 0: mid-stroke)")
+    p.add_argument("--methods", nargs="+", default=None, help="default: every planner and policy")
+    p.add_argument("--policies", default=str(POLICY_DIR), help="folder of policy .zip files")
+    p.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
+    p.add_argument("--dp-points", type=int, default=31, help="DP / greedy grid points per stroke")
+    p.add_argument("--retrain", action="store_true",
+                   help="train the shipped configs first and benchmark those policies")
+    p.add_argument("--ship", action="store_true", help="with --retrain: replace the shipped policies")
+    p.set_defaults(func=_run)
+    return p
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.seeds < 1:
+        raise ValueError("--seeds must be >= 1")
+    policies: str | dict = args.policies
+    if args.retrain:
+        policies = retrain(ship=args.ship)
+    try:
+        run_benchmark(args.out, args.trajectories, args.seeds, args.methods, policies,
+                      args.scenario, args.dp_points)
+    except PolicyFileError as exc:
+        raise ValueError(str(exc)) from None
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from cable_envs.cli import main as cli_main
+
+    return cli_main(["benchmark", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,100 @@
+"""Writing policy files and checkpoints, atomically (a crash never leaves half a file)."""
+
+from __future__ import annotations
+
+import io
+import json
+import pickle
+import time
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import cable_envs
+from agents.learned import BUNDLE_FORMAT, NumpyPolicy, PolicyBundle, PolicyFileError, load_bundle
+from cable_envs.io import atomic_write_bytes
+
+from .config import TrainConfig, dump_config
+
+__all__ = ["in_memory_bundle", "load_checkpoint", "save_bundle", "save_checkpoint"]
+
+
+def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = None) -> dict:
+    return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,
+            "models": list(models), "timesteps": int(timesteps), "env": dict(cfg.env),
+            "project_version": cable_envs.__version__, "config_toml": dump_config(cfg),
+            "saved": time.strftime("%Y-%m-%dT%H:%M:%S"), **(extra or {})}
+
+
+def _model_bytes(model) -> bytes:
+    buf = io.BytesIO()
+    model.save(buf)
+    return buf.getvalue()
+
+
+def _write_models(z: zipfile.ZipFile, models: dict, vecnorms: dict) -> None:
+    for key, model in models.items():
+        z.writestr(f"model_{key}.zip", _model_bytes(model))
+        z.writestr(f"actor_{key}.npz", NumpyPolicy.from_model(model, _norm(vecnorms.get(key)))
+                   .to_npz())
+
+
+def _norm(vn) -> dict | None:
+    if vn is None:
+        return None
+    return {"mean": vn.obs_rms.mean.copy(), "var": vn.obs_rms.var.copy(),
+            "clip_obs": float(vn.clip_obs), "epsilon": float(vn.epsilon)}
+
+
+def save_bundle(path: str | Path, cfg: TrainConfig, models: dict, vecnorms: dict,
+                timesteps: int, extra: dict | None = None) -> Path:
+    """A policy file: models, normalisation statistics, config and version, one zip."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("meta.json", json.dumps(_meta(cfg, models, timesteps, extra), indent=2))
+        _write_models(z, models, vecnorms)
+        z.writestr("config.toml", dump_config(cfg))
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def in_memory_bundle(cfg: TrainConfig, models: dict, vecnorms: dict, timesteps: int) -> PolicyBundle:
+    """The bundle the current models would be saved as, without touching the disk."""
+    actors = {k: NumpyPolicy.from_model(m, _norm(vecnorms.get(k))) for k, m in models.items()}
+    return PolicyBundle(Path(f"<{cfg.name}>"), _meta(cfg, models, timesteps), actors)
+
+
+def save_checkpoint(path: str | Path, cfg: TrainConfig, models: dict, vecnorms: dict,
+                    timesteps: int, state: dict[str, Any]) -> Path:
+    """Everything ``--resume`` needs: the bundle plus the full VecNormalize objects, the
+    replay buffers (off-policy, if configured) and the trainer's ``state``."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("meta.json", json.dumps(_meta(cfg, models, timesteps, {"state": state}),
+                                           indent=2))
+        _write_models(z, models, vecnorms)
+        for key, vn in vecnorms.items():
+            if vn is not None:
+                z.writestr(f"vecnormalize_{key}.pkl", pickle.dumps(vn))
+        if cfg.checkpoint.replay_buffer:
+            for key, model in models.items():
+                if getattr(model, "replay_buffer", None) is not None:
+                    rb = io.BytesIO()
+                    pickle.dump(model.replay_buffer, rb)
+                    z.writestr(f"replay_{key}.pkl", rb.getvalue())
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def load_checkpoint(path: str | Path) -> tuple[PolicyBundle, dict, dict, dict]:
+    """``(bundle, vecnormalize objects, replay buffers, state)`` of a checkpoint."""
+    bundle = load_bundle(path)
+    vns, rbs = {}, {}
+    try:
+        with zipfile.ZipFile(path) as z:
+            for key in bundle.meta["models"]:
+                if f"vecnormalize_{key}.pkl" in z.namelist():
+                    vns[key] = pickle.loads(z.read(f"vecnormalize_{key}.pkl"))
+                if f"replay_{key}.pkl" in z.namelist():
+                    rbs[key] = pickle.loads(z.read(f"replay_{key}.pkl"))
+    except (zipfile.BadZipFile, pickle.UnpicklingError, EOFError, KeyError) as exc:
+        raise PolicyFileError(f"checkpoint {path} is corrupt: {exc}") from None
+    return bundle, vns, rbs, bundle.meta.get("state", {})

@@ -1,0 +1,228 @@
+"""Training configurations: TOML files in which every hyperparameter is named.
+
+A config has top-level keys (:data:`TOP_KEYS`) and the tables ``[env]`` (keyword
+arguments of ``gymnasium.make("cable_envs/GantryTransport-v0")``), ``[algo_kwargs]``
+(keyword arguments of the SB3 algorithm class), ``[policy]``, ``[normalize]``, ``[eval]``,
+``[pretrain]`` (an optional behaviour-cloning warm start) and ``[checkpoint]``. An
+unknown key, a wrong type or a bad value is an error naming the file and the key.
+:func:`dump_config` writes the resolved config back as TOML.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["ALGOS", "CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config",
+           "load_config"]
+
+CONFIG_DIR = Path(__file__).parent / "configs"
+ALGOS = ("ppo", "sac", "td3")
+MODES = ("single", "shared", "independent")  #: centralised; parameter-shared; one policy each
+
+
+class ConfigError(ValueError):
+    """A malformed training config; the message names the file and the key."""
+
+
+@dataclass
+class PolicyConfig:
+    net_arch: list[int] = field(default_factory=lambda: [128, 128])
+    activation: str = "tanh"  #: tanh or relu
+    log_std_init: float = 0.0  #: PPO: initial log std of the Gaussian actions
+
+
+@dataclass
+class NormalizeConfig:
+    obs: bool = True  #: running mean/std of observations (SB3 VecNormalize), saved with the run
+    clip_obs: float = 10.0
+
+
+@dataclass
+class EvalConfig:
+    every: int = 100_000  #: timesteps between evaluations
+    trajectories: list[str] = field(default_factory=lambda: ["validation:0", "validation:1",
+                                                             "validation:2"])
+
+
+@dataclass
+class PretrainConfig:
+    demos: int = 0  #: expert trajectories for a behaviour-cloning warm start; 0: none
+    expert: str = "dp"  #: a planner name (agents.PLANNERS)
+    dp_points: int = 21  #: grid of the DP / greedy expert
+    epochs: int = 30
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+
+
+@dataclass
+class CheckpointConfig:
+    every: int = 100_000  #: timesteps between checkpoints
+    replay_buffer: bool = True  #: off-policy algorithms: keep the replay buffer for --resume
+
+
+@dataclass
+class TrainConfig:
+    """A whole training run (see the module docstring for the file layout)."""
+
+    name: str = "run"
+    algo: str = "ppo"
+    mode: str = "single"
+    seed: int = 0
+    total_timesteps: int = 1_000_000
+    n_envs: int = 16  #: parallel environments (copies of the team in the multi-agent modes)
+    rounds: int = 10  #: independent mode: learners train in turn, this many rounds
+    torch_threads: int = 1
+    env: dict[str, Any] = field(default_factory=dict)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    pretrain: PretrainConfig = field(default_factory=PretrainConfig)
+    checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
+    source: str = field(default="<dict>", repr=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d.pop("source")
+        return d
+
+
+TOP_KEYS = [f.name for f in fields(TrainConfig) if f.name != "source"]
+_TABLES = {"policy": PolicyConfig, "normalize": NormalizeConfig, "eval": EvalConfig,
+           "pretrain": PretrainConfig, "checkpoint": CheckpointConfig}
+
+
+def _check_type(where: str, key: str, value: Any, want: Any) -> None:
+    ok = {int: lambda v: isinstance(v, int) and not isinstance(v, bool),
+          float: lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+          str: lambda v: isinstance(v, str), bool: lambda v: isinstance(v, bool)}.get(want)
+    if ok is not None and not ok(value):
+        raise ConfigError(f"{where}: {key} must be {want.__name__}, got {value!r}")
+
+
+def _build(cls, data: dict, where: str, prefix: str = ""):
+    known = {f.name: f for f in fields(cls) if f.name != "source"}
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {[prefix + k for k in unknown]}; "
+                          f"known: {[prefix + k for k in known]}")
+    kwargs = {}
+    for k, v in data.items():
+        f = known[k]
+        if k in _TABLES and cls is TrainConfig:
+            if not isinstance(v, dict):
+                raise ConfigError(f"{where}: [{k}] must be a table")
+            kwargs[k] = _build(_TABLES[k], v, where, f"{k}.")
+            continue
+        if k in ("env", "algo_kwargs"):
+            if not isinstance(v, dict):
+                raise ConfigError(f"{where}: [{k}] must be a table")
+            kwargs[k] = dict(v)
+            continue
+        want = {"int": int, "float": float, "str": str, "bool": bool}.get(str(f.type))
+        _check_type(where, prefix + k, v, want)
+        kwargs[k] = float(v) if want is float else v
+    return cls(**kwargs)
+
+
+def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
+    def bad(key: str, msg: str) -> ConfigError:
+        return ConfigError(f"{where}: {key} {msg}")
+
+    if cfg.algo not in ALGOS:
+        raise bad("algo", f"must be one of {ALGOS}, got {cfg.algo!r}")
+    if cfg.mode not in MODES:
+        raise bad("mode", f"must be one of {MODES}, got {cfg.mode!r}")
+    if cfg.mode != "single" and cfg.algo != "ppo":
+        raise bad("algo", f"the multi-agent modes train PPO only, got {cfg.algo!r}")
+    for key in ("total_timesteps", "n_envs", "rounds", "torch_threads"):
+        if getattr(cfg, key) < 1:
+            raise bad(key, f"must be >= 1, got {getattr(cfg, key)}")
+    if cfg.eval.every < 1 or cfg.checkpoint.every < 1:
+        raise bad("eval.every / checkpoint.every", "must be >= 1")
+    if not cfg.policy.net_arch or not all(isinstance(n, int) and n > 0 for n in cfg.policy.net_arch):
+        raise bad("policy.net_arch", f"must be a list of positive layer sizes, got {cfg.policy.net_arch}")
+    if cfg.policy.activation not in ("tanh", "relu"):
+        raise bad("policy.activation", f"must be 'tanh' or 'relu', got {cfg.policy.activation!r}")
+    from agents import PLANNERS
+
+    if cfg.pretrain.expert not in PLANNERS:
+        raise bad("pretrain.expert", f"must be a planner {list(PLANNERS)}, got {cfg.pretrain.expert!r}")
+    if cfg.pretrain.demos < 0 or cfg.pretrain.epochs < 1 or cfg.pretrain.batch_size < 1:
+        raise bad("pretrain", "needs demos >= 0, epochs >= 1 and batch_size >= 1")
+    if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
+        raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
+                  "that the benchmark's named ones stay held out")
+    from cable_envs.envs.core import EnvConfig
+
+    try:
+        EnvConfig.from_kwargs(dict(cfg.env))
+    except ValueError as exc:
+        raise ConfigError(f"{where}: [env]: {exc}") from None
+    from .algos import check_algo_kwargs
+
+    check_algo_kwargs(cfg.algo, cfg.algo_kwargs, where)
+    from .evaluation import parse_eval_trajectory
+
+    for spec in cfg.eval.trajectories:
+        try:
+            parse_eval_trajectory(spec)
+        except ValueError as exc:
+            raise ConfigError(f"{where}: eval.trajectories: {exc}") from None
+    return cfg
+
+
+def load_config(path_or_name: str | Path | dict, **overrides: Any) -> TrainConfig:
+    """A :class:`TrainConfig` from a TOML path, a shipped config's name
+    (``training/configs/<name>.toml``) or a dict; ``overrides`` replace top-level keys."""
+    if isinstance(path_or_name, dict):
+        data, where = dict(path_or_name), "<dict>"
+    else:
+        p = Path(path_or_name)
+        if not p.suffix and not p.exists():
+            p = CONFIG_DIR / f"{p}.toml"
+        if not p.exists():
+            shipped = sorted(q.stem for q in CONFIG_DIR.glob("*.toml"))
+            raise ConfigError(f"training config {path_or_name} does not exist (shipped: {shipped})")
+        where = str(p)
+        try:
+            data = tomllib.loads(p.read_text())
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{where}: not valid TOML: {exc}") from None
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    cfg = _build(TrainConfig, data, where)
+    cfg.source = where
+    return _validate(cfg, where)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if v is None:
+        raise ValueError("TOML has no null: leave the key out")
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def dump_config(cfg: TrainConfig) -> str:
+    """The resolved config as TOML text (what a saved run keeps)."""
+    d = cfg.as_dict()
+    lines = [f"{k} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, dict)]
+    for k, v in d.items():
+        if isinstance(v, dict):
+            lines += ["", f"[{k}]"] + [f"{kk} = {_toml_value(vv)}" for kk, vv in v.items()
+                                      if vv is not None]
+    return "\n".join(lines) + "\n"

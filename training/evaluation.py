@@ -1,0 +1,57 @@
+"""Evaluation trajectories (validation during training, the benchmark's test set) and
+scoring a planner or policy on them."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents import Planner, Task, rollout
+from cable_envs.model import Scenario, load_scenario
+from cable_envs.trajectories import NAMED, random_smooth, resolve_trajectory
+
+__all__ = ["SEED_BASES", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
+
+#: seeds of the random trajectories a spec ``"validation:k"`` / ``"test:k"`` names. Training
+#: draws its trajectories from the run's seed stream, never from these.
+SEED_BASES = {"validation": 1_000_000, "test": 2_000_000}
+
+
+def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
+    """``"validation:3"`` -> ("validation", 3); a named trajectory or a file -> (spec, None)."""
+    if not isinstance(spec, str):
+        raise ValueError(f"an evaluation trajectory must be a string, got {spec!r}")
+    kind, _, k = spec.partition(":")
+    if kind in SEED_BASES:
+        if not k.isdigit():
+            raise ValueError(f"{spec!r}: use '{kind}:<non-negative integer>'")
+        return kind, int(k)
+    if spec in NAMED or spec.endswith((".npy", ".csv")):
+        return spec, None
+    raise ValueError(f"unknown evaluation trajectory {spec!r}: use a named one "
+                     f"{sorted(NAMED)}, 'validation:<k>', 'test:<k>' or a .npy/.csv file")
+
+
+def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = None) -> list[Task]:
+    """Tasks for trajectory specs with the limits of environment options ``env``."""
+    scen = scenario or load_scenario(env.get("scenario", "paper"))
+    dt, v_max = float(env.get("dt", 0.1)), float(env.get("v_max", 0.5))
+    T = int(env.get("trajectory_length", 100))
+    tasks = []
+    for spec in specs:
+        kind, k = parse_eval_trajectory(spec)
+        if k is not None:
+            traj = random_smooth(SEED_BASES[kind] + k, T, dt, scen.arena,
+                                 float(env.get("payload_max_speed", 0.2)),
+                                 float(env.get("payload_max_turn_rate", 0.5)))
+        else:
+            traj = resolve_trajectory(spec, scen.arena)
+        tasks.append(Task(scen, traj, dt, v_max, None, spec))
+    return tasks
+
+
+def evaluate(planner: Planner, tasks: list[Task]) -> dict[str, float]:
+    """Mean TF and closure fraction of ``planner`` over ``tasks`` (averaged per task)."""
+    ms = [rollout(planner, t).metrics for t in tasks]
+    return {"mean_tf": float(np.mean([m.mean_tf for m in ms])),
+            "closure_fraction": float(np.mean([m.closure_fraction for m in ms])),
+            "min_tf": float(np.min([m.min_tf for m in ms]))}

@@ -1,0 +1,117 @@
+"""Behaviour-cloning warm start from a planner's demonstrations (``[pretrain]``).
+
+Pure RL on TF plateaus below the optimisers within a CPU budget: TF's optimum is a sharp
+ridge (it equalises the smallest and largest tension), which Gaussian exploration finds
+slowly. With ``pretrain.demos > 0`` the trainer first fits the policy's mean action to the
+DP optimum's (or another planner's) moves on that many random trajectories of its own
+seed stream, then RL fine-tunes it. The expert's action at pose ``t`` is the position-mode
+action that reaches its next positions, which the environment executes exactly.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from agents import make_planner
+from agents.drive import action_for, task_of_core
+from cable_envs.trajectories import random_smooth
+
+__all__ = ["DEMO_SEED_BASE", "collect_demos", "pretrain_policy"]
+
+#: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
+#: away from the validation and test seeds
+DEMO_SEED_BASE = 3_000_000
+
+
+def _planner(cfg):
+    p = cfg.pretrain
+    return make_planner(p.expert, **({"points": p.dp_points} if p.expert in ("dp", "greedy") else {}))
+
+
+def collect_demos(cfg, log=print) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``{model key: (observations, expert actions)}`` over ``cfg.pretrain.demos`` trajectories."""
+    from cable_envs.envs import GantryTransportEnv
+    from cable_envs.multi import gantry_v0
+
+    p, env_kw = cfg.pretrain, dict(cfg.env)
+    single = cfg.mode == "single"
+    env = GantryTransportEnv(**env_kw) if single else gantry_v0.parallel_env(obs_mode="local", **env_kw)
+    core = env.core
+    T = int(env_kw.get("trajectory_length", 100))
+    data: dict[str, tuple[list, list]] = {}
+    planner = _planner(cfg)
+    for k in range(p.demos):
+        seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
+        traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
+                             core.config.payload_max_speed, core.config.payload_max_turn_rate)
+        obs, _ = env.reset(seed=seed, options={"trajectory": traj})
+        planner.reset(task_of_core(core))
+        for t in range(T - 1):
+            a = action_for(core, planner.act(t, core.l1[0].copy()))
+            if single:
+                data.setdefault("shared", ([], []))[0].append(obs)
+                data["shared"][1].append(a)
+                obs, *_ = env.step(a)
+            else:
+                for i, ag in enumerate(env.possible_agents):
+                    key = "shared" if cfg.mode == "shared" else ag
+                    data.setdefault(key, ([], []))[0].append(obs[ag])
+                    data[key][1].append(a[i: i + 1])
+                obs, *_ = env.step({ag: a[i: i + 1] for i, ag in enumerate(env.possible_agents)})
+        if (k + 1) % max(1, p.demos // 5) == 0:
+            log(f"  demonstrations: {k + 1}/{p.demos} trajectories ({p.expert})")
+    return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))
+            for key, (o, a) in data.items()}
+
+
+def _mean_action(model, obs_t):
+    name = type(model).__name__
+    if name == "PPO":
+        return model.policy.get_distribution(obs_t).distribution.mean
+    if name == "SAC":
+        return model.policy.actor(obs_t, deterministic=True)
+    return model.policy.actor(obs_t)
+
+
+def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
+                    log=print) -> float:
+    """Fit the policy's mean action to ``actions`` (MSE); returns the final loss.
+
+    The observation normaliser (if any) first takes in the demonstrations' statistics,
+    so the policy sees demonstrations exactly as it will see training observations.
+    """
+    import torch
+
+    p = cfg.pretrain
+    if vecnorm is not None:
+        vecnorm.obs_rms.update(obs)
+        x = vecnorm.normalize_obs(obs)
+    else:
+        x = obs
+    X = torch.as_tensor(x, dtype=torch.float32)
+    Y = torch.as_tensor(actions, dtype=torch.float32)
+    params: list[Any] = [q for n, q in model.policy.named_parameters()
+                         if not n.startswith(("value_net", "critic", "mlp_extractor.value_net",
+                                              "log_std"))]
+    opt = torch.optim.Adam(params, lr=p.learning_rate)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    loss = float("nan")
+    for epoch in range(p.epochs):
+        perm = torch.randperm(len(X), generator=gen)
+        total = 0.0
+        for s in range(0, len(X), p.batch_size):
+            idx = perm[s: s + p.batch_size]
+            out = _mean_action(model, X[idx])
+            batch_loss = torch.mean((out - Y[idx]) ** 2)
+            opt.zero_grad()
+            batch_loss.backward()
+            opt.step()
+            total += float(batch_loss.detach()) * len(idx)
+        loss = total / len(X)
+        if (epoch + 1) % max(1, p.epochs // 5) == 0:
+            log(f"  behaviour cloning: epoch {epoch + 1}/{p.epochs}, action MSE {loss:.5f}")
+    if getattr(model, "actor_target", None) is not None:  # TD3: targets start from the clone
+        model.actor_target.load_state_dict(model.actor.state_dict())
+    return loss

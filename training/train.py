@@ -1,0 +1,301 @@
+"""``cable-envs train --config training/configs/<name>.toml`` (or ``python -m training.train``).
+
+Trains an SB3 policy in one of three modes (see :mod:`training.config`): ``single`` (a
+centralised policy on the batched Gymnasium env), ``shared`` (one parameter-shared policy
+acting for each gantry on its local observation, on the PettingZoo env) and
+``independent`` (one policy per gantry; the learners train in turns, ``rounds`` times,
+each against the others' current policies).
+
+A run folder holds ``policy.zip`` (best on the validation trajectories), ``final.zip``,
+``checkpoint.zip`` (for ``--resume``), ``config.toml`` (resolved), ``eval.csv``, and
+``logs/`` (SB3's CSV and TensorBoard logs). Every file is written atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import sys
+import time
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.learned import LearnedPlanner
+from cable_envs.io import atomic_write_text, write_csv
+
+from .algos import algo_class, build_model
+from .bundle import in_memory_bundle, load_checkpoint, save_bundle, save_checkpoint
+from .config import TrainConfig, dump_config, load_config
+from .evaluation import evaluate, make_eval_tasks
+
+__all__ = ["Trainer", "main", "train"]
+
+EVAL_COLUMNS = ["timesteps", "wall_s", "mean_tf", "closure_fraction", "min_tf"]
+
+
+class _Progress:
+    """One progress bar over the whole run (across the independent learners' turns)."""
+
+    def __init__(self, total: int, start: int, enabled: bool, desc: str) -> None:
+        self.bar = None
+        if enabled:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=total, initial=start, desc=desc, unit="step",
+                            dynamic_ncols=True, smoothing=0.1)
+
+    def set(self, n: int, **postfix: Any) -> None:
+        if self.bar is not None:
+            self.bar.update(n - self.bar.n)
+            if postfix:
+                self.bar.set_postfix(postfix, refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _callback(trainer: Trainer):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class RunCallback(BaseCallback):
+        """Progress, periodic evaluation and checkpoints, counted in run timesteps."""
+
+        def _on_step(self) -> bool:
+            trainer.on_step()
+            return True
+
+    return RunCallback()
+
+
+class Trainer:
+    """One training run in ``run_dir`` (see the module docstring)."""
+
+    def __init__(self, cfg: TrainConfig, run_dir: str | Path, progress: bool = True,
+                 log=print) -> None:
+        self.cfg, self.run = cfg, Path(run_dir)
+        self.progress_enabled, self.log = progress, log
+        self.models: dict[str, Any] = {}
+        self.vecnorms: dict[str, Any] = {}
+        self.state: dict[str, Any] = {"round": 0, "turn": 0, "best_mean_tf": -math.inf}
+        self.eval_rows: list[list] = []
+        self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env)
+
+    # ------------------------------------------------------------ building
+    def _vec_env(self, agent: str | None):
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        c = self.cfg
+        if c.mode == "single":
+            from cable_envs.envs.sb3 import SB3VecEnv
+
+            venv = SB3VecEnv(c.n_envs, **c.env)
+        else:
+            from .vec_envs import AgentViewVecEnv, ParallelEnvVecEnv, make_parallel_envs
+
+            envs = make_parallel_envs(c.n_envs, c.env)
+            venv = (ParallelEnvVecEnv(envs) if agent is None
+                    else AgentViewVecEnv(envs, agent, self._other_action))
+        if c.normalize.obs:
+            gamma = float(c.algo_kwargs.get("gamma", 0.99))
+            venv = VecNormalize(venv, norm_obs=True, norm_reward=False,
+                                clip_obs=c.normalize.clip_obs, gamma=gamma)
+        return venv
+
+    def _other_action(self, agent: str, obs: np.ndarray) -> np.ndarray:
+        vn = self.vecnorms.get(agent)
+        x = vn.normalize_obs(obs) if vn is not None else obs
+        return self.models[agent].predict(x, deterministic=False)[0]
+
+    def _keys(self) -> list[str]:
+        if self.cfg.mode != "independent":
+            return ["shared"]
+        from cable_envs.multi import gantry_v0
+
+        return list(gantry_v0.parallel_env(**self.cfg.env).possible_agents)
+
+    def _logger(self, key: str):
+        from stable_baselines3.common.logger import configure
+
+        seg = len(list((self.run / "logs").glob(f"{key}_*"))) if (self.run / "logs").exists() else 0
+        folder = self.run / "logs" / f"{key}_{seg}"  # a resumed run logs to a new segment
+        try:
+            return configure(str(folder), ["csv", "tensorboard"])
+        except (ImportError, ModuleNotFoundError):  # pragma: no cover
+            self.log("tensorboard is not installed: CSV logs only (pip install tensorboard)")
+            return configure(str(folder), ["csv"])
+
+    def setup(self, resume: bool) -> None:
+        import torch
+
+        torch.set_num_threads(self.cfg.torch_threads)
+        self.run.mkdir(parents=True, exist_ok=True)
+        ckpt = self.run / "checkpoint.zip"
+        if resume and not ckpt.exists():
+            raise ValueError(f"--resume: no checkpoint at {ckpt}")
+        keys = self._keys()
+        for i, key in enumerate(keys):
+            venv = self._vec_env(None if key == "shared" else key)
+            if resume:
+                continue
+            model_cfg = self.cfg
+            if len(keys) > 1:  # independent learners: distinct seeds
+                model_cfg = TrainConfig(**{**self.cfg.__dict__, "seed": self.cfg.seed + i})
+            self.models[key] = build_model(model_cfg, venv, None)
+            self.vecnorms[key] = venv if self.cfg.normalize.obs else None
+        if resume:
+            self._resume(ckpt, keys)
+        elif self.cfg.pretrain.demos > 0:
+            self._pretrain()
+        for key, model in self.models.items():
+            model.set_logger(self._logger(key))
+        atomic_write_text(self.run / "config.toml", dump_config(self.cfg))
+
+    def _pretrain(self) -> None:
+        from .imitation import collect_demos, pretrain_policy
+
+        p = self.cfg.pretrain
+        self.log(f"{self.cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
+        demos = collect_demos(self.cfg, self.log)
+        for key, (obs, act) in demos.items():
+            loss = pretrain_policy(self.models[key], self.vecnorms[key], obs, act, self.cfg,
+                                   self.log)
+            self.state.setdefault("pretrain_mse", {})[key] = loss
+
+    def _resume(self, ckpt: Path, keys: list[str]) -> None:
+        bundle, vns, rbs, state = load_checkpoint(ckpt)
+        if bundle.meta["algo"] != self.cfg.algo or bundle.meta["mode"] != self.cfg.mode:
+            raise ValueError(f"--resume: {ckpt} is a {bundle.meta['algo']}/{bundle.meta['mode']} "
+                             f"run, the config asks for {self.cfg.algo}/{self.cfg.mode}")
+        cls = algo_class(self.cfg.algo)
+        with zipfile.ZipFile(ckpt) as z:
+            for key in keys:
+                raw = self._vec_env(None if key == "shared" else key)
+                env = raw
+                if key in vns:
+                    vns[key].set_venv(raw.venv if hasattr(raw, "venv") else raw)
+                    env = vns[key]
+                self.models[key] = cls.load(io.BytesIO(z.read(f"model_{key}.zip")), env=env,
+                                            device="cpu")
+                self.vecnorms[key] = vns.get(key)
+                if key in rbs:
+                    self.models[key].replay_buffer = rbs[key]
+        self.state.update(state)
+        ev = self.run / "eval.csv"
+        if ev.exists():
+            self.eval_rows = [r for r in csv.reader(ev.read_text().splitlines())][1:]
+        self.log(f"resumed {self.cfg.name} at {self.timesteps():,} timesteps from {ckpt}")
+
+    # ------------------------------------------------------------ running
+    def timesteps(self) -> int:
+        return int(sum(m.num_timesteps for m in self.models.values()))
+
+    def on_step(self) -> None:
+        t = self.timesteps()
+        c = self.cfg
+        if t >= self.state.get("next_eval", c.eval.every):
+            self.evaluate()
+            self.state["next_eval"] = (t // c.eval.every + 1) * c.eval.every
+        if t >= self.state.get("next_ckpt", c.checkpoint.every):
+            self.checkpoint()
+            self.state["next_ckpt"] = (t // c.checkpoint.every + 1) * c.checkpoint.every
+        self.bar.set(min(t, c.total_timesteps), best=f"{self.state['best_mean_tf']:.3f}")
+
+    def evaluate(self) -> dict[str, float]:
+        t = self.timesteps()
+        bundle = in_memory_bundle(self.cfg, self.models, self.vecnorms, t)
+        res = evaluate(LearnedPlanner(bundle, self.cfg.name), self.tasks)
+        self.eval_rows.append([t, round(time.perf_counter() - self.t0, 2), res["mean_tf"],
+                               res["closure_fraction"], res["min_tf"]])
+        write_csv(self.run / "eval.csv", EVAL_COLUMNS, self.eval_rows)
+        for model in self.models.values():
+            model.logger.record("eval/mean_tf", res["mean_tf"])
+            model.logger.record("eval/closure_fraction", res["closure_fraction"])
+        if res["mean_tf"] > self.state["best_mean_tf"]:
+            self.state["best_mean_tf"] = res["mean_tf"]
+            save_bundle(self.run / "policy.zip", self.cfg, self.models, self.vecnorms, t,
+                        {"validation": res})
+        return res
+
+    def checkpoint(self) -> None:
+        save_checkpoint(self.run / "checkpoint.zip", self.cfg, self.models, self.vecnorms,
+                        self.timesteps(), dict(self.state))
+
+    def train(self) -> Path:
+        c = self.cfg
+        self.t0 = time.perf_counter()
+        self.bar = _Progress(c.total_timesteps, self.timesteps(), self.progress_enabled,
+                             f"{c.name} ({c.algo}, {c.mode})")
+        cb = _callback(self)
+        try:
+            if c.mode != "independent":
+                model = self.models["shared"]
+                left = c.total_timesteps - model.num_timesteps
+                if left > 0:
+                    model.learn(left, callback=cb, reset_num_timesteps=False, progress_bar=False)
+            else:
+                keys = list(self.models)
+                per_turn = math.ceil(c.total_timesteps / (c.rounds * len(keys)))
+                # turns of total / (rounds * learners) steps until the total is reached
+                while self.timesteps() < c.total_timesteps:
+                    key = keys[self.state["turn"]]
+                    self.models[key].learn(per_turn, callback=cb, reset_num_timesteps=False,
+                                           progress_bar=False)
+                    self.state["turn"] += 1
+                    if self.state["turn"] == len(keys):
+                        self.state["turn"], self.state["round"] = 0, self.state["round"] + 1
+                    self.checkpoint()
+        finally:
+            self.bar.close()
+        t = self.timesteps()
+        final = self.evaluate()
+        save_bundle(self.run / "final.zip", self.cfg, self.models, self.vecnorms, t,
+                    {"validation": final})
+        self.checkpoint()
+        self.log(f"{c.name}: {t:,} timesteps in {time.perf_counter() - self.t0:.0f} s; "
+                 f"validation mean TF {final['mean_tf']:.4f} (best {self.state['best_mean_tf']:.4f}); "
+                 f"wrote {self.run / 'policy.zip'}")
+        return self.run / "policy.zip"
+
+
+def train(config: str | Path | TrainConfig, run_dir: str | Path | None = None,
+          resume: bool = False, progress: bool = True, log=print, **overrides: Any) -> Path:
+    """Train a config; returns the path of the run's ``policy.zip``."""
+    cfg = config if isinstance(config, TrainConfig) else load_config(config, **overrides)
+    trainer = Trainer(cfg, run_dir or Path("results/runs") / cfg.name, progress, log)
+    trainer.setup(resume)
+    return trainer.train()
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("train", help="train an SB3 policy from a config file")
+    p.add_argument("--config", required=True,
+                   help="a TOML file, or the name of a shipped config in training/configs/")
+    p.add_argument("--out", default=None, help="run folder (default results/runs/<name>)")
+    p.add_argument("--resume", action="store_true", help="continue from the run's checkpoint")
+    p.add_argument("--total-timesteps", type=int, default=None, help="override the config")
+    p.add_argument("--seed", type=int, default=None, help="override the config")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+    return p
+
+
+def _run(args: argparse.Namespace) -> int:
+    train(args.config, args.out, args.resume, not args.no_progress,
+          total_timesteps=args.total_timesteps, seed=args.seed)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from cable_envs.cli import main as cli_main
+
+    return cli_main(["train", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
