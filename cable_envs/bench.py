@@ -161,13 +161,43 @@ def bench_planners(n: int) -> list[tuple[str, str, str]]:
                      f"{i['configs_per_s'] / 1e6:.1f} M configs/s",
                      f"{i['evaluations'] / 1e6:.0f} M configs, {i['seconds']:.1f} s in all"))
     task = make_task("paper")
+    per = {}
     for name in ("cascaded", "receding", "greedy"):
         rollout(make_planner(name), make_task("line", T=5))  # compile
         res = rollout(make_planner(name), task)
         ms = res.plan.decision_seconds * 1e3
+        per[name] = ms.mean()
         rows.append((f"{name}: time per decision, 'paper'", f"{ms.mean():.2f} ms",
                      f"median {np.median(ms):.2f} ms, max {ms.max():.2f} ms"))
+    rows += _bench_policy(per["cascaded"])
     return rows
+
+
+def _bench_policy(cascaded_ms: float) -> list[tuple[str, str, str]]:
+    """A trained policy's decision (its numpy actor) against the cascaded optimiser's."""
+    from agents.learned import PolicyFileError, load_bundle
+    from training.benchmark import POLICY_DIR
+
+    try:
+        actor, label = load_bundle(POLICY_DIR / "ppo_bc.zip").actors["shared"], "shipped ppo_bc"
+    except PolicyFileError:
+        from agents.learned import NumpyPolicy
+
+        rng = np.random.default_rng(0)
+        sizes = [34, 128, 128, 4]
+        layers = []
+        for a, b in zip(sizes[:-1], sizes[1:]):
+            layers += [("linear", (rng.normal(size=(a, b)), np.zeros(b))), ("tanh", None)]
+        actor, label = NumpyPolicy(layers[:-1], False), "untrained 128x128 MLP"
+    d = actor.layers[0][1][0].shape[0]
+    obs1 = np.zeros((1, d))
+    one = _best(lambda: [actor(obs1) for _ in range(2000)], 5) / 2000
+    obsN = np.zeros((1024, d))
+    batch = _best(lambda: actor(obsN), 5) / 1024
+    return [(f"policy decision, one at a time ({label}, numpy actor)", f"{one * 1e6:.1f} us",
+             f"{cascaded_ms * 1e-3 / one:.0f}x faster than a cascaded decision"),
+            ("policy decisions, 1024 envs per call", f"{batch * 1e6:.2f} us each",
+             f"{cascaded_ms * 1e-3 / batch:.0f}x faster than a cascaded decision")]
 
 
 SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {

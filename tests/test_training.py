@@ -189,3 +189,90 @@ def test_config_errors_name_the_file_and_key(tmp_path, text, match):
 def test_missing_config_lists_the_shipped_ones():
     with pytest.raises(ConfigError, match=r"does not exist \(shipped: \[.*'ppo'"):
         load_config("no_such_config")
+
+
+# ------------------------------------------------------------------ imitation warm start
+def test_demonstrations_replay_the_expert_and_cloning_fits_them():
+    import gymnasium as gym
+
+    from agents import Task, make_planner
+    from training.imitation import DEMO_SEED_BASE, collect_demos, pretrain_policy
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 3, "cascaded", 60
+    obs, act = collect_demos(cfg, log=lambda *a: None)["shared"]
+    T = cfg.env["trajectory_length"]
+    assert obs.shape[0] == act.shape[0] == 3 * (T - 1)
+    # replaying the labelled actions in the env reproduces the expert's own plan
+    env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
+    core = env.unwrapped.core
+    from cable_envs.trajectories import random_smooth
+
+    traj = random_smooth(DEMO_SEED_BASE, T, 0.1, core.scenario.arena, 0.3, 0.6)
+    env.reset(options={"trajectory": traj})
+    l1 = [core.l1[0].copy()]
+    for a in act[: T - 1]:
+        env.step(a)
+        l1.append(core.l1[0].copy())
+    want = make_planner("cascaded").plan(Task(core.scenario, traj)).l1
+    np.testing.assert_allclose(np.array(l1), want, atol=1e-6)
+    # cloning brings the policy's mean action much closer to the expert's
+    t = Trainer(cfg, "/nonexistent-unused", progress=False)  # only builds envs, writes nothing
+    import torch
+
+    from training.algos import build_model
+
+    venv = t._vec_env(None)
+    model = build_model(cfg, venv, None)
+    x = torch.as_tensor(venv.normalize_obs(obs), dtype=torch.float32)
+
+    def mse():
+        with torch.no_grad():
+            return float(((model.policy.get_distribution(x).distribution.mean
+                           - torch.as_tensor(act)) ** 2).mean())
+
+    before = mse()
+    after = pretrain_policy(model, venv, obs, act, cfg, log=lambda *a: None)
+    x = torch.as_tensor(venv.normalize_obs(obs), dtype=torch.float32)  # stats now include demos
+    assert after < 0.3 * before and mse() == pytest.approx(after, rel=0.5)
+
+
+def test_pretrained_run_logs_the_cloned_policy_first(tmp_path):
+    cfg = tiny("ppo_bc")
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 5
+    t = Trainer(cfg, tmp_path, progress=False, log=lambda *a: None)
+    t.setup(resume=False)
+    t.train()
+    rows = (tmp_path / "eval.csv").read_text().splitlines()
+    assert rows[1].startswith("0,")
+    assert "pretrain_mse" in load_bundle(tmp_path / "checkpoint.zip").meta["state"]
+
+
+# ------------------------------------------------------------------ multi-agent VecEnv adapters
+def test_parallel_env_vec_env_matches_the_pettingzoo_env():
+    from cable_envs.multi import gantry_v0
+    from training.vec_envs import AgentViewVecEnv, ParallelEnvVecEnv, make_parallel_envs
+
+    kw = {"trajectory_length": 6}
+    venv = ParallelEnvVecEnv(make_parallel_envs(2, kw))
+    assert venv.num_envs == 2 * 4
+    venv.seed(7)
+    obs = venv.reset()
+    ref = gantry_v0.parallel_env(obs_mode="local", **kw)
+    ref_obs, _ = ref.reset(seed=8)  # copy 1 is seeded 7 + 1
+    np.testing.assert_array_equal(obs[4:8], np.stack([ref_obs[a] for a in ref.possible_agents]))
+    acts = np.linspace(-0.5, 0.5, 8).reshape(8, 1)
+    for _ in range(5):
+        obs, rew, done, infos = venv.step(acts)
+        ref_obs, r, *_ = ref.step({a: acts[4 + i] for i, a in enumerate(ref.possible_agents)})
+        assert np.all(rew[4:8] == r["A"])
+    assert done.all() and all("terminal_observation" in i for i in infos)
+    np.testing.assert_array_equal(infos[5]["terminal_observation"], ref_obs["B"])
+    # one agent's view: the others act through the callback
+    seen = []
+    view = AgentViewVecEnv(make_parallel_envs(2, kw), "C",
+                           lambda a, o: seen.append(a) or np.zeros((len(o), 1)))
+    view.reset()
+    view.step(np.ones((2, 1)))
+    assert seen == ["A", "B", "D"]
+    assert np.all(view.team.envs[0].core.l1[0, 2] > 0.5) and view.team.envs[0].core.l1[0, 0] == 0.5

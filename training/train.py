@@ -166,6 +166,7 @@ class Trainer:
             loss = pretrain_policy(self.models[key], self.vecnorms[key], obs, act, self.cfg,
                                    self.log)
             self.state.setdefault("pretrain_mse", {})[key] = loss
+        self._evaluate_first = True  # eval.csv's first row: the cloned policy before RL
 
     def _resume(self, ckpt: Path, keys: list[str]) -> None:
         bundle, vns, rbs, state = load_checkpoint(ckpt)
@@ -232,6 +233,8 @@ class Trainer:
         self.bar = _Progress(c.total_timesteps, self.timesteps(), self.progress_enabled,
                              f"{c.name} ({c.algo}, {c.mode})")
         cb = _callback(self)
+        if getattr(self, "_evaluate_first", False):
+            self.evaluate()
         try:
             if c.mode != "independent":
                 model = self.models["shared"]
