@@ -113,7 +113,7 @@ def _summary(rows: list[dict], methods: list[str], key_rows) -> list[list]:
 
 
 def _md_table(rows: list[list]) -> str:
-    head = ["method", "mean TF (± over seeds)", "of DP optimum", "closure", "min TF",
+    head = ["method", "mean TF (± std over cases)", "of DP optimum", "closure", "min TF",
             "velocity violations", "ms / decision"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -129,7 +129,7 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         fig, ax = plt.subplots(figsize=(9, 4.5))
         for m, r in by_method.items():
             t = np.arange(r.task.T) * r.task.dt
-            ax.plot(t, r.tf, label=m, lw=1.2, ls="--" if m == "dp" else "-")
+            ax.plot(t, r.tf, label=m, **_style(m, list(by_method)))
         ax.set_xlabel("t [s]")
         ax.set_ylabel("tension factor (-1: no closure)")
         ax.set_title(f"TF over time, '{traj}' (seed 0)")
@@ -141,7 +141,8 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.6), sharey=True)
         for j, (ax, n) in enumerate(zip(np.atleast_1d(axes), names)):
             for m, r in by_method.items():
-                ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.l1[:, j], label=m, lw=1)
+                ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.l1[:, j], label=m,
+                        **_style(m, list(by_method)))
             ax.set_title(f"gantry {n}")
             ax.set_xlabel("t [s]")
         np.atleast_1d(axes)[0].set_ylabel("l1 [m]")
@@ -160,6 +161,16 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
     paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_dp.png"))
     plt.close(fig)
     return paths
+
+
+def _style(method: str, methods: list[str]) -> dict:
+    """Distinct colours for up to 20 methods; policies dashed, the DP optimum thick black."""
+    import matplotlib
+
+    if method == "dp":
+        return {"color": "k", "lw": 2.0}
+    colour = matplotlib.colormaps["tab20"](methods.index(method) % 20)
+    return {"color": colour, "lw": 1.2, "ls": "-" if method in PLANNER_METHODS else "--"}
 
 
 def _stem(spec: str) -> str:
@@ -209,7 +220,9 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
              "Mean TF counts -1 for every step outside wrench closure; 'of DP optimum' is "
              "the mean over cases of mean TF / DP's mean TF (cases with DP > 0). "
              "ms / decision: wall time of one decision on one core (plan-ahead methods: "
-             "their planning time spread over the steps).", "",
+             "their planning time spread over the steps; policies: the forward pass of "
+             "their numpy actor, every gantry together). Per-trajectory tables: std over "
+             "the starts.", "",
              "## Overall", "", _md_table(overall), "",
              f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",
              _md_table(hard) if hard else "(none in this run)", ""]
