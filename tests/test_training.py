@@ -276,3 +276,27 @@ def test_parallel_env_vec_env_matches_the_pettingzoo_env():
     view.step(np.ones((2, 1)))
     assert seen == ["A", "B", "D"]
     assert np.all(view.team.envs[0].core.l1[0, 2] > 0.5) and view.team.envs[0].core.l1[0, 0] == 0.5
+
+
+def test_without_tensorboard_or_tqdm_it_logs_csv_and_prints_progress(tmp_path, monkeypatch, capsys):
+    import importlib.util
+
+    import training.train as tt
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(tt.importlib.util, "find_spec",
+                        lambda name, *a: None if name in ("tensorboard", "tqdm") else real(name, *a))
+    notes = []
+    t = Trainer(tiny("ppo"), tmp_path, progress=True, log=notes.append)
+    t.setup(resume=False)
+    t.train()
+    assert any("CSV logs only" in n for n in notes)
+    assert not list((tmp_path / "logs").glob("*/events.out.tfevents*"))
+    assert list((tmp_path / "logs").glob("*/progress.csv"))
+    assert "ppo (ppo, single): " in capsys.readouterr().out
+
+
+def test_tensorboard_events_are_written(tmp_path):
+    pytest.importorskip("tensorboard")
+    train(tiny("ppo"), tmp_path, progress=True, log=lambda *a: None)
+    assert list((tmp_path / "logs").glob("*/events.out.tfevents*"))

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import io
 import math
 import sys
@@ -42,8 +43,9 @@ class _Progress:
     """One progress bar over the whole run (across the independent learners' turns)."""
 
     def __init__(self, total: int, start: int, enabled: bool, desc: str) -> None:
-        self.bar = None
-        if enabled:
+        self.bar, self.total, self.desc = None, total, desc
+        self.enabled, self._next = enabled, 0.1
+        if enabled and importlib.util.find_spec("tqdm") is not None:
             from tqdm.auto import tqdm
 
             self.bar = tqdm(total=total, initial=start, desc=desc, unit="step",
@@ -54,6 +56,10 @@ class _Progress:
             self.bar.update(n - self.bar.n)
             if postfix:
                 self.bar.set_postfix(postfix, refresh=False)
+        elif self.enabled and n >= self._next * self.total:  # no tqdm: a line every 10%
+            print(f"{self.desc}: {n:,}/{self.total:,} steps "
+                  + " ".join(f"{k}={v}" for k, v in postfix.items()), flush=True)
+            self._next = (int(10 * n / self.total) + 1) / 10
 
     def close(self) -> None:
         if self.bar is not None:
@@ -124,11 +130,12 @@ class Trainer:
 
         seg = len(list((self.run / "logs").glob(f"{key}_*"))) if (self.run / "logs").exists() else 0
         folder = self.run / "logs" / f"{key}_{seg}"  # a resumed run logs to a new segment
-        try:
-            return configure(str(folder), ["csv", "tensorboard"])
-        except (ImportError, ModuleNotFoundError):  # pragma: no cover
-            self.log("tensorboard is not installed: CSV logs only (pip install tensorboard)")
+        if importlib.util.find_spec("tensorboard") is None:
+            if not getattr(self, "_warned_tb", False):
+                self.log("tensorboard is not installed: CSV logs only (pip install tensorboard)")
+                self._warned_tb = True
             return configure(str(folder), ["csv"])
+        return configure(str(folder), ["csv", "tensorboard"])
 
     def setup(self, resume: bool) -> None:
         import torch
