@@ -143,7 +143,9 @@ def test_benchmark_end_to_end(tmp_path, capsys):
     assert len(rows) == 1 + 2 * 7
     header = rows[0].split(",")
     dp = [r.split(",") for r in rows[1:] if r.split(",")[header.index("method")] == "dp"]
-    assert all(float(r[header.index("dp_fraction")]) == 1.0 for r in dp)
+    for r in dp:  # 1 by definition; undefined (nan) where the optimum itself is <= 0
+        frac, tf = float(r[header.index("dp_fraction")]), float(r[header.index("mean_tf")])
+        assert frac == 1.0 if tf > 0 else np.isnan(frac)
     for png in ("tf_short.png", "positions_short.png", "overall_fraction_of_dp.png"):
         assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 

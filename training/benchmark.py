@@ -63,7 +63,9 @@ def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
         for s in range(seeds):
             start = None
             if s > 0:
-                rng = np.random.default_rng([s, zlib.crc32(spec.encode())])
+                # seeded by the poses themselves: the same path gives the same starts
+                # wherever its file lies
+                rng = np.random.default_rng([s, zlib.crc32(task.trajectory.tobytes())])
                 start = lo + (hi - lo) * rng.random(len(lo))
             cases.append(Case(spec, s, Task(scenario, task.trajectory, task.dt, task.v_max,
                                             start, spec)))
