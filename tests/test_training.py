@@ -194,13 +194,15 @@ def test_missing_config_lists_the_shipped_ones():
 
 
 # ------------------------------------------------------------------ imitation warm start
-def test_demonstrations_replay_the_expert_and_cloning_fits_them():
+@pytest.mark.parametrize("mode", ["position", "velocity"])
+def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
     import gymnasium as gym
 
     from agents import Task, make_planner
     from training.imitation import DEMO_SEED_BASE, collect_demos, pretrain_policy
 
     cfg = tiny("ppo")
+    cfg.env["action_mode"] = mode
     cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 3, "cascaded", 60
     obs, act = collect_demos(cfg, log=lambda *a: None)["shared"]
     T = cfg.env["trajectory_length"]
@@ -236,7 +238,9 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them():
     before = mse()
     after = pretrain_policy(model, venv, obs, act, cfg, log=lambda *a: None)
     x = torch.as_tensor(venv.normalize_obs(obs), dtype=torch.float32)  # stats now include demos
-    assert after < 0.3 * before and mse() == pytest.approx(after, rel=0.5)
+    # velocity labels saturate at +-1 often, which a 16x16 net fits less closely
+    assert after < (0.3 if mode == "position" else 0.7) * before
+    assert mse() == pytest.approx(after, rel=0.5)
 
 
 def test_pretrained_run_logs_the_cloned_policy_first(tmp_path):
