@@ -212,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     n = 100_000 if args.quick else 1_000_000
     for name in args.only or list(SECTIONS):
-        print_table(SECTIONS[name](n), f"cable-envs benchmark: {name} (one core, best of repeats)")
+        print_table(SECTIONS[name](n), f"cable-envs benchmark: {name} (best of repeats; one core, "
+                                       "except numba threads in the DP's running maximum)")
     return 0
 
 
