@@ -41,7 +41,10 @@ def test_train_save_load_same_actions(tmp_path, name):
     final = load_bundle(tmp_path / "final.zip")
     meta = final.meta
     assert meta["algo"] == cfg.algo and meta["mode"] == cfg.mode and meta["project_version"]
-    assert load_config.__module__ and "total_timesteps" in meta["config_toml"]
+    assert "total_timesteps" in meta["config_toml"]
+    eff = meta["algo_kwargs_effective"]  # every SB3 hyperparameter, given or default
+    assert all(eff[k] == v for k, v in cfg.algo_kwargs.items())
+    assert len(eff) > len(cfg.algo_kwargs) and "seed" not in eff
     # the numpy actor and the reloaded SB3 model act exactly as the trained model did
     reloaded = final.sb3_models()
     rng = np.random.default_rng(0)

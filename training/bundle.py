@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import io
 import json
 import pickle
@@ -16,13 +17,28 @@ from cable_envs.io import atomic_write_bytes
 
 from .config import TrainConfig, dump_config
 
-__all__ = ["in_memory_bundle", "load_checkpoint", "save_bundle", "save_checkpoint"]
+__all__ = ["effective_algo_kwargs", "in_memory_bundle", "load_checkpoint", "save_bundle", "save_checkpoint"]
+
+
+def effective_algo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """Every keyword argument of the SB3 class as the run used it: the config's values and
+    SB3's defaults for the rest (so a saved run names every hyperparameter)."""
+    from .algos import _RESERVED, algo_class
+
+    out: dict[str, Any] = {}
+    for name, p in inspect.signature(algo_class(cfg.algo).__init__).parameters.items():
+        if name == "self" or name in _RESERVED or p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL):
+            continue
+        v = cfg.algo_kwargs.get(name, p.default)
+        out[name] = v if isinstance(v, (int, float, str, bool, type(None))) else repr(v)
+    return out
 
 
 def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = None) -> dict:
     return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,
             "models": list(models), "timesteps": int(timesteps), "env": dict(cfg.env),
             "project_version": cable_envs.__version__, "config_toml": dump_config(cfg),
+            "algo_kwargs_effective": effective_algo_kwargs(cfg),
             "saved": time.strftime("%Y-%m-%dT%H:%M:%S"), **(extra or {})}
 
 
