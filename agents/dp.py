@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from .base import Planner
 from .grid import StrokeGrid
-from .lattice import refine_in_tube, solve_lattice_dp
+from .lattice import refine_repeatedly, solve_lattice_dp
 from .task import Task
 
 __all__ = ["DPPlanner"]
@@ -45,18 +45,12 @@ class DPPlanner(Planner):
         grid = StrokeGrid.for_task(task, self.points)
         sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
                                self.memory_mb)
-        l1, value = grid.positions(sol.path), sol.value
-        evals = sol.evaluations
-        lo, hi = task.bounds
-        spacing = grid.spacing
-        for _ in range(self.refine):
-            spacing = spacing / 2
-            radius = np.floor(task.vstep / spacing + 1e-9).astype(np.int64)
-            l1, value, n = refine_in_tube(task.tf, l1, spacing, radius, lo, hi)
-            evals += n
+        l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
+                                             task.vstep, *task.bounds, self.refine)
         self._l1 = l1
         self.grid = grid
-        self.info = {"grid_value": sol.value, "value": value, "evaluations": evals,
+        self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,
+                     "evaluations": sol.evaluations + evals,
                      "configs_per_s": sol.evaluations / max(sol.tf_seconds, 1e-12),
                      "seconds": time.perf_counter() - t0, "grid_shape": grid.shape}
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .lattice import cells_per_step
 from .task import Task
 
 __all__ = ["StrokeGrid"]
@@ -29,7 +30,7 @@ class StrokeGrid:
             raise ValueError(f"grid points must be an integer >= 2, got {points!r}")
         lo, hi = task.bounds
         h = (hi - lo) / (points - 1)
-        radius = np.floor(task.vstep / h + 1e-9).astype(np.int64)
+        radius = cells_per_step(task.vstep, h)
         if (radius < 1).any():
             need = int(np.ceil(((hi - lo) / task.vstep).max())) + 1
             raise ValueError(f"a {points}-point grid has spacing {h.max():.4g} m, more than "

@@ -27,7 +27,13 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LatticeSolution", "neighbour_offsets", "running_box_max", "solve_lattice_dp"]
+__all__ = ["LatticeSolution", "cells_per_step", "neighbour_offsets", "refine_in_tube",
+           "refine_repeatedly", "running_box_max", "solve_lattice_dp"]
+
+
+def cells_per_step(vstep: NDArray, spacing: NDArray) -> NDArray[np.int64]:
+    """Largest index move per step on a lattice of ``spacing`` that keeps ``|dl1| <= vstep``."""
+    return np.floor(np.asarray(vstep) / np.asarray(spacing) + 1e-9).astype(np.int64)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -244,13 +250,27 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
     value = float(V[tuple(k + K)])
     path_k = np.empty((n + 1, m), dtype=np.int64)
     path_k[n] = k
-    order = np.argsort(np.abs(offsets).sum(axis=1), kind="stable")  # ties: smaller move
+    by_move = neighbour_offsets(np.full(m, K))  # the tube's offsets, ties: smaller move
     for t in range(n, 0, -1):
         # predecessor k' (relative to centre t-1) with |k' - (k + d)| <= radius
         target = path_k[t] + steps[t - 1]
-        cand = offsets[order]
-        ok = np.all(np.abs(cand - target) <= radius, axis=1)
-        cand = cand[ok]
+        cand = by_move[np.all(np.abs(by_move - target) <= radius, axis=1)]
         vals = values[t - 1][tuple((cand + K).T)]
         path_k[t - 1] = cand[int(np.argmax(vals))]
     return np.clip(centres + path_k * spacing, lo, hi), value, evals
+
+
+def refine_repeatedly(stage_tf: Callable[[int, NDArray], NDArray], path: NDArray,
+                      spacing: NDArray, vstep: NDArray, lo: NDArray, hi: NDArray, levels: int,
+                      half_cells: int = 4) -> tuple[NDArray[np.float64], float | None, int]:
+    """:func:`refine_in_tube` ``levels`` times, halving the lattice spacing each time.
+
+    Returns ``(positions, value of the last refinement or None if levels == 0, evaluations)``.
+    """
+    value, evals = None, 0
+    for _ in range(levels):
+        spacing = spacing / 2
+        path, value, n = refine_in_tube(stage_tf, path, spacing, cells_per_step(vstep, spacing),
+                                        lo, hi, half_cells)
+        evals += n
+    return path, value, evals

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .base import Planner
-from .lattice import refine_in_tube, solve_lattice_dp
+from .lattice import refine_repeatedly, solve_lattice_dp
 from .task import Task
 
 __all__ = ["RecedingHorizonPlanner"]
@@ -56,12 +56,8 @@ class RecedingHorizonPlanner(Planner):
         stage = lambda s, c: task.tf(t + s, c)  # noqa: E731
         sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, q), H)
         path = np.stack([axes[j][sol.path[:, j]] for j in range(task.m)], axis=1)
-        evals = sol.evaluations
-        spacing = h
-        for _ in range(self.refine):  # finer lattices in a tube around the plan
-            spacing = spacing / 2
-            radius = np.floor(task.vstep / spacing + 1e-9).astype(np.int64)
-            path, _, n = refine_in_tube(stage, path, spacing, radius, lo, hi, half_cells=2)
-            evals += n
-        self.info["evaluations"] += evals
+        # finer lattices in a tube around the plan
+        path, _, evals = refine_repeatedly(stage, path, h, task.vstep, lo, hi, self.refine,
+                                           half_cells=2)
+        self.info["evaluations"] += sol.evaluations + evals
         return path[1]

@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 from agents import Planner, Result, Task, make_planner, rollout
-from agents.cli import format_table  # noqa: F401  (same column conventions as 'plan')
 from agents.learned import LearnedPlanner, PolicyFileError, load_bundle
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario

@@ -146,19 +146,18 @@ class Trainer:
         if resume and not ckpt.exists():
             raise ValueError(f"--resume: no checkpoint at {ckpt}")
         keys = self._keys()
-        for i, key in enumerate(keys):
-            venv = self._vec_env(None if key == "shared" else key)
-            if resume:
-                continue
-            model_cfg = self.cfg
-            if len(keys) > 1:  # independent learners: distinct seeds
-                model_cfg = TrainConfig(**{**self.cfg.__dict__, "seed": self.cfg.seed + i})
-            self.models[key] = build_model(model_cfg, venv, None)
-            self.vecnorms[key] = venv if self.cfg.normalize.obs else None
         if resume:
             self._resume(ckpt, keys)
-        elif self.cfg.pretrain.demos > 0:
-            self._pretrain()
+        else:
+            for i, key in enumerate(keys):
+                venv = self._vec_env(None if key == "shared" else key)
+                model_cfg = self.cfg
+                if len(keys) > 1:  # independent learners: distinct seeds
+                    model_cfg = TrainConfig(**{**self.cfg.__dict__, "seed": self.cfg.seed + i})
+                self.models[key] = build_model(model_cfg, venv, None)
+                self.vecnorms[key] = venv if self.cfg.normalize.obs else None
+            if self.cfg.pretrain.demos > 0:
+                self._pretrain()
         for key, model in self.models.items():
             model.set_logger(self._logger(key))
         atomic_write_text(self.run / "config.toml", dump_config(self.cfg))
