@@ -218,7 +218,7 @@ class LearnedPlanner(Planner):
         return plan
 
     def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
-        core = self.env.core if hasattr(self.env, "core") else self.env.unwrapped.core
+        core = self.env.core  # both envs it builds expose their GantryCore
         if t != self._t or not np.allclose(core.l1[0], l1, atol=1e-9):
             raise RuntimeError(f"{self.name}: a learned policy must be driven step by step from "
                                "its own reset (it keeps its environment's state)")
