@@ -8,8 +8,9 @@ decentralised modes) so it sees exactly the observations it was trained on, and 
 environment enforces the velocity limit.
 
 Decisions run through :class:`NumpyPolicy`, the deterministic actor copied out of the
-torch network into numpy: the same actions as ``model.predict(obs, deterministic=True)``
-without torch's per-call overhead (tens of microseconds per decision instead of hundreds).
+torch network: the same actions as ``model.predict(obs, deterministic=True)`` without
+torch. Its forward pass is one compiled call (:mod:`agents.actor_kernel`, about a
+microsecond per decision instead of hundreds through torch and tens through numpy).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .actor_kernel import PackedMLP
 from .base import Plan, Planner
 from .task import Task
 
@@ -39,7 +41,11 @@ class PolicyFileError(ValueError):
 
 
 class NumpyPolicy:
-    """The deterministic action of an SB3 PPO, SAC or TD3 actor, in numpy."""
+    """The deterministic action of an SB3 PPO, SAC or TD3 actor, without torch.
+
+    Calling it runs the compiled float32 kernel (:class:`agents.actor_kernel.PackedMLP`);
+    :meth:`reference` is the same network in float64 numpy, to check the kernel against.
+    """
 
     def __init__(self, layers: list[tuple[str, Any]], squash: bool,
                  obs_mean: NDArray | None = None, obs_var: NDArray | None = None,
@@ -47,6 +53,23 @@ class NumpyPolicy:
         self.layers, self.squash = layers, squash
         self.obs_mean, self.obs_var = obs_mean, obs_var
         self.clip_obs, self.epsilon = clip_obs, epsilon
+        self.packed = self._pack()
+
+    def _pack(self) -> PackedMLP:
+        weights, biases, acts = [], [], []
+        for kind, p in self.layers:
+            if kind == "linear":
+                weights.append(p[0])
+                biases.append(p[1])
+                acts.append("none")
+            elif not acts or acts[-1] != "none":
+                raise TypeError(f"NumpyPolicy: a {kind} layer must follow a linear layer")
+            else:
+                acts[-1] = kind
+        if not weights:
+            raise TypeError("NumpyPolicy: the actor has no linear layer")
+        return PackedMLP(weights, biases, acts, self.squash, self.obs_mean, self.obs_var,
+                         self.clip_obs, self.epsilon)
 
     @classmethod
     def from_model(cls, model, obs_norm: dict | None = None) -> NumpyPolicy:
@@ -81,8 +104,16 @@ class NumpyPolicy:
         z = (obs - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon)
         return np.clip(z, -self.clip_obs, self.clip_obs)
 
-    def __call__(self, obs: NDArray) -> NDArray[np.float64]:
+    def __call__(self, obs: NDArray) -> NDArray[np.float32]:
         """Actions ``(N, a)`` in ``[-1, 1]`` for raw observations ``(N, d)``."""
+        obs = np.asarray(obs)
+        if obs.ndim != 2 or obs.shape[1] != self.packed.obs_dim:
+            raise ValueError(f"NumpyPolicy: observations must have shape (N, "
+                             f"{self.packed.obs_dim}), got {obs.shape}")
+        return self.packed(obs)
+
+    def reference(self, obs: NDArray) -> NDArray[np.float64]:
+        """:meth:`__call__` in float64 numpy, layer by layer."""
         x = self.normalize(np.asarray(obs, dtype=np.float64))
         for kind, p in self.layers:
             if kind == "linear":
@@ -94,7 +125,6 @@ class NumpyPolicy:
         if self.squash:
             x = np.tanh(x)
         return np.clip(x, -1.0, 1.0)
-
 
     def to_npz(self) -> bytes:
         """The actor as an ``.npz`` (what a policy file stores for inference)."""

@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .model import Gantry, Payload, Scenario, load_scenario, tension_factor
 from .model.payload import Attachment
@@ -161,47 +162,77 @@ def bench_planners(n: int) -> list[tuple[str, str, str]]:
                      f"{i['configs_per_s'] / 1e6:.1f} M configs/s",
                      f"{i['evaluations'] / 1e6:.0f} M configs, {i['seconds']:.1f} s in all"))
     task = make_task("paper")
-    per = {}
     for name in ("cascaded", "receding", "greedy"):
-        rollout(make_planner(name), make_task("line", T=5))  # compile
-        res = rollout(make_planner(name), task)
-        ms = res.plan.decision_seconds * 1e3
-        per[name] = ms.mean()
+        ms = _decision_ms(name, task)
         rows.append((f"{name}: time per decision, 'paper'", f"{ms.mean():.2f} ms",
                      f"median {np.median(ms):.2f} ms, max {ms.max():.2f} ms"))
-    rows += _bench_policy(per["cascaded"])
     return rows
 
 
-def _bench_policy(cascaded_ms: float) -> list[tuple[str, str, str]]:
-    """A trained policy's decision (its numpy actor) against the cascaded optimiser's."""
-    from agents.learned import PolicyFileError, load_bundle
+def _decision_ms(planner: str, task) -> NDArray:
+    """Milliseconds per decision of a planner over ``task`` (after a compile run)."""
+    from agents import make_planner, make_task, rollout
+
+    rollout(make_planner(planner), make_task("line", T=5))  # compile
+    return rollout(make_planner(planner), task).plan.decision_seconds * 1e3
+
+
+def bench_decisions(n: int) -> list[tuple[str, str, str]]:
+    """Each shipped policy's decision against the cascaded optimiser's, in this process.
+
+    A policy decision is its actor's forward pass from an observation (the compiled
+    kernel, and for comparison the float64 numpy reference), one observation at a time
+    and for 1024 at once; a cascaded decision is one call of its ``act`` on 'paper'.
+    """
+    from agents import make_task
     from training.benchmark import POLICY_DIR
 
-    try:
-        actor, label = load_bundle(POLICY_DIR / "ppo_bc.zip").actors["shared"], "shipped ppo_bc"
-    except PolicyFileError:
-        from agents.learned import NumpyPolicy
+    casc = float(_decision_ms("cascaded", make_task("paper")).mean()) * 1e-3
+    rows = [("cascaded optimiser: time per decision, 'paper'", f"{casc * 1e6:.1f} us",
+             "the reference (1x)")]
+    for path in sorted(POLICY_DIR.glob("*.zip")):
+        rows += _policy_decision_rows(path, casc)
+    return rows
 
-        rng = np.random.default_rng(0)
-        sizes = [34, 128, 128, 4]
-        layers = []
-        for a, b in zip(sizes[:-1], sizes[1:]):
-            layers += [("linear", (rng.normal(size=(a, b)), np.zeros(b))), ("tanh", None)]
-        actor, label = NumpyPolicy(layers[:-1], False), "untrained 128x128 MLP"
-    d = actor.layers[0][1][0].shape[0]
-    obs1 = np.zeros((1, d))
-    one = _best(lambda: [actor(obs1) for _ in range(2000)], 5) / 2000
-    obsN = np.zeros((1024, d))
-    batch = _best(lambda: actor(obsN), 5) / 1024
-    return [(f"policy decision, one at a time ({label}, numpy actor)", f"{one * 1e6:.1f} us",
-             f"{cascaded_ms * 1e-3 / one:.0f}x faster than a cascaded decision"),
-            ("policy decisions, 1024 envs per call", f"{batch * 1e6:.2f} us each",
-             f"{cascaded_ms * 1e-3 / batch:.0f}x faster than a cascaded decision")]
+
+def _policy_decision_rows(path, casc: float) -> list[tuple[str, str, str]]:
+    from agents.learned import PolicyFileError, load_bundle
+
+    try:
+        bundle = load_bundle(path)
+    except PolicyFileError as exc:
+        return [(path.stem, "unreadable", str(exc))]
+    actors = list(bundle.actors.values())
+    d = actors[0].packed.obs_dim
+    width = "x".join(str(w) for w in actors[0].packed.dims[1:-1])
+    # a decision sets every gantry: decentralised policies run once per gantry (shared:
+    # one call on the 4 local observations; independent: one call per gantry's actor)
+    per_call = 4 if bundle.mode == "shared" else 1
+    obs1 = np.zeros((per_call, d), np.float32)
+    if actors[0].obs_mean is not None:
+        obs1[:] = actors[0].obs_mean
+
+    def decide(forwards: list[Callable]) -> None:
+        for _ in range(1000):
+            for f in forwards:
+                f(obs1)
+
+    one = _best(lambda: decide(actors), 5) / 1000
+    ref = _best(lambda: decide([a.reference for a in actors]), 3) / 1000
+    obs_n = np.repeat(obs1[:1], 1024, axis=0)
+    gantry_calls = 4 if bundle.mode != "single" else 1
+    batch = _best(lambda: actors[0](obs_n), 5) / 1024 * gantry_calls
+    label = f"{path.stem} ({bundle.mode}, {width})"
+    return [(f"{label}: one decision", f"{one * 1e6:.2f} us",
+             f"{casc / one:.0f}x faster than cascaded (numpy actor: {ref * 1e6:.1f} us, "
+             f"{casc / ref:.0f}x)"),
+            (f"{label}: 1024 decisions per call", f"{batch * 1e6:.2f} us each",
+             f"{casc / batch:.0f}x faster than cascaded")]
 
 
 SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
     "model": bench_model, "envs": bench_envs, "planners": bench_planners,
+    "decisions": bench_decisions,
 }
 
 

@@ -18,12 +18,15 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "NAMED",
+    "Pace",
+    "check_pace",
     "circle",
     "figure_eight",
     "line",
     "load_trajectory",
     "make_trajectory",
     "paper_fig8",
+    "draw_pace",
     "random_smooth",
     "random_smooth_params",
     "resolve_trajectory",
@@ -90,9 +93,45 @@ def random_smooth_params(rng: np.random.Generator) -> NDArray[np.float64]:
     return rng.random(N_PARAMS)
 
 
+#: a pace setting: one positive number, or a ``(lo, hi)`` range drawn once per trajectory
+Pace = float | tuple[float, float]
+
+
+def check_pace(value, name: str) -> float | tuple[float, float]:
+    """``value`` as a positive float or an ordered ``(lo, hi)`` pair of them; else ValueError."""
+    def positive(v) -> bool:
+        return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) \
+            and bool(np.isfinite(v)) and v > 0
+
+    if positive(value):
+        return float(value)
+    if isinstance(value, (list, tuple)) and len(value) == 2 and all(positive(v) for v in value):
+        lo, hi = float(value[0]), float(value[1])
+        if lo <= hi:
+            return (lo, hi)
+    raise ValueError(f"{name} must be a positive number or a [lo, hi] range of them "
+                     f"with lo <= hi, got {value!r}")
+
+
+def draw_pace(rng: np.random.Generator, *settings: Pace) -> tuple[float, ...]:
+    """One value per setting; ranges take one shared uniform draw from ``rng``.
+
+    A single draw places every ranged setting at the same fraction of its range, so a
+    fast trajectory is fast in translation, rotation and tempo together, as a sped-up
+    path would be. Nothing is drawn when no setting is a range, so fixed settings give
+    the same trajectories (and leave ``rng`` in the same state) as before ranges existed.
+    """
+    if not any(isinstance(s, tuple) for s in settings):
+        return tuple(float(s) for s in settings)
+    u = rng.random()
+    return tuple(s[0] + u * (s[1] - s[0]) if isinstance(s, tuple) else float(s) for s in settings)
+
+
 @nb.njit(cache=True)
-def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speed, max_turn, max_rot, out):
-    """Sum-of-sinusoids trajectories from ``params (B, N_PARAMS)`` into ``out (B, T, 3)``.
+def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speeds, max_turns, tempos, max_rot,
+                 out):
+    """Sum-of-sinusoids trajectories from ``params (B, N_PARAMS)`` into ``out (B, T, 3)``;
+    ``max_speeds``, ``max_turns`` and ``tempos`` are per row.
 
     Scalar libm calls per element: one trajectory comes out bit-identical whether it is
     computed alone (single env) or in a batch (vector env).
@@ -101,6 +140,7 @@ def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speed, max_turn, max
     duration = (T - 1) * dt
     for b in range(params.shape[0]):
         p = params[b]
+        max_speed, max_turn, tempo = max_speeds[b], max_turns[b], tempos[b]
         c0 = cx + 0.3 * half_x * (2 * p[0] - 1)
         c1 = cy + 0.3 * half_y * (2 * p[1] - 1)
         c2 = 0.5 * max_rot * (2 * p[2] - 1)
@@ -111,7 +151,7 @@ def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speed, max_turn, max
             dsum = 0.0
             for h in range(H):
                 w = p[base + h]
-                om = 2 * math.pi * (0.25 + 0.75 * p[base + H + h]) * (h + 1) / duration
+                om = 2 * math.pi * tempo * (0.25 + 0.75 * p[base + H + h]) * (h + 1) / duration
                 wsum += w
                 dsum += w * om
             if axis == 0:
@@ -124,7 +164,7 @@ def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speed, max_turn, max
             for t in range(T):
                 out[b, t, axis] = centre[axis]
             for h in range(H):
-                om = 2 * math.pi * (0.25 + 0.75 * p[base + H + h]) * (h + 1) / duration
+                om = 2 * math.pi * tempo * (0.25 + 0.75 * p[base + H + h]) * (h + 1) / duration
                 ph = 2 * math.pi * p[base + 2 * H + h]
                 a = scale * p[base + h]
                 # sin(om t + ph) - sin(ph) by the angle-addition recurrence (two sincos
@@ -140,8 +180,8 @@ def _eval_random(params, T, dt, half_x, half_y, cx, cy, max_speed, max_turn, max
 
 def random_smooth(seed: int | np.random.Generator | None = None, T: int = 100, dt: float = 0.1,
                   arena: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0),
-                  max_speed: float = 0.2, max_turn_rate: float = 0.5,
-                  max_rotation: float = np.pi / 4) -> NDArray[np.float64]:
+                  max_speed: Pace = 0.2, max_turn_rate: Pace = 0.5,
+                  max_rotation: float = np.pi / 4, tempo: Pace = 1.0) -> NDArray[np.float64]:
     """A random smooth trajectory: three random harmonics per axis.
 
     Parameters
@@ -152,25 +192,41 @@ def random_smooth(seed: int | np.random.Generator | None = None, T: int = 100, d
         Number of poses and time step.
     arena : (xmin, xmax, ymin, ymax)
         The COM stays within the middle 70% of it.
-    max_speed : float
+    max_speed : float or (lo, hi)
         Bound on the COM speed in m/s (guaranteed by construction: the amplitudes are
         scaled so the sum of amplitude x frequency is within it).
     max_turn_rate, max_rotation : float
         Bounds on ``|phi_dot|`` (rad/s) and ``|phi|`` (rad).
+    tempo : float or (lo, hi)
+        Multiplies every harmonic's frequency. The amplitudes are bounded by the arena,
+        so a higher ``max_speed`` alone stops making paths faster; a higher tempo runs the
+        same kind of path through more cycles, up to ``max_speed``.
+
+    A range draws one value per trajectory (:func:`draw_pace`), after the harmonics.
     """
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     params = random_smooth_params(rng)[None]
-    return random_batch(params, _check_T(T), dt, arena, max_speed, max_turn_rate, max_rotation)[0]
+    speed, turn, tempo_ = draw_pace(rng, check_pace(max_speed, "max_speed"),
+                                    check_pace(max_turn_rate, "max_turn_rate"),
+                                    check_pace(tempo, "tempo"))
+    return random_batch(params, _check_T(T), dt, arena, speed, turn, max_rotation, tempo_)[0]
 
 
-def random_batch(params: NDArray, T: int, dt: float, arena, max_speed: float = 0.2,
-                 max_turn_rate: float = 0.5, max_rotation: float = np.pi / 4) -> NDArray:
-    """Evaluate :func:`random_smooth` trajectories for parameter rows ``params (B, P)``."""
+def random_batch(params: NDArray, T: int, dt: float, arena, max_speed: ArrayLike = 0.2,
+                 max_turn_rate: ArrayLike = 0.5, max_rotation: float = np.pi / 4,
+                 tempo: ArrayLike = 1.0) -> NDArray:
+    """Evaluate :func:`random_smooth` trajectories for parameter rows ``params (B, P)``;
+    ``max_speed``, ``max_turn_rate`` and ``tempo`` are scalars or one value per row."""
     xmin, xmax, ymin, ymax = arena
-    out = np.empty((len(params), T, 3))
+    B = len(params)
+    out = np.empty((B, T, 3))
+
+    def per_row(v) -> NDArray:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (B,)))
+
     _eval_random(np.ascontiguousarray(params, dtype=float), T, float(dt), 0.5 * (xmax - xmin),
-                 0.5 * (ymax - ymin), 0.5 * (xmin + xmax), 0.5 * (ymin + ymax), float(max_speed),
-                 float(max_turn_rate), float(max_rotation), out)
+                 0.5 * (ymax - ymin), 0.5 * (xmin + xmax), 0.5 * (ymin + ymax), per_row(max_speed),
+                 per_row(max_turn_rate), per_row(tempo), float(max_rotation), out)
     return out
 
 

@@ -14,6 +14,8 @@ CONFIGS = [
     {"trajectory": "paper"},
     {"action_mode": "velocity", "horizon": 2, "motion_penalty": 0.1, "accel_penalty": 0.05},
     {"obs_include": ("pose", "gantries", "tf"), "trajectory": "fast_circle", "trajectory_length": 30},
+    {"obs_include": ("pose", "path", "tf", "probe"), "payload_max_speed": [0.3, 1.2],
+     "payload_tempo": (1.0, 2.5)},
 ]
 
 
@@ -317,3 +319,71 @@ def test_sb3_vecenv_same_step_reset_gives_terminal_observation():
     assert done.all() and all("terminal_observation" in i for i in infos)
     assert np.allclose(obs, first)  # reset to the start of the (fixed) trajectory
     assert not np.allclose(infos[0]["terminal_observation"], first[0])
+
+
+def test_probe_is_the_tf_landscape_at_the_next_pose(paper):
+    """The probe part against the model layer's own TF (an independent code path)."""
+    from cable_envs.envs.core import PROBE_RADII
+
+    env = GantryTransportEnv(obs_include=("gantries", "probe"), trajectory="paper",
+                             action_mode="velocity")
+    obs, _ = env.reset(seed=0)
+    core = env.unwrapped.core
+    names = env.observation_names
+    assert names[4] == "probe_tf_next" and len(names) == 4 + 1 + 2 * len(PROBE_RADII) * 4
+    rng = np.random.default_rng(3)
+    step = core.vstep[0]
+    for _ in range(30):
+        l1, nxt = core.l1[0].copy(), core.traj[0, min(core.k[0] + 1, core.t_len[0] - 1)]
+        want = [paper.tension_factor(nxt[None], l1[None])[0]]
+        for r in PROBE_RADII:
+            for j in range(4):
+                for sgn in (1, -1):
+                    q = l1.copy()
+                    q[j] = np.clip(q[j] + sgn * r * step, core.lo[j], core.hi[j])
+                    want.append(paper.tension_factor(nxt[None], q[None])[0] - want[0])
+        np.testing.assert_allclose(obs[4:], np.float32(want), atol=1e-6)
+        assert env.observation_space.contains(obs)
+        obs, *_ = env.step(rng.uniform(-1, 1, 4))
+
+
+def test_probe_is_optional_and_named_in_errors():
+    assert "probe_tf_next" not in GantryTransportEnv().observation_names  # default obs unchanged
+    with pytest.raises(ValueError, match="obs_include.*probe"):
+        GantryTransportEnv(obs_include=("pose", "probes"))
+
+
+def test_pace_ranges_draw_one_pace_per_episode():
+    from cable_envs.trajectories import random_smooth
+
+    kw = {"payload_max_speed": [0.3, 1.2], "payload_max_turn_rate": [0.6, 1.2],
+          "payload_tempo": [1.0, 2.5], "trajectory_length": 60}
+    env = GantryTransportEnv(**kw)
+    speeds = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        tr = env.trajectory
+        # the env's episode is random_smooth's trajectory for the same seed and ranges
+        want = random_smooth(seed, 60, 0.1, env.unwrapped.core.scenario.arena, [0.3, 1.2],
+                             [0.6, 1.2], tempo=[1.0, 2.5])
+        np.testing.assert_array_equal(tr, want)
+        v = np.hypot(*np.diff(tr[:, :2], axis=0).T) / 0.1
+        assert v.max() <= 1.2 + 1e-9
+        speeds.append(v.max())
+    fixed = GantryTransportEnv(trajectory_length=60, payload_max_speed=0.3,
+                               payload_max_turn_rate=0.6)
+    slow = []
+    for seed in range(40):
+        fixed.reset(seed=seed)
+        slow.append((np.hypot(*np.diff(fixed.trajectory[:, :2], axis=0).T) / 0.1).max())
+    assert max(slow) <= 0.3 + 1e-9 and np.median(speeds) > 2 * np.median(slow)
+    # fixed settings draw nothing extra: the same trajectories as before ranges existed
+    np.testing.assert_array_equal(
+        random_smooth(7, 60, 0.1, (-1, 1, -1, 1), 0.3, 0.6),
+        random_smooth(7, 60, 0.1, (-1, 1, -1, 1), (0.3, 0.3), (0.6, 0.6)))
+
+
+@pytest.mark.parametrize("value", [[1.0, 0.5], [0.0, 1.0], "fast", [1, 2, 3], float("nan")])
+def test_bad_pace_is_named(value):
+    with pytest.raises(ValueError, match="payload_tempo must be a positive number or a"):
+        GantryTransportEnv(payload_tempo=value)

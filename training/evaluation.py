@@ -41,8 +41,9 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
         kind, k = parse_eval_trajectory(spec)
         if k is not None:
             traj = random_smooth(SEED_BASES[kind] + k, T, dt, scen.arena,
-                                 float(env.get("payload_max_speed", 0.2)),
-                                 float(env.get("payload_max_turn_rate", 0.5)))
+                                 env.get("payload_max_speed", 0.2),
+                                 env.get("payload_max_turn_rate", 0.5),
+                                 tempo=env.get("payload_tempo", 1.0))
         else:
             traj = resolve_trajectory(spec, scen.arena)
         tasks.append(Task(scen, traj, dt, v_max, None, spec))

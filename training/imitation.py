@@ -45,7 +45,8 @@ def collect_demos(cfg, log=print) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     for k in range(p.demos):
         seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
         traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
-                             core.config.payload_max_speed, core.config.payload_max_turn_rate)
+                             core.config.payload_max_speed, core.config.payload_max_turn_rate,
+                             tempo=core.config.payload_tempo)
         obs, _ = env.reset(seed=seed, options={"trajectory": traj})
         planner.reset(task_of_core(core))
         for t in range(T - 1):

@@ -24,6 +24,9 @@ from ..model import Scenario, load_scenario
 from ..model.kernels import CLOSED, DEGENERATE, closure4_of_columns, closure_core, rail_map
 from ..trajectories import (
     N_PARAMS,
+    Pace,
+    check_pace,
+    draw_pace,
     make_trajectory,
     random_batch,
     random_smooth_params,
@@ -31,9 +34,14 @@ from ..trajectories import (
     validate_trajectory,
 )
 
-__all__ = ["OBS_PARTS", "RESET_OPTIONS", "EnvConfig", "GantryCore"]
+__all__ = ["OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII", "RESET_OPTIONS", "EnvConfig",
+           "GantryCore"]
 
 OBS_PARTS = ("pose", "path", "gantries", "cables", "tf")
+#: observation parts a user may add to ``obs_include``; not in the default observation
+OPTIONAL_OBS_PARTS = ("probe",)
+#: the probe's radii, as fractions of one step's maximum motion ``v_max * dt``
+PROBE_RADII = (1.0, 0.25)
 RESET_OPTIONS = ("trajectory", "initial_positions")
 ACTION_MODES = ("position", "velocity")
 
@@ -53,8 +61,11 @@ class EnvConfig:
     closure_reward: float = -1.0
     motion_penalty: float = 0.0
     accel_penalty: float = 0.0
-    payload_max_speed: float = 0.2  #: random trajectories
-    payload_max_turn_rate: float = 0.5
+    #: random trajectories: each a number, or a [lo, hi] range drawn once per episode
+    #: (one shared draw, see :func:`cable_envs.trajectories.draw_pace`)
+    payload_max_speed: Pace = 0.2
+    payload_max_turn_rate: Pace = 0.5
+    payload_tempo: Pace = 1.0  #: frequency multiplier of the random paths
 
     @classmethod
     def from_kwargs(cls, kwargs: dict, who: str = "GantryTransport") -> EnvConfig:
@@ -71,11 +82,17 @@ class EnvConfig:
         if self.action_mode not in ACTION_MODES:
             raise bad("action_mode", f"must be one of {ACTION_MODES}, got {self.action_mode!r}")
         obs = tuple(self.obs_include)
-        unknown = [o for o in obs if o not in OBS_PARTS]
+        known = OBS_PARTS + OPTIONAL_OBS_PARTS
+        unknown = [o for o in obs if o not in known]
         if unknown or not obs:
-            raise bad("obs_include", f"must be a non-empty subset of {OBS_PARTS}, got {obs!r}")
+            raise bad("obs_include", f"must be a non-empty subset of {known}, got {obs!r}")
         object.__setattr__(self, "obs_include", obs)
-        for name in ("dt", "v_max", "payload_max_speed", "payload_max_turn_rate"):
+        for name in ("payload_max_speed", "payload_max_turn_rate", "payload_tempo"):
+            try:
+                object.__setattr__(self, name, check_pace(getattr(self, name), name))
+            except ValueError as exc:
+                raise ValueError(f"GantryTransport: {exc}") from None
+        for name in ("dt", "v_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
                 raise bad(name, f"must be a positive number, got {v!r}")
@@ -164,9 +181,51 @@ def _features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
 
 
 @nb.njit(cache=True)
+def _tf_at(pose, l1, origin, direction, attach, inv_lc, P, f, lengths, angles):
+    """TF of one configuration (-1 outside closure or degenerate); scratch arrays given."""
+    if rail_map(pose, l1, origin, direction, attach, inv_lc, P, lengths, angles):
+        return -1.0
+    if l1.shape[0] == 4:
+        t, st = closure4_of_columns(P, f)
+    else:
+        t, st = closure_core(P, False, f)
+    return t if st == CLOSED else -1.0
+
+
+@nb.njit(cache=True)
+def _probe(traj, t_len, k, l1, lo, hi, vstep, radii, origin, direction, attach, inv_lc, col,
+           out):
+    """The "probe" observation part into ``out[:, col:]``: TF at the next pose for the
+    current configuration, then for each radius and each carriage ``j`` the change of that
+    TF when ``j`` moves by ``+r`` and by ``-r`` (within its stroke).
+
+    It shows the policy the local shape of the TF landscape it is about to move on, which
+    positions and cable angles describe only implicitly (the optimum is a sharp ridge)."""
+    N, m = l1.shape
+    P = np.empty((3, m))
+    f = np.empty(m)
+    lengths = np.empty(m)
+    angles = np.empty(m)
+    q = np.empty(m)
+    for i in range(N):
+        pose = traj[i, min(k[i] + 1, t_len[i] - 1)]
+        base = _tf_at(pose, l1[i], origin, direction, attach, inv_lc, P, f, lengths, angles)
+        out[i, col] = base
+        c = col + 1
+        for r in radii:
+            for j in range(m):
+                for sgn in (1.0, -1.0):
+                    q[:] = l1[i]
+                    q[j] = min(max(l1[i, j] + sgn * r * vstep[j], lo[j]), hi[j])
+                    out[i, c] = _tf_at(pose, q, origin, direction, attach, inv_lc, P, f,
+                                       lengths, angles) - base
+                    c += 1
+
+
+@nb.njit(cache=True)
 def _step(action, velocity_mode, vstep, lo, hi, l1, dl_prev, motion, accel, k, t_len, traj,
           origin, direction, attach, inv_lc, tf, status, tensions, lengths, angles, K, features,
-          closure_reward, motion_penalty, accel_penalty, reward, idx):
+          closure_reward, motion_penalty, accel_penalty, reward, idx, radii, probe_col):
     """One fused step of every env (one compiled call: the dispatch cost is per call)."""
     _move(action, velocity_mode, vstep, lo, hi, l1, dl_prev, motion, accel)
     for i in range(k.shape[0]):
@@ -174,6 +233,9 @@ def _step(action, velocity_mode, vstep, lo, hi, l1, dl_prev, motion, accel, k, t
     _evaluate(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, tensions,
               lengths, angles)
     _features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, features)
+    if probe_col >= 0:
+        _probe(traj, t_len, k, l1, lo, hi, vstep, radii, origin, direction, attach, inv_lc,
+               probe_col, features)
     for i in range(k.shape[0]):
         r = tf[i] if status[i] == CLOSED else closure_reward
         reward[i] = r - motion_penalty * motion[i] - accel_penalty * accel[i]
@@ -220,6 +282,11 @@ class GantryCore:
         self.accel = np.zeros(self.N)
         self.reward = np.zeros(self.N)
         self.n_features = 3 + 3 * self.K + 3 * self.m + 1
+        # the probe costs 1 + 4 m TF evaluations a step: computed only when observed
+        self.radii = np.array(PROBE_RADII)
+        self.probe_col = self.n_features if "probe" in config.obs_include else -1
+        if self.probe_col >= 0:
+            self.n_features += 1 + 2 * len(PROBE_RADII) * self.m
         self.features = np.zeros((self.N, self.n_features))
         self.obs_index = self._obs_index(config.obs_include)
         full = np.array_equal(self.obs_index, np.arange(self.n_features))
@@ -234,6 +301,10 @@ class GantryCore:
         agents = self.scenario.agent_names
         names += [f"l1_{a}" for a in agents] + [f"cable_angle_{a}" for a in agents]
         names += [f"cable_length_{a}" for a in agents] + ["tf"]
+        if self.probe_col >= 0:
+            names.append("probe_tf_next")
+            for r in PROBE_RADII:
+                names += [f"probe_d{s}{r:g}_{a}" for a in agents for s in ("+", "-")]
         return names
 
     def _obs_index(self, parts) -> NDArray[np.int64]:
@@ -242,7 +313,9 @@ class GantryCore:
         groups["gantries"] = range(c, c + self.m)
         groups["cables"] = range(c + self.m, c + 3 * self.m)
         groups["tf"] = range(c + 3 * self.m, c + 3 * self.m + 1)
-        return np.array([i for p in OBS_PARTS if p in parts for i in groups[p]], dtype=np.int64)
+        groups["probe"] = range(self.probe_col, self.n_features) if self.probe_col >= 0 else ()
+        return np.array([i for p in OBS_PARTS + OPTIONAL_OBS_PARTS if p in parts
+                         for i in groups[p]], dtype=np.int64)
 
     def feature_bounds(self) -> tuple[NDArray, NDArray]:
         xmin, xmax, ymin, ymax = self.scenario.arena
@@ -255,6 +328,10 @@ class GantryCore:
         hi = [xmax, ymax, np.pi] + [w, h, np.pi] * self.K
         lo += [-1.0] * self.m + [-np.pi] * self.m + [0.0] * self.m + [-1.0]
         hi += [1.0] * self.m + [np.pi] * self.m + [max_len] * self.m + [1.0]
+        if self.probe_col >= 0:
+            n = self.n_features - self.probe_col - 1
+            lo += [-1.0] + [-2.0] * n
+            hi += [1.0] + [2.0] * n
         return np.array(lo), np.array(hi)
 
     # ---------------------------------------------------------- episodes
@@ -262,8 +339,10 @@ class GantryCore:
         """One random trajectory per generator (seeded per environment)."""
         c = self.config
         params = np.array([random_smooth_params(r) for r in rngs]).reshape(len(rngs), N_PARAMS)
-        return random_batch(params, self.t_max, c.dt, self.scenario.arena, c.payload_max_speed,
-                            c.payload_max_turn_rate)
+        pace = np.array([draw_pace(r, c.payload_max_speed, c.payload_max_turn_rate,
+                                   c.payload_tempo) for r in rngs]).reshape(len(rngs), 3)
+        return random_batch(params, self.t_max, c.dt, self.scenario.arena, pace[:, 0],
+                            pace[:, 1], tempo=pace[:, 2])
 
     def reset(self, idx: NDArray, trajectories: list[NDArray] | NDArray) -> None:
         """Start episodes in envs ``idx`` on the given (validated) trajectories."""
@@ -334,6 +413,10 @@ class GantryCore:
                   self.inv_lc, self.tf, self.status, self.tensions, self.lengths, self.angles)
         _features(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.lengths,
                   self.angles, self.tf, self.K, self.features)
+        if self.probe_col >= 0:
+            _probe(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.vstep,
+                   self.radii, self.origin, self.direction, self.attach, self.inv_lc,
+                   self.probe_col, self.features)
 
     def step(self, actions: NDArray) -> NDArray[np.bool_]:
         """Advance every env one step; returns ``terminated`` (end of trajectory)."""
@@ -342,5 +425,6 @@ class GantryCore:
               self.dl_prev, self.motion, self.accel, self.k, self.t_len, self.traj, self.origin,
               self.direction, self.attach, self.inv_lc, self.tf, self.status, self.tensions,
               self.lengths, self.angles, self.K, self.features, float(c.closure_reward),
-              float(c.motion_penalty), float(c.accel_penalty), self.reward, self._all)
+              float(c.motion_penalty), float(c.accel_penalty), self.reward, self._all,
+              self.radii, self.probe_col)
         return self.k >= self.t_len - 1

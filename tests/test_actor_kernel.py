@@ -1,0 +1,60 @@
+"""The compiled actor kernel against float64 numpy (no torch needed)."""
+
+import numpy as np
+import pytest
+
+from agents.actor_kernel import PackedMLP, fast_tanh
+from agents.learned import NumpyPolicy
+
+
+def test_fast_tanh_matches_numpy_everywhere():
+    x = np.concatenate([np.linspace(-20, 20, 400_001), [0.0, 1e-30, -1e-30, 1e-5, 9.0, -9.0]])
+    err = np.abs(fast_tanh(x).astype(np.float64) - np.tanh(x))
+    assert err.max() < 1e-6  # float32 resolution near 1 is 6e-8; a few ulp is fine
+    np.testing.assert_allclose(fast_tanh(np.array([50.0, -50.0])), [1.0, -1.0], atol=3e-7)
+    # odd and monotone, as tanh is
+    y = fast_tanh(np.linspace(-10, 10, 20_001))
+    assert np.all(np.diff(y) >= 0)
+    np.testing.assert_array_equal(y, -y[::-1])
+
+
+def _random_policy(rng, sizes, act, squash, norm):
+    layers = []
+    for a, b in zip(sizes[:-1], sizes[1:]):
+        layers += [("linear", (rng.normal(size=(a, b)) / np.sqrt(a), rng.normal(size=b) * 0.1)),
+                   (act, None)]
+    layers = layers[:-1]
+    if act == "tanh" and not squash:
+        layers.append(("tanh", None))  # TD3's actor ends in a Tanh layer
+    mean = rng.normal(size=sizes[0]) if norm else None
+    var = rng.uniform(0.1, 4.0, size=sizes[0]) if norm else None
+    return NumpyPolicy(layers, squash, mean, var, clip_obs=3.0)
+
+
+@pytest.mark.parametrize("act,squash,norm", [("tanh", False, True), ("relu", True, True),
+                                             ("relu", False, False), ("tanh", True, False)])
+def test_kernel_matches_float64_reference(act, squash, norm):
+    rng = np.random.default_rng(1)
+    pol = _random_policy(rng, [13, 64, 32, 5], act, squash, norm)
+    obs = rng.normal(size=(300, 13)) * 3  # some clipped by the normalisation
+    got = pol(obs)
+    assert got.shape == (300, 5) and got.dtype == np.float32
+    np.testing.assert_allclose(got, pol.reference(obs), atol=2e-6)
+    # one row at a time gives what the batch gives
+    np.testing.assert_array_equal(np.vstack([pol(o[None]) for o in obs[:20]]), got[:20])
+    assert np.all(np.abs(got) <= 1.0)
+
+
+def test_kernel_round_trips_through_npz_and_checks_shapes():
+    rng = np.random.default_rng(2)
+    pol = _random_policy(rng, [7, 16, 2], "tanh", False, True)
+    back = NumpyPolicy.from_npz(pol.to_npz())
+    obs = rng.normal(size=(10, 7))
+    np.testing.assert_array_equal(back(obs), pol(obs))
+    with pytest.raises(ValueError, match=r"shape \(N, 7\)"):
+        pol(np.zeros(7))
+    with pytest.raises(ValueError, match="do not chain"):
+        PackedMLP([np.zeros((3, 4)), np.zeros((5, 2))], [np.zeros(4), np.zeros(2)],
+                  ["tanh", "none"], False)
+    with pytest.raises(TypeError, match="must follow a linear layer"):
+        NumpyPolicy([("tanh", None), ("linear", (np.zeros((2, 2)), np.zeros(2)))], False)
