@@ -181,6 +181,8 @@ def test_config_round_trip(tmp_path):
     ('[env]\ntrajectory = "circle"', "env.trajectory must be unset"),
     ('[eval]\ntrajectories = ["spiral"]', "unknown evaluation trajectory 'spiral'"),
     ('mode = "shared"\nalgo = "sac"', "the multi-agent modes train PPO only"),
+    ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
+    ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ("seed = ", "not valid TOML"),
 ])
 def test_config_errors_name_the_file_and_key(tmp_path, text, match):
@@ -255,6 +257,55 @@ def test_pretrained_run_logs_the_cloned_policy_first(tmp_path):
     rows = (tmp_path / "eval.csv").read_text().splitlines()
     assert rows[1].startswith("0,")
     assert "pretrain_mse" in load_bundle(tmp_path / "checkpoint.zip").meta["state"]
+
+
+def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
+    import gymnasium as gym
+
+    from training.imitation import collect_demos, dagger_round
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert = 2, "cascaded"
+    plans: list = []
+    obs, act = collect_demos(cfg, log=lambda *a: None, plans=plans)["shared"]
+    T = cfg.env["trajectory_length"]
+    assert len(plans) == 2 and plans[0][1].shape == (T, 4)
+    t = Trainer(cfg, "/nonexistent-unused", progress=False)
+    from training.algos import build_model
+
+    venv = t._vec_env(None)
+    model = build_model(cfg, venv, None)  # untrained: it strays from the expert's plan
+    got_obs, got_act = dagger_round(cfg, model, venv, plans)
+    assert got_obs.shape == obs.shape and got_act.shape == act.shape
+    env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
+    core = env.unwrapped.core
+    vstep = cfg.env["v_max"] * cfg.env["dt"]
+    k = 0
+    strayed = 0.0
+    for traj, track in plans:
+        o, _ = env.reset(options={"trajectory": traj})
+        for t_ in range(T - 1):
+            np.testing.assert_allclose(got_obs[k], o, atol=1e-6)  # the policy's own state
+            want = np.clip((track[t_ + 1] - core.l1[0]) / vstep, -1, 1)  # velocity mode
+            np.testing.assert_allclose(got_act[k], want, atol=1e-5)
+            strayed = max(strayed, float(np.abs(core.l1[0] - track[t_]).max()))
+            a, _ = model.predict(venv.normalize_obs(o[None]), deterministic=True)
+            o, *_ = env.step(a[0])
+            k += 1
+    assert strayed > 0.01  # the states are the student's, not the expert's
+
+
+def test_dagger_run_logs_its_rounds(tmp_path):
+    cfg = tiny("ppo_bc")
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 3
+    cfg.pretrain.dagger_rounds = 2
+    lines: list[str] = []
+    t = Trainer(cfg, tmp_path, progress=False, log=lines.append)
+    t.setup(resume=False)
+    rounds = [x for x in lines if "DAgger round" in x]
+    T = cfg.env["trajectory_length"]
+    assert len(rounds) == 2 and f"{2 * (T - 1)} states of its own" in rounds[0]
+    assert f"{3 * 2 * (T - 1)} in all" in rounds[1]
 
 
 # ------------------------------------------------------------------ multi-agent VecEnv adapters

@@ -60,6 +60,9 @@ class PretrainConfig:
     epochs: int = 30
     batch_size: int = 256
     learning_rate: float = 1e-3
+    #: DAgger rounds after cloning: the policy drives the demo trajectories, every state it
+    #: visits is labelled with the move toward the expert's positions, and it is refit
+    dagger_rounds: int = 0
 
 
 @dataclass
@@ -158,6 +161,10 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.expert", f"must be a planner {list(PLANNERS)}, got {cfg.pretrain.expert!r}")
     if cfg.pretrain.demos < 0 or cfg.pretrain.epochs < 1 or cfg.pretrain.batch_size < 1:
         raise bad("pretrain", "needs demos >= 0, epochs >= 1 and batch_size >= 1")
+    if cfg.pretrain.dagger_rounds < 0:
+        raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
+    if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):
+        raise bad("pretrain.dagger_rounds", "needs mode = 'single' and pretrain.demos > 0")
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")

@@ -4,8 +4,14 @@ Pure RL on TF plateaus below the optimisers within a CPU budget: TF's optimum is
 ridge (it equalises the smallest and largest tension), which Gaussian exploration finds
 slowly. With ``pretrain.demos > 0`` the trainer first fits the policy's mean action to the
 DP optimum's (or another planner's) moves on that many random trajectories of its own
-seed stream, then RL fine-tunes it. The expert's action at pose ``t`` is the position-mode
-action that reaches its next positions, which the environment executes exactly.
+seed stream, then RL fine-tunes it. The expert's action at pose ``t`` is the action that
+reaches its next positions, which the environment executes exactly.
+
+``pretrain.dagger_rounds > 0`` adds DAgger (Ross et al., 2011): the cloned policy drives
+the same trajectories itself, every state it visits is labelled with the move toward the
+expert's positions at the next pose (as far as ``v_max`` allows), and the policy is refit
+on everything gathered so far. Cloning alone only sees the expert's own states, so a small
+error early on leads to states it was never shown; DAgger shows it those states.
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ from agents import make_planner
 from agents.drive import action_for, task_of_core
 from cable_envs.trajectories import random_smooth
 
-__all__ = ["DEMO_SEED_BASE", "collect_demos", "pretrain_policy"]
+__all__ = ["DEMO_SEED_BASE", "collect_demos", "dagger_round", "pretrain_policy"]
 
 #: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
 #: away from the validation and test seeds
@@ -30,8 +36,13 @@ def _planner(cfg):
     return make_planner(p.expert, **({"points": p.dp_points} if p.expert in ("dp", "greedy") else {}))
 
 
-def collect_demos(cfg, log=print) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """``{model key: (observations, expert actions)}`` over ``cfg.pretrain.demos`` trajectories."""
+def collect_demos(cfg, log=print, plans: list | None = None
+                  ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``{model key: (observations, expert actions)}`` over ``cfg.pretrain.demos`` trajectories.
+
+    With a list ``plans``, each demonstration's ``(trajectory, expert positions (T, m))`` is
+    appended to it (what :func:`dagger_round` tracks).
+    """
     from cable_envs.envs import GantryTransportEnv
     from cable_envs.multi import gantry_v0
 
@@ -49,6 +60,7 @@ def collect_demos(cfg, log=print) -> dict[str, tuple[np.ndarray, np.ndarray]]:
                              tempo=core.config.payload_tempo)
         obs, _ = env.reset(seed=seed, options={"trajectory": traj})
         planner.reset(task_of_core(core))
+        track = [core.l1[0].copy()]
         for t in range(T - 1):
             a = action_for(core, planner.act(t, core.l1[0].copy()))
             if single:
@@ -61,10 +73,34 @@ def collect_demos(cfg, log=print) -> dict[str, tuple[np.ndarray, np.ndarray]]:
                     data.setdefault(key, ([], []))[0].append(obs[ag])
                     data[key][1].append(a[i: i + 1])
                 obs, *_ = env.step({ag: a[i: i + 1] for i, ag in enumerate(env.possible_agents)})
+            track.append(core.l1[0].copy())
+        if plans is not None:
+            plans.append((traj, np.array(track)))
         if (k + 1) % max(1, p.demos // 5) == 0:
             log(f"  demonstrations: {k + 1}/{p.demos} trajectories ({p.expert})")
     return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))
             for key, (o, a) in data.items()}
+
+
+def dagger_round(cfg, model, vecnorm, plans: list) -> tuple[np.ndarray, np.ndarray]:
+    """The policy drives each ``(trajectory, expert positions)`` of ``plans``; returns the
+    raw observations it met and, for each, the move toward the expert's next positions.
+
+    Single-agent runs only (the config check says so)."""
+    from cable_envs.envs import GantryTransportEnv
+
+    env = GantryTransportEnv(**dict(cfg.env))
+    core = env.core
+    obs_all, act_all = [], []
+    for traj, track in plans:
+        obs, _ = env.reset(seed=0, options={"trajectory": traj})
+        for t in range(len(traj) - 1):
+            obs_all.append(obs)
+            act_all.append(action_for(core, track[t + 1]))
+            x = vecnorm.normalize_obs(obs[None]) if vecnorm is not None else obs[None]
+            a, _ = model.predict(x, deterministic=True)
+            obs, *_ = env.step(a[0])
+    return np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32)
 
 
 def _mean_action(model, obs_t):
@@ -77,17 +113,18 @@ def _mean_action(model, obs_t):
 
 
 def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
-                    log=print) -> float:
+                    log=print, new_obs: np.ndarray | None = None) -> float:
     """Fit the policy's mean action to ``actions`` (MSE); returns the final loss.
 
-    The observation normaliser (if any) first takes in the demonstrations' statistics,
-    so the policy sees demonstrations exactly as it will see training observations.
+    The observation normaliser (if any) first takes in the statistics of ``new_obs``
+    (default: all of ``obs``), so the policy sees demonstrations exactly as it will see
+    training observations.
     """
     import torch
 
     p = cfg.pretrain
     if vecnorm is not None:
-        vecnorm.obs_rms.update(obs)
+        vecnorm.obs_rms.update(obs if new_obs is None else new_obs)
         x = vecnorm.normalize_obs(obs)
     else:
         x = obs

@@ -163,15 +163,30 @@ class Trainer:
         atomic_write_text(self.run / "config.toml", dump_config(self.cfg))
 
     def _pretrain(self) -> None:
-        from .imitation import collect_demos, pretrain_policy
+        from .imitation import collect_demos, dagger_round, pretrain_policy
 
         p = self.cfg.pretrain
         self.log(f"{self.cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
-        demos = collect_demos(self.cfg, self.log)
+        plans: list = []
+        demos = collect_demos(self.cfg, self.log, plans)
         for key, (obs, act) in demos.items():
             loss = pretrain_policy(self.models[key], self.vecnorms[key], obs, act, self.cfg,
                                    self.log)
             self.state.setdefault("pretrain_mse", {})[key] = loss
+        if p.dagger_rounds:
+            model, vecnorm = self.models["shared"], self.vecnorms["shared"]
+            obs, act = demos["shared"]
+            for r in range(p.dagger_rounds):
+                new_obs, new_act = dagger_round(self.cfg, model, vecnorm, plans)
+                gap = float(np.mean((new_act - model.predict(
+                    vecnorm.normalize_obs(new_obs) if vecnorm is not None else new_obs,
+                    deterministic=True)[0]) ** 2))
+                obs, act = np.concatenate([obs, new_obs]), np.concatenate([act, new_act])
+                self.log(f"  DAgger round {r + 1}/{p.dagger_rounds}: {len(new_obs)} states "
+                         f"of its own (action MSE there before refitting {gap:.5f}), "
+                         f"{len(obs)} in all")
+                loss = pretrain_policy(model, vecnorm, obs, act, self.cfg, self.log, new_obs)
+            self.state["pretrain_mse"]["shared"] = loss
         self._evaluate_first = True  # eval.csv's first row: the cloned policy before RL
 
     def _resume(self, ckpt: Path, keys: list[str]) -> None:

@@ -28,6 +28,10 @@ path       3 K                   next ``K`` poses relative to the current: ``dx,
 gantries   m                     carriage positions scaled to [-1, 1]
 cables     2 m                   cable world angles (winch to payload) then cable lengths
 tf         1                     TF of the current configuration (-1 outside closure)
+probe      1 + 4 m               *optional, not in the default*: TF at the **next** pose for
+                                 the current carriages, then its change when carriage ``j``
+                                 moves ``+r`` and ``-r``, for ``r = v_max dt`` and
+                                 ``v_max dt / 4`` (``1 + 4 m`` TF evaluations per step)
 =========  ====================  ==========================================================
 
 ``env.unwrapped.observation_names`` names every element.
@@ -38,6 +42,11 @@ One pass along the trajectory: ``T - 1`` steps, then ``terminated=True``. With n
 trajectory configured, ``reset(seed=...)`` draws a random smooth one from the seed (train
 on a distribution, test on held-out seeds or named trajectories). ``reset(options=...)``
 takes ``{"trajectory": name or (T, 3) poses, "initial_positions": (m,) l1}``.
+
+The random trajectories' pace is set by ``payload_max_speed`` (m/s),
+``payload_max_turn_rate`` (rad/s) and ``payload_tempo`` (a frequency multiplier). Each is a
+number or a ``[lo, hi]`` range; ranges are drawn once per episode with one shared draw, so
+an episode is slow or fast in all three together (train on slow and fast paths alike).
 
 Info
 ----
