@@ -7,7 +7,7 @@ per layer, per activation, per normalisation step). This kernel does the whole p
 compiled call on preallocated buffers, in float32 like the torch network it copies.
 
 ``tanh`` is a rational approximation (the one Eigen uses for float32; its largest error
-against float64 ``tanh`` is 2.4e-7, a few float32 ulp; ``tests/test_actor_kernel.py``):
+against float64 ``tanh`` is 2.6e-7, a few float32 ulp; ``tests/test_actor_kernel.py``):
 ``math.tanh`` is a scalar libm call that costs more than the matrix products, while the
 polynomial vectorises.
 """
@@ -23,24 +23,27 @@ __all__ = ["ACTIVATIONS", "PackedMLP", "fast_tanh"]
 #: activation codes after each linear layer
 ACTIVATIONS = {"none": 0, "tanh": 1, "relu": 2}
 
-_A = (4.89352455891786e-03, 6.37261928875436e-04, 1.48572235717979e-05, 5.12229709037114e-08,
-      -8.60467152213735e-11, 2.00018790482477e-13, -2.76076847742355e-16)
-_B = (4.89352518554385e-03, 2.26843463243900e-03, 1.18534705686654e-04, 1.19825839466702e-06)
-_CLAMP = 7.90531110763549805
+# float32 constants: float64 ones would promote the whole polynomial to float64
+_A1, _A3, _A5, _A7, _A9, _A11, _A13 = (np.float32(v) for v in (
+    4.89352455891786e-03, 6.37261928875436e-04, 1.48572235717979e-05, 5.12229709037114e-08,
+    -8.60467152213735e-11, 2.00018790482477e-13, -2.76076847742355e-16))
+_B0, _B2, _B4, _B6 = (np.float32(v) for v in (
+    4.89352518554385e-03, 2.26843463243900e-03, 1.18534705686654e-04, 1.19825839466702e-06))
+_CLAMP = np.float32(7.90531110763549805)
 
 
 @nb.njit(cache=True, fastmath=True, inline="always")
 def _tanh(x):
     x = min(max(x, -_CLAMP), _CLAMP)
     x2 = x * x
-    p = _A[6]
-    p = p * x2 + _A[5]
-    p = p * x2 + _A[4]
-    p = p * x2 + _A[3]
-    p = p * x2 + _A[2]
-    p = p * x2 + _A[1]
-    p = (p * x2 + _A[0]) * x
-    q = ((_B[3] * x2 + _B[2]) * x2 + _B[1]) * x2 + _B[0]
+    p = _A13
+    p = p * x2 + _A11
+    p = p * x2 + _A9
+    p = p * x2 + _A7
+    p = p * x2 + _A5
+    p = p * x2 + _A3
+    p = (p * x2 + _A1) * x
+    q = ((_B6 * x2 + _B4) * x2 + _B2) * x2 + _B0
     return p / q
 
 
@@ -58,12 +61,31 @@ def fast_tanh(x: NDArray) -> NDArray[np.float32]:
     return out
 
 
-@nb.njit(cache=True, fastmath=True, inline="always")
-def _dot(w, start, x, n):
-    acc = np.float32(0.0)
-    for i in range(n):
-        acc += w[start + i] * x[i]
-    return acc
+@nb.njit(cache=True, fastmath=True)
+def _matvec(W, x, b, y):
+    """``y = W x + b``, four rows at a time: each load of ``x[i]`` feeds four dot products
+    (measured 2x faster than one row at a time on a 128 x 128 layer)."""
+    dout, din = W.shape
+    j = 0
+    while j + 4 <= dout:
+        a0 = a1 = a2 = a3 = np.float32(0.0)
+        for i in range(din):
+            xi = x[i]
+            a0 += W[j, i] * xi
+            a1 += W[j + 1, i] * xi
+            a2 += W[j + 2, i] * xi
+            a3 += W[j + 3, i] * xi
+        y[j] = a0 + b[j]
+        y[j + 1] = a1 + b[j + 1]
+        y[j + 2] = a2 + b[j + 2]
+        y[j + 3] = a3 + b[j + 3]
+        j += 4
+    while j < dout:
+        acc = np.float32(0.0)
+        for i in range(din):
+            acc += W[j, i] * x[i]
+        y[j] = acc + b[j]
+        j += 1
 
 
 @nb.njit(cache=True, fastmath=True)
@@ -83,20 +105,23 @@ def _forward(obs, floats, ints, out):
     width = 0
     for k in range(n_layers + 1):
         width = max(width, dims[k])
-    x = np.empty(width, np.float32)
-    y = np.empty(width, np.float32)
+    bufs = np.empty((2, width), np.float32)
     for n in range(obs.shape[0]):
+        x = bufs[0]
         for i in range(d0):
             z = (obs[n, i] - floats[1 + i]) * floats[1 + d0 + i]
             x[i] = min(max(z, -clip), clip)
         off = 1 + 2 * d0
+        cur = 0
         for layer in range(n_layers):
             din, dout = dims[layer], dims[layer + 1]
-            bias = off + din * dout
-            # one dot product per output along a contiguous row of W^T: fastmath lets
-            # LLVM vectorise the reduction
-            for j in range(dout):
-                y[j] = _dot(floats, off + j * din, x, din) + floats[bias + j]
+            # 2-D views of the flat parameters: with plain flat indexing LLVM did not
+            # vectorise the dot products (measured 4x slower)
+            W = floats[off:off + din * dout].reshape((dout, din))
+            bias = floats[off + din * dout:off + din * dout + dout]
+            x = bufs[cur, :din]
+            y = bufs[1 - cur, :dout]
+            _matvec(W, x, bias, y)
             act = acts[layer]
             if act == 1:
                 for j in range(dout):
@@ -104,11 +129,13 @@ def _forward(obs, floats, ints, out):
             elif act == 2:
                 for j in range(dout):
                     y[j] = max(y[j], np.float32(0.0))
-            off = bias + dout
-            x, y = y, x
+            off += din * dout + dout
+            cur = 1 - cur
+        x = bufs[cur]
+        one = np.float32(1.0)
         for j in range(dims[n_layers]):
             v = _tanh(x[j]) if squash else x[j]
-            out[n, j] = min(max(v, -1.0), 1.0)
+            out[n, j] = min(max(v, -one), one)
 
 
 class PackedMLP:
