@@ -27,6 +27,7 @@ def test_bench_prints_a_table(capsys):
     assert bench(["--quick"]) == 0
     out = capsys.readouterr().out
     assert "configs -> TF" in out and "solves/s" in out and "x plain numpy" in out
+    assert "x faster than cascaded" in out  # every shipped policy against the optimiser
 
 
 def test_fig8_on_a_user_trajectory_file(tmp_path):

@@ -217,7 +217,9 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
     core = env.unwrapped.core
     from cable_envs.trajectories import random_smooth
 
-    traj = random_smooth(DEMO_SEED_BASE, T, 0.1, core.scenario.arena, 0.3, 0.6)
+    traj = random_smooth(DEMO_SEED_BASE, T, 0.1, core.scenario.arena,
+                         cfg.env["payload_max_speed"], cfg.env["payload_max_turn_rate"],
+                         tempo=cfg.env.get("payload_tempo", 1.0))
     env.reset(options={"trajectory": traj})
     l1 = [core.l1[0].copy()]
     for a in act[: T - 1]:
