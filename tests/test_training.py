@@ -163,7 +163,7 @@ def test_benchmark_unknown_method(tmp_path, capsys):
 
 # ------------------------------------------------------------------ configs
 def test_config_round_trip(tmp_path):
-    for name in ("ppo", "sac", "td3", "ma_shared", "ma_independent"):
+    for name in ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_independent"):
         cfg = load_config(name)
         p = tmp_path / f"{name}.toml"
         p.write_text(dump_config(cfg))
