@@ -9,7 +9,8 @@ compiled call on preallocated buffers, in float32 like the torch network it copi
 ``tanh`` is a rational approximation (the one Eigen uses for float32; its largest error
 against float64 ``tanh`` is 2.6e-7, a few float32 ulp; ``tests/test_actor_kernel.py``):
 ``math.tanh`` is a scalar libm call that costs more than the matrix products, while the
-polynomial vectorises.
+polynomial vectorises (with ``error_model="numpy"``: numba's default Python error model
+guards every float division against zero, which stops LLVM from vectorising the loop).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ _B0, _B2, _B4, _B6 = (np.float32(v) for v in (
 _CLAMP = np.float32(7.90531110763549805)
 
 
-@nb.njit(cache=True, fastmath=True, inline="always")
+@nb.njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _tanh(x):
     x = min(max(x, -_CLAMP), _CLAMP)
     x2 = x * x
@@ -47,7 +48,7 @@ def _tanh(x):
     return p / q
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _fast_tanh_array(x, out):
     for i in range(x.size):
         out[i] = _tanh(x[i])
@@ -61,7 +62,7 @@ def fast_tanh(x: NDArray) -> NDArray[np.float32]:
     return out
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _matvec(W, x, b, y):
     """``y = W x + b``, four rows at a time: each load of ``x[i]`` feeds four dot products
     (measured 2x faster than one row at a time on a 128 x 128 layer)."""
@@ -88,7 +89,7 @@ def _matvec(W, x, b, y):
         j += 1
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _forward(obs, floats, ints, out):
     """``out[n] = MLP(clip((obs[n] - shift) * scale))`` for every row ``n``.
 
