@@ -182,9 +182,15 @@ class PackedMLP:
         return self.dims[0]
 
     def __call__(self, obs: NDArray) -> NDArray[np.float32]:
-        """Actions ``(N, a)`` for observations ``(N, d)`` (float32, C order)."""
-        if obs.dtype != np.float32 or not obs.flags.c_contiguous:
+        """Actions ``(N, a)`` for observations ``(N, d)``; a wrong shape is a ValueError.
+
+        Kept to the fewest Python operations: on one observation this wrapper costs about
+        as much as the network itself."""
+        if type(obs) is not np.ndarray or obs.dtype != np.float32 or not obs.flags.c_contiguous:
             obs = np.ascontiguousarray(obs, dtype=np.float32)
+        if obs.ndim != 2 or obs.shape[1] != self.dims[0]:
+            raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
+                             f"got {obs.shape}")
         out = np.empty((obs.shape[0], self.dims[-1]), np.float32)
         _forward(obs, self.floats, self.ints, out)
         return out

@@ -106,10 +106,6 @@ class NumpyPolicy:
 
     def __call__(self, obs: NDArray) -> NDArray[np.float32]:
         """Actions ``(N, a)`` in ``[-1, 1]`` for raw observations ``(N, d)``."""
-        obs = np.asarray(obs)
-        if obs.ndim != 2 or obs.shape[1] != self.packed.obs_dim:
-            raise ValueError(f"NumpyPolicy: observations must have shape (N, "
-                             f"{self.packed.obs_dim}), got {obs.shape}")
         return self.packed(obs)
 
     def reference(self, obs: NDArray) -> NDArray[np.float64]:
