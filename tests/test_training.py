@@ -277,8 +277,8 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
 
     venv = t._vec_env(None)
     model = build_model(cfg, venv, None)  # untrained: it strays from the expert's plan
-    got_obs, got_act = dagger_round(cfg, model, venv, plans)
-    assert got_obs.shape == obs.shape and got_act.shape == act.shape
+    got_obs, got_act, got_own = dagger_round(cfg, model, venv, plans)
+    assert got_obs.shape == obs.shape and got_act.shape == act.shape == got_own.shape
     env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
     core = env.unwrapped.core
     vstep = cfg.env["v_max"] * cfg.env["dt"]
@@ -292,6 +292,7 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
             np.testing.assert_allclose(got_act[k], want, atol=1e-5)
             strayed = max(strayed, float(np.abs(core.l1[0] - track[t_]).max()))
             a, _ = model.predict(venv.normalize_obs(o[None]), deterministic=True)
+            np.testing.assert_allclose(got_own[k], a[0], atol=1e-6)  # what it did there
             o, *_ = env.step(a[0])
             k += 1
     assert strayed > 0.01  # the states are the student's, not the expert's

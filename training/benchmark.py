@@ -222,7 +222,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
              "the mean over cases of mean TF / DP's mean TF (cases with DP > 0). "
              "ms / decision: wall time of one decision on one core (plan-ahead methods: "
              "their planning time spread over the steps; policies: the forward pass of "
-             "their numpy actor, every gantry together). Per-trajectory tables: std over "
+             "their compiled actor, every gantry together). Per-trajectory tables: std over "
              "the starts.", "",
              "## Overall", "", _md_table(overall), "",
              f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",

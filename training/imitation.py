@@ -82,16 +82,18 @@ def collect_demos(cfg, log=print, plans: list | None = None
             for key, (o, a) in data.items()}
 
 
-def dagger_round(cfg, model, vecnorm, plans: list) -> tuple[np.ndarray, np.ndarray]:
+def dagger_round(cfg, model, vecnorm, plans: list
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The policy drives each ``(trajectory, expert positions)`` of ``plans``; returns the
-    raw observations it met and, for each, the move toward the expert's next positions.
+    raw observations it met, for each the move toward the expert's next positions, and
+    the policy's own action there.
 
     Single-agent runs only (the config check says so)."""
     from cable_envs.envs import GantryTransportEnv
 
     env = GantryTransportEnv(**dict(cfg.env))
     core = env.core
-    obs_all, act_all = [], []
+    obs_all, act_all, own_all = [], [], []
     for traj, track in plans:
         obs, _ = env.reset(seed=0, options={"trajectory": traj})
         for t in range(len(traj) - 1):
@@ -99,8 +101,10 @@ def dagger_round(cfg, model, vecnorm, plans: list) -> tuple[np.ndarray, np.ndarr
             act_all.append(action_for(core, track[t + 1]))
             x = vecnorm.normalize_obs(obs[None]) if vecnorm is not None else obs[None]
             a, _ = model.predict(x, deterministic=True)
+            own_all.append(a[0])
             obs, *_ = env.step(a[0])
-    return np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32)
+    return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
+            np.asarray(own_all, dtype=np.float32))
 
 
 def _mean_action(model, obs_t):

@@ -177,10 +177,8 @@ class Trainer:
             model, vecnorm = self.models["shared"], self.vecnorms["shared"]
             obs, act = demos["shared"]
             for r in range(p.dagger_rounds):
-                new_obs, new_act = dagger_round(self.cfg, model, vecnorm, plans)
-                gap = float(np.mean((new_act - model.predict(
-                    vecnorm.normalize_obs(new_obs) if vecnorm is not None else new_obs,
-                    deterministic=True)[0]) ** 2))
+                new_obs, new_act, own = dagger_round(self.cfg, model, vecnorm, plans)
+                gap = float(np.mean((new_act - own) ** 2))
                 obs, act = np.concatenate([obs, new_obs]), np.concatenate([act, new_act])
                 self.log(f"  DAgger round {r + 1}/{p.dagger_rounds}: {len(new_obs)} states "
                          f"of its own (action MSE there before refitting {gap:.5f}), "
