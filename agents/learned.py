@@ -235,6 +235,8 @@ class LearnedPlanner(Planner):
             self._obs, _ = self.env.reset(seed=0, options=options)
         self._t = 0
         self._decisions: list[float] = []
+        for actor in self._policies.values():  # compile the kernel now, not in a timed decision
+            actor(np.zeros((1, actor.packed.obs_dim), np.float32))
 
     def plan(self, task: Task) -> Plan:
         """As :meth:`Planner.plan`, but ``decision_seconds`` times the policy's forward pass
