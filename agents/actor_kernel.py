@@ -139,6 +139,22 @@ def _forward(obs, floats, ints, out):
             out[n, j] = min(max(v, -one), one)
 
 
+@nb.njit(nb.float32[:, ::1](nb.float32[:, ::1], nb.float32[::1], nb.int64[::1]),
+          cache=True, fastmath=True, error_model="numpy")
+def _act(obs, floats, ints):
+    """:func:`_forward` into a new array; ``(0, 0)`` if the observation width is wrong.
+
+    Its one signature makes numba reject any other array type at the call (a TypeError,
+    no compilation), so the wrapper needs no type checks of its own, and the output is
+    allocated here, cheaper than ``np.empty`` from Python."""
+    n_layers = ints[0]
+    if obs.shape[1] != ints[2]:
+        return np.empty((0, 0), np.float32)
+    out = np.empty((obs.shape[0], ints[2 + n_layers]), np.float32)
+    _forward(obs, floats, ints, out)
+    return out
+
+
 class PackedMLP:
     """An MLP actor packed into flat float32 arrays for :func:`_forward`.
 
@@ -184,13 +200,18 @@ class PackedMLP:
     def __call__(self, obs: NDArray) -> NDArray[np.float32]:
         """Actions ``(N, a)`` for observations ``(N, d)``; a wrong shape is a ValueError.
 
-        Kept to the fewest Python operations: on one observation this wrapper costs about
-        as much as the network itself."""
-        if type(obs) is not np.ndarray or obs.dtype != np.float32 or not obs.flags.c_contiguous:
+        Kept to the fewest Python operations: on one observation the call costs about as
+        much as the network itself. A C-contiguous float32 array goes straight to the
+        typed kernel; anything else fails its signature check and is converted once."""
+        try:
+            out = _act(obs, self.floats, self.ints)
+        except TypeError:  # not a C-contiguous 2-D float32 array
             obs = np.ascontiguousarray(obs, dtype=np.float32)
-        if obs.ndim != 2 or obs.shape[1] != self.dims[0]:
+            if obs.ndim != 2:
+                raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
+                                 f"got {obs.shape}") from None
+            out = _act(obs, self.floats, self.ints)
+        if out.shape[1] == 0:  # the kernel's sign of a wrong observation width
             raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
                              f"got {obs.shape}")
-        out = np.empty((obs.shape[0], self.dims[-1]), np.float32)
-        _forward(obs, self.floats, self.ints, out)
         return out

@@ -53,6 +53,15 @@ def test_kernel_round_trips_through_npz_and_checks_shapes():
     np.testing.assert_array_equal(back(obs), pol(obs))
     with pytest.raises(ValueError, match=r"shape \(N, 7\)"):
         pol(np.zeros(7))
+    with pytest.raises(ValueError, match=r"shape \(N, 7\).*\(3, 6\)"):
+        pol(np.zeros((3, 6), np.float32))  # the typed kernel's own width check
+    # float64, float32 strided and a list all give the float32 contiguous answer
+    want = pol(obs.astype(np.float32))
+    wide = np.zeros((10, 14), np.float32)
+    wide[:, ::2] = obs
+    for other in (obs, wide[:, ::2], obs.tolist()):
+        np.testing.assert_array_equal(pol(other), want)
+    assert pol(np.zeros((0, 7), np.float32)).shape == (0, 2)
     with pytest.raises(ValueError, match="do not chain"):
         PackedMLP([np.zeros((3, 4)), np.zeros((5, 2))], [np.zeros(4), np.zeros(2)],
                   ["tanh", "none"], False)

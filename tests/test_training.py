@@ -363,3 +363,74 @@ def test_tensorboard_events_are_written(tmp_path):
     pytest.importorskip("tensorboard")
     train(tiny("ppo"), tmp_path, progress=True, log=lambda *a: None)
     assert list((tmp_path / "logs").glob("*/events.out.tfevents*"))
+
+
+def test_plan_cache_replays_the_same_demonstrations_without_planning(tmp_path, monkeypatch):
+    import training.imitation as imitation
+    from training.plan_cache import PlanCache
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert = 3, "cascaded"
+    cfg.pretrain.plan_cache = str(tmp_path / "plans")
+    fresh = imitation.collect_demos(cfg, log=lambda *a: None)["shared"]
+    cache = PlanCache(cfg.pretrain.plan_cache, cfg)
+    assert cache.loaded == 3 and cache.path.exists()
+
+    class NoPlanning:  # a second run must not call the expert at all
+        def reset(self, task):
+            raise AssertionError("the expert planned although its plans were cached")
+
+    monkeypatch.setattr(imitation, "_planner", lambda cfg: NoPlanning())
+    # a different observation (and action mode) reuses the plans: they do not depend on it
+    cfg.env["horizon"] = 3
+    again = imitation.collect_demos(cfg, log=lambda *a: None)["shared"]
+    assert again[0].shape[1] < fresh[0].shape[1]
+    np.testing.assert_allclose(again[1], fresh[1], atol=1e-9)
+    # one more demonstration plans only the new one
+    monkeypatch.undo()
+    cfg.pretrain.demos = 4
+    more = imitation.collect_demos(cfg, log=lambda *a: None)["shared"]
+    np.testing.assert_allclose(more[1][: len(fresh[1])], fresh[1], atol=1e-9)
+    assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 4
+    # a setting the plans depend on is another cache file
+    cfg.env["v_max"] = 0.4
+    assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 0
+
+
+def test_a_corrupt_plan_cache_is_named(tmp_path):
+    from training.plan_cache import PlanCache
+
+    cfg = tiny("ppo")
+    cfg.pretrain.expert = "cascaded"
+    path = PlanCache(tmp_path, cfg).path
+    path.write_bytes(b"not an npz")
+    with pytest.raises(ValueError, match="plan cache .* unreadable"):
+        PlanCache(tmp_path, cfg)
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac", "td3"])
+def test_actor_arch_sets_the_actor_only(tmp_path, name):
+    cfg = tiny(name, total_timesteps=100)
+    cfg.policy.actor_arch = [8]
+    model = Trainer(cfg, tmp_path, progress=False, log=lambda *a: None)
+    model.setup(resume=False)
+    sb3 = model.models["shared"]
+    from agents.learned import NumpyPolicy
+
+    actor = NumpyPolicy.from_model(sb3)
+    assert actor.packed.dims[1:-1] == [8]  # the actor's one hidden layer
+    critic = [m for n, m in sb3.policy.named_modules()
+              if n.endswith(("value_net", "qf0")) or n == "critic.qf0"]
+    widths = [p.shape[0] for n, p in sb3.policy.named_parameters()
+              if ("value" in n or "critic" in n or "qf" in n) and n.endswith("weight")]
+    assert critic and 16 in widths  # the critic keeps net_arch = [16, 16]
+    toml = tmp_path / "c.toml"
+    toml.write_text(dump_config(cfg))
+    assert load_config(toml).policy.actor_arch == [8]
+
+
+def test_a_bad_actor_arch_is_named(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text('algo = "ppo"\n[policy]\nactor_arch = [64, 0]\n')
+    with pytest.raises(ConfigError, match="policy.actor_arch"):
+        load_config(p)

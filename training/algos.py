@@ -42,7 +42,11 @@ def build_model(cfg, env, tensorboard_log: str | None):
 
     cls = algo_class(cfg.algo)
     act = {"tanh": nn.Tanh, "relu": nn.ReLU}[cfg.policy.activation]
-    policy_kwargs = {"net_arch": list(cfg.policy.net_arch), "activation_fn": act}
+    arch: Any = list(cfg.policy.net_arch)
+    if cfg.policy.actor_arch:
+        critic = "vf" if cfg.algo == "ppo" else "qf"
+        arch = {"pi": list(cfg.policy.actor_arch), critic: arch}
+    policy_kwargs = {"net_arch": arch, "activation_fn": act}
     if cfg.algo == "ppo":
         policy_kwargs["log_std_init"] = cfg.policy.log_std_init
     return cls("MlpPolicy", env, seed=cfg.seed, verbose=0, tensorboard_log=tensorboard_log,

@@ -35,6 +35,9 @@ class ConfigError(ValueError):
 @dataclass
 class PolicyConfig:
     net_arch: list[int] = field(default_factory=lambda: [128, 128])
+    #: the actor's hidden layers if they differ from net_arch (which the critic keeps): the
+    #: critic only trains, the actor makes every decision, so a small actor is a fast policy
+    actor_arch: list[int] = field(default_factory=list)
     activation: str = "tanh"  #: tanh or relu
     log_std_init: float = 0.0  #: PPO: initial log std of the Gaussian actions
 
@@ -63,6 +66,9 @@ class PretrainConfig:
     #: DAgger rounds after cloning: the policy drives the demo trajectories, every state it
     #: visits is labelled with the move toward the expert's positions, and it is refit
     dagger_rounds: int = 0
+    #: a folder for the expert's plans, shared between runs (training/plan_cache.py);
+    #: "": plan afresh every run
+    plan_cache: str = ""
 
 
 @dataclass
@@ -153,6 +159,11 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("eval.every / checkpoint.every", "must be >= 1")
     if not cfg.policy.net_arch or not all(isinstance(n, int) and n > 0 for n in cfg.policy.net_arch):
         raise bad("policy.net_arch", f"must be a list of positive layer sizes, got {cfg.policy.net_arch}")
+    arch = cfg.policy.actor_arch
+    if not isinstance(arch, list) or not all(isinstance(n, int) and not isinstance(n, bool)
+                                             and n > 0 for n in arch):
+        raise bad("policy.actor_arch", f"must be a list of positive layer sizes (or [] for "
+                  f"net_arch), got {arch!r}")
     if cfg.policy.activation not in ("tanh", "relu"):
         raise bad("policy.activation", f"must be 'tanh' or 'relu', got {cfg.policy.activation!r}")
     from agents import PLANNERS

@@ -24,6 +24,8 @@ from agents import make_planner
 from agents.drive import action_for, task_of_core
 from cable_envs.trajectories import random_smooth
 
+from .plan_cache import PlanCache
+
 __all__ = ["DEMO_SEED_BASE", "collect_demos", "dagger_round", "pretrain_policy"]
 
 #: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
@@ -53,16 +55,28 @@ def collect_demos(cfg, log=print, plans: list | None = None
     T = int(env_kw.get("trajectory_length", 100))
     data: dict[str, tuple[list, list]] = {}
     planner = _planner(cfg)
+    cache = PlanCache(p.plan_cache, cfg) if p.plan_cache else None
+    if cache is not None and cache.loaded:
+        log(f"  plan cache {cache.path}: {cache.loaded} plans")
     for k in range(p.demos):
         seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
-        traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
-                             core.config.payload_max_speed, core.config.payload_max_turn_rate,
-                             tempo=core.config.payload_tempo)
+        cached = cache.get(seed) if cache is not None else None
+        if cached is None:
+            traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
+                                 core.config.payload_max_speed, core.config.payload_max_turn_rate,
+                                 tempo=core.config.payload_tempo)
+        else:
+            traj = cached[0]
         obs, _ = env.reset(seed=seed, options={"trajectory": traj})
-        planner.reset(task_of_core(core))
+        if cached is None:
+            planner.reset(task_of_core(core))
+        elif not np.allclose(core.l1[0], cached[1][0], atol=1e-9):
+            raise ValueError(f"plan cache {cache.path}: demonstration {seed} starts elsewhere "
+                             "than this environment does; delete the cache to re-plan")
         track = [core.l1[0].copy()]
         for t in range(T - 1):
-            a = action_for(core, planner.act(t, core.l1[0].copy()))
+            target = planner.act(t, core.l1[0].copy()) if cached is None else cached[1][t + 1]
+            a = action_for(core, target)
             if single:
                 data.setdefault("shared", ([], []))[0].append(obs)
                 data["shared"][1].append(a)
@@ -74,10 +88,16 @@ def collect_demos(cfg, log=print, plans: list | None = None
                     data[key][1].append(a[i: i + 1])
                 obs, *_ = env.step({ag: a[i: i + 1] for i, ag in enumerate(env.possible_agents)})
             track.append(core.l1[0].copy())
+        if cache is not None and cached is None:
+            cache.put(seed, traj, np.array(track))
         if plans is not None:
             plans.append((traj, np.array(track)))
         if (k + 1) % max(1, p.demos // 5) == 0:
+            if cache is not None:
+                cache.save()  # planning is the slow part: keep it if the run stops here
             log(f"  demonstrations: {k + 1}/{p.demos} trajectories ({p.expert})")
+    if cache is not None:
+        cache.save()
     return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))
             for key, (o, a) in data.items()}
 
