@@ -292,8 +292,9 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
             np.testing.assert_allclose(got_act[k], want, atol=1e-5)
             strayed = max(strayed, float(np.abs(core.l1[0] - track[t_]).max()))
             a, _ = model.predict(venv.normalize_obs(o[None]), deterministic=True)
-            np.testing.assert_allclose(got_own[k], a[0], atol=1e-6)  # what it did there
-            o, *_ = env.step(a[0])
+            # what it did there (its compiled float32 actor: within 1e-5 of SB3's predict)
+            np.testing.assert_allclose(got_own[k], a[0], atol=2e-5)
+            o, *_ = env.step(got_own[k])
             k += 1
     assert strayed > 0.01  # the states are the student's, not the expert's
 

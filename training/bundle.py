@@ -51,11 +51,12 @@ def _model_bytes(model) -> bytes:
 def _write_models(z: zipfile.ZipFile, models: dict, vecnorms: dict) -> None:
     for key, model in models.items():
         z.writestr(f"model_{key}.zip", _model_bytes(model))
-        z.writestr(f"actor_{key}.npz", NumpyPolicy.from_model(model, _norm(vecnorms.get(key)))
+        z.writestr(f"actor_{key}.npz", NumpyPolicy.from_model(model, obs_norm_stats(vecnorms.get(key)))
                    .to_npz())
 
 
-def _norm(vn) -> dict | None:
+def obs_norm_stats(vn) -> dict | None:
+    """VecNormalize's observation statistics as a policy file stores them (None: none)."""
     if vn is None:
         return None
     return {"mean": vn.obs_rms.mean.copy(), "var": vn.obs_rms.var.copy(),
@@ -75,7 +76,7 @@ def save_bundle(path: str | Path, cfg: TrainConfig, models: dict, vecnorms: dict
 
 def in_memory_bundle(cfg: TrainConfig, models: dict, vecnorms: dict, timesteps: int) -> PolicyBundle:
     """The bundle the current models would be saved as, without touching the disk."""
-    actors = {k: NumpyPolicy.from_model(m, _norm(vecnorms.get(k))) for k, m in models.items()}
+    actors = {k: NumpyPolicy.from_model(m, obs_norm_stats(vecnorms.get(k))) for k, m in models.items()}
     return PolicyBundle(Path(f"<{cfg.name}>"), _meta(cfg, models, timesteps), actors)
 
 

@@ -109,20 +109,24 @@ def dagger_round(cfg, model, vecnorm, plans: list
     the policy's own action there.
 
     Single-agent runs only (the config check says so)."""
+    from agents.learned import NumpyPolicy
     from cable_envs.envs import GantryTransportEnv
+
+    from .bundle import obs_norm_stats
 
     env = GantryTransportEnv(**dict(cfg.env))
     core = env.core
+    # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
+    actor = NumpyPolicy.from_model(model, obs_norm_stats(vecnorm)).packed
     obs_all, act_all, own_all = [], [], []
     for traj, track in plans:
         obs, _ = env.reset(seed=0, options={"trajectory": traj})
         for t in range(len(traj) - 1):
             obs_all.append(obs)
             act_all.append(action_for(core, track[t + 1]))
-            x = vecnorm.normalize_obs(obs[None]) if vecnorm is not None else obs[None]
-            a, _ = model.predict(x, deterministic=True)
-            own_all.append(a[0])
-            obs, *_ = env.step(a[0])
+            a = actor(obs[None])[0]
+            own_all.append(a)
+            obs, *_ = env.step(a)
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
             np.asarray(own_all, dtype=np.float32))
 
