@@ -435,3 +435,15 @@ def test_a_bad_actor_arch_is_named(tmp_path):
     p.write_text('algo = "ppo"\n[policy]\nactor_arch = [64, 0]\n')
     with pytest.raises(ConfigError, match="policy.actor_arch"):
         load_config(p)
+
+
+def test_benchmark_names_policies_by_file_stem(tmp_path):
+    import shutil
+
+    from cable_envs.model import load_scenario
+    from training.benchmark import POLICY_DIR, load_policies
+
+    for stem in ("before", "after"):  # one run's two files: the same name inside
+        shutil.copy(POLICY_DIR / "ppo.zip", tmp_path / f"{stem}.zip")
+    found = load_policies(tmp_path, load_scenario("paper"), log=lambda *a: None)
+    assert sorted(found) == ["after", "before"]

@@ -72,7 +72,8 @@ def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
 
 
 def load_policies(folder: Path, scenario: Scenario, log=print) -> dict[str, Path]:
-    """Policy files in ``folder`` trained on ``scenario`` (others are skipped, with a note)."""
+    """Policy files in ``folder`` trained on ``scenario`` (others are skipped, with a note),
+    by file stem: two files of one run (say, before and after fine-tuning) stay apart."""
     found = {}
     for path in sorted(Path(folder).glob("*.zip")):
         meta = load_bundle(path).meta  # a corrupt file raises, naming it
@@ -80,7 +81,7 @@ def load_policies(folder: Path, scenario: Scenario, log=print) -> dict[str, Path
         if trained_on != scenario.name:
             log(f"  skipping {path.name}: trained on scenario {trained_on!r}, not {scenario.name!r}")
             continue
-        found[meta.get("name", path.stem)] = path
+        found[path.stem] = path
     return found
 
 
