@@ -89,7 +89,8 @@ def _matvec(W, x, b, y):
         j += 1
 
 
-@nb.njit(cache=True, fastmath=True, error_model="numpy")
+@nb.njit(nb.boolean(nb.float32[:, ::1], nb.float32[::1], nb.int64[::1], nb.float32[:, ::1]),
+          cache=True, fastmath=True, error_model="numpy")
 def _forward(obs, floats, ints, out):
     """``out[n] = MLP(clip((obs[n] - shift) * scale))`` for every row ``n``.
 
@@ -100,6 +101,8 @@ def _forward(obs, floats, ints, out):
     """
     n_layers, squash = ints[0], ints[1]
     dims = ints[2:3 + n_layers]
+    if obs.shape[1] != dims[0] or out.shape[1] != dims[n_layers] or out.shape[0] != obs.shape[0]:
+        return False
     acts = ints[3 + n_layers:3 + 2 * n_layers]
     clip = floats[0]
     d0 = dims[0]
@@ -137,22 +140,7 @@ def _forward(obs, floats, ints, out):
         for j in range(dims[n_layers]):
             v = _tanh(x[j]) if squash else x[j]
             out[n, j] = min(max(v, -one), one)
-
-
-@nb.njit(nb.float32[:, ::1](nb.float32[:, ::1], nb.float32[::1], nb.int64[::1]),
-          cache=True, fastmath=True, error_model="numpy")
-def _act(obs, floats, ints):
-    """:func:`_forward` into a new array; ``(0, 0)`` if the observation width is wrong.
-
-    Its one signature makes numba reject any other array type at the call (a TypeError,
-    no compilation), so the wrapper needs no type checks of its own, and the output is
-    allocated here, cheaper than ``np.empty`` from Python."""
-    n_layers = ints[0]
-    if obs.shape[1] != ints[2]:
-        return np.empty((0, 0), np.float32)
-    out = np.empty((obs.shape[0], ints[2 + n_layers]), np.float32)
-    _forward(obs, floats, ints, out)
-    return out
+    return True
 
 
 class PackedMLP:
@@ -201,17 +189,20 @@ class PackedMLP:
         """Actions ``(N, a)`` for observations ``(N, d)``; a wrong shape is a ValueError.
 
         Kept to the fewest Python operations: on one observation the call costs about as
-        much as the network itself. A C-contiguous float32 array goes straight to the
-        typed kernel; anything else fails its signature check and is converted once."""
+        much as the network itself. The kernel has one signature, so numba rejects any
+        other array type at the call (a TypeError, no compilation) and the fast path needs
+        no type checks here; the kernel checks the widths itself."""
         try:
-            out = _act(obs, self.floats, self.ints)
-        except TypeError:  # not a C-contiguous 2-D float32 array
+            out = np.empty((len(obs), self.dims[-1]), np.float32)
+            ok = _forward(obs, self.floats, self.ints, out)
+        except TypeError:  # not a C-contiguous 2-D float32 array: convert once
             obs = np.ascontiguousarray(obs, dtype=np.float32)
             if obs.ndim != 2:
                 raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
                                  f"got {obs.shape}") from None
-            out = _act(obs, self.floats, self.ints)
-        if out.shape[1] == 0:  # the kernel's sign of a wrong observation width
+            out = np.empty((len(obs), self.dims[-1]), np.float32)
+            ok = _forward(obs, self.floats, self.ints, out)
+        if not ok:
             raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
                              f"got {obs.shape}")
         return out

@@ -53,6 +53,8 @@ def test_kernel_round_trips_through_npz_and_checks_shapes():
     np.testing.assert_array_equal(back(obs), pol(obs))
     with pytest.raises(ValueError, match=r"shape \(N, 7\)"):
         pol(np.zeros(7))
+    with pytest.raises(ValueError, match=r"shape \(N, 7\)"):
+        pol(np.float32(1.0))
     with pytest.raises(ValueError, match=r"shape \(N, 7\).*\(3, 6\)"):
         pol(np.zeros((3, 6), np.float32))  # the typed kernel's own width check
     # float64, float32 strided and a list all give the float32 contiguous answer
