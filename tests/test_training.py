@@ -447,3 +447,31 @@ def test_benchmark_names_policies_by_file_stem(tmp_path):
         shutil.copy(POLICY_DIR / "ppo.zip", tmp_path / f"{stem}.zip")
     found = load_policies(tmp_path, load_scenario("paper"), log=lambda *a: None)
     assert sorted(found) == ["after", "before"]
+
+
+def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
+    from agents.learned import load_bundle
+
+    first = tiny("ppo")
+    path = train(first, tmp_path / "a", progress=False, log=lambda *a: None)
+    src = load_bundle(path).actors["shared"]
+    second = tiny("ppo", total_timesteps=100)
+    second.pretrain.init_from = str(path)
+    t = Trainer(second, tmp_path / "b", progress=False, log=lambda *a: None)
+    t.setup(resume=False)
+    from agents.learned import NumpyPolicy
+    from training.bundle import obs_norm_stats
+
+    now = NumpyPolicy.from_model(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
+    obs = np.random.default_rng(0).normal(size=(20, src.packed.obs_dim)).astype(np.float32)
+    np.testing.assert_array_equal(now(obs), src(obs))  # same weights, same normalisation
+    # a policy of another observation is named
+    third = tiny("ppo")
+    third.env["horizon"] = 3
+    third.pretrain.init_from = str(path)
+    with pytest.raises(ValueError, match="init_from: .* horizon"):
+        Trainer(third, tmp_path / "c", progress=False, log=lambda *a: None).setup(resume=False)
+    fourth = tiny("sac")
+    fourth.pretrain.init_from = str(path)
+    with pytest.raises(ValueError, match="init_from: .* ppo/single policy"):
+        Trainer(fourth, tmp_path / "d", progress=False, log=lambda *a: None).setup(resume=False)

@@ -69,6 +69,9 @@ class PretrainConfig:
     #: a folder for the expert's plans, shared between runs (training/plan_cache.py);
     #: "": plan afresh every run
     plan_cache: str = ""
+    #: a policy file to start from (its weights and observation statistics) instead of a
+    #: fresh network: fine-tune a cloned or shipped policy under another RL setting
+    init_from: str = ""
 
 
 @dataclass

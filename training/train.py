@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.learned import LearnedPlanner
+from agents.learned import LearnedPlanner, load_bundle
 from cable_envs.io import atomic_write_text, write_csv
 
 from .algos import algo_class, build_model
@@ -156,11 +156,49 @@ class Trainer:
                     model_cfg = TrainConfig(**{**self.cfg.__dict__, "seed": self.cfg.seed + i})
                 self.models[key] = build_model(model_cfg, venv, None)
                 self.vecnorms[key] = venv if self.cfg.normalize.obs else None
+            if self.cfg.pretrain.init_from:
+                self._init_from(Path(self.cfg.pretrain.init_from))
             if self.cfg.pretrain.demos > 0:
                 self._pretrain()
         for key, model in self.models.items():
             model.set_logger(self._logger(key))
         atomic_write_text(self.run / "config.toml", dump_config(self.cfg))
+
+    def _init_from(self, path: Path) -> None:
+        """Load a policy file's SB3 weights and observation statistics into the fresh
+        models; a file of another algorithm, mode or observation is an error naming it."""
+        bundle = load_bundle(path)
+        meta = bundle.meta
+        if (meta["algo"], meta["mode"]) != (self.cfg.algo, self.cfg.mode):
+            raise ValueError(f"pretrain.init_from: {path} is a {meta['algo']}/{meta['mode']} "
+                             f"policy, the config trains {self.cfg.algo}/{self.cfg.mode}")
+        if sorted(meta["models"]) != sorted(self.models):
+            raise ValueError(f"pretrain.init_from: {path} holds models {meta['models']}, "
+                             f"the config trains {sorted(self.models)}")
+        from cable_envs.envs.core import EnvConfig
+
+        theirs, ours = EnvConfig.from_kwargs(dict(meta["env"])), EnvConfig.from_kwargs(dict(self.cfg.env))
+        for k in ("obs_include", "horizon", "action_mode"):  # what the network reads and writes
+            if getattr(theirs, k) != getattr(ours, k):
+                raise ValueError(f"pretrain.init_from: {path} was trained with env {k} = "
+                                 f"{getattr(theirs, k)!r}, the config has {getattr(ours, k)!r}")
+        with zipfile.ZipFile(path) as z:
+            for key, model in self.models.items():
+                want = model.observation_space.shape
+                got = (bundle.actors[key].packed.obs_dim,)
+                if got != want:
+                    raise ValueError(f"pretrain.init_from: {path} observes {got}, this env "
+                                     f"{want} (a different [env] observation)")
+                model.set_parameters(io.BytesIO(z.read(f"model_{key}.zip")), exact_match=True,
+                                     device="cpu")
+                vn, actor = self.vecnorms[key], bundle.actors[key]
+                if vn is not None and actor.obs_mean is not None:
+                    vn.obs_rms.mean = np.asarray(actor.obs_mean, np.float64).copy()
+                    vn.obs_rms.var = np.asarray(actor.obs_var, np.float64).copy()
+                    vn.obs_rms.count = float(max(meta.get("timesteps", 0), 10_000))
+        self.log(f"{self.cfg.name}: starting from {path} ({meta.get('name')}, "
+                 f"{meta.get('timesteps', 0):,} timesteps)")
+        self._evaluate_first = True
 
     def _pretrain(self) -> None:
         from .imitation import collect_demos, dagger_round, pretrain_policy
