@@ -34,14 +34,16 @@ from ..trajectories import (
     validate_trajectory,
 )
 
-__all__ = ["OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII", "RESET_OPTIONS", "EnvConfig",
+__all__ = ["AHEAD_STEPS", "OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII", "RESET_OPTIONS", "EnvConfig",
            "GantryCore"]
 
 OBS_PARTS = ("pose", "path", "gantries", "cables", "tf")
 #: observation parts a user may add to ``obs_include``; not in the default observation
-OPTIONAL_OBS_PARTS = ("probe",)
+OPTIONAL_OBS_PARTS = ("probe", "ahead")
 #: the probe's radii, as fractions of one step's maximum motion ``v_max * dt``
 PROBE_RADII = (1.0, 0.25)
+#: the "ahead" part's lookahead: TF of the current carriages this many poses on
+AHEAD_STEPS = (5, 10, 15, 20)
 RESET_OPTIONS = ("trajectory", "initial_positions")
 ACTION_MODES = ("position", "velocity")
 
@@ -223,9 +225,29 @@ def _probe(traj, t_len, k, l1, lo, hi, vstep, radii, origin, direction, attach, 
 
 
 @nb.njit(cache=True)
+def _ahead(traj, t_len, k, l1, steps, origin, direction, attach, inv_lc, col, out):
+    """The "ahead" observation part into ``out[:, col:]``: TF of the current carriages at
+    the poses ``steps`` ahead (the last pose past the end).
+
+    A full-stroke move takes 1 / (v_max dt) steps (20 at the defaults), so a closure loss
+    that only an early move avoids shows up here while there is still time to move."""
+    N, m = l1.shape
+    P = np.empty((3, m))
+    f = np.empty(m)
+    lengths = np.empty(m)
+    angles = np.empty(m)
+    for i in range(N):
+        for c in range(steps.shape[0]):
+            pose = traj[i, min(k[i] + steps[c], t_len[i] - 1)]
+            out[i, col + c] = _tf_at(pose, l1[i], origin, direction, attach, inv_lc, P, f,
+                                     lengths, angles)
+
+
+@nb.njit(cache=True)
 def _step(action, velocity_mode, vstep, lo, hi, l1, dl_prev, motion, accel, k, t_len, traj,
           origin, direction, attach, inv_lc, tf, status, tensions, lengths, angles, K, features,
-          closure_reward, motion_penalty, accel_penalty, reward, idx, radii, probe_col):
+          closure_reward, motion_penalty, accel_penalty, reward, idx, radii, probe_col,
+          ahead_steps, ahead_col):
     """One fused step of every env (one compiled call: the dispatch cost is per call)."""
     _move(action, velocity_mode, vstep, lo, hi, l1, dl_prev, motion, accel)
     for i in range(k.shape[0]):
@@ -236,6 +258,9 @@ def _step(action, velocity_mode, vstep, lo, hi, l1, dl_prev, motion, accel, k, t
     if probe_col >= 0:
         _probe(traj, t_len, k, l1, lo, hi, vstep, radii, origin, direction, attach, inv_lc,
                probe_col, features)
+    if ahead_col >= 0:
+        _ahead(traj, t_len, k, l1, ahead_steps, origin, direction, attach, inv_lc, ahead_col,
+               features)
     for i in range(k.shape[0]):
         r = tf[i] if status[i] == CLOSED else closure_reward
         reward[i] = r - motion_penalty * motion[i] - accel_penalty * accel[i]
@@ -287,6 +312,10 @@ class GantryCore:
         self.probe_col = self.n_features if "probe" in config.obs_include else -1
         if self.probe_col >= 0:
             self.n_features += 1 + 2 * len(PROBE_RADII) * self.m
+        self.ahead_steps = np.array(AHEAD_STEPS, dtype=np.int64)
+        self.ahead_col = self.n_features if "ahead" in config.obs_include else -1
+        if self.ahead_col >= 0:
+            self.n_features += len(AHEAD_STEPS)
         self.features = np.zeros((self.N, self.n_features))
         self.obs_index = self._obs_index(config.obs_include)
         full = np.array_equal(self.obs_index, np.arange(self.n_features))
@@ -305,6 +334,8 @@ class GantryCore:
             names.append("probe_tf_next")
             for r in PROBE_RADII:
                 names += [f"probe_d{s}{r:g}_{a}" for a in agents for s in ("+", "-")]
+        if self.ahead_col >= 0:
+            names += [f"ahead_tf{h}" for h in AHEAD_STEPS]
         return names
 
     def _obs_index(self, parts) -> NDArray[np.int64]:
@@ -313,7 +344,9 @@ class GantryCore:
         groups["gantries"] = range(c, c + self.m)
         groups["cables"] = range(c + self.m, c + 3 * self.m)
         groups["tf"] = range(c + 3 * self.m, c + 3 * self.m + 1)
-        groups["probe"] = range(self.probe_col, self.n_features) if self.probe_col >= 0 else ()
+        end = self.ahead_col if self.ahead_col >= 0 else self.n_features
+        groups["probe"] = range(self.probe_col, end) if self.probe_col >= 0 else ()
+        groups["ahead"] = range(self.ahead_col, self.n_features) if self.ahead_col >= 0 else ()
         return np.array([i for p in OBS_PARTS + OPTIONAL_OBS_PARTS if p in parts
                          for i in groups[p]], dtype=np.int64)
 
@@ -329,9 +362,12 @@ class GantryCore:
         lo += [-1.0] * self.m + [-np.pi] * self.m + [0.0] * self.m + [-1.0]
         hi += [1.0] * self.m + [np.pi] * self.m + [max_len] * self.m + [1.0]
         if self.probe_col >= 0:
-            n = self.n_features - self.probe_col - 1
+            n = 2 * len(PROBE_RADII) * self.m
             lo += [-1.0] + [-2.0] * n
             hi += [1.0] + [2.0] * n
+        if self.ahead_col >= 0:
+            lo += [-1.0] * len(AHEAD_STEPS)
+            hi += [1.0] * len(AHEAD_STEPS)
         return np.array(lo), np.array(hi)
 
     # ---------------------------------------------------------- episodes
@@ -417,6 +453,9 @@ class GantryCore:
             _probe(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.vstep,
                    self.radii, self.origin, self.direction, self.attach, self.inv_lc,
                    self.probe_col, self.features)
+        if self.ahead_col >= 0:
+            _ahead(self.traj, self.t_len, self.k, self.l1, self.ahead_steps, self.origin,
+                   self.direction, self.attach, self.inv_lc, self.ahead_col, self.features)
 
     def step(self, actions: NDArray) -> NDArray[np.bool_]:
         """Advance every env one step; returns ``terminated`` (end of trajectory)."""
@@ -426,5 +465,5 @@ class GantryCore:
               self.direction, self.attach, self.inv_lc, self.tf, self.status, self.tensions,
               self.lengths, self.angles, self.K, self.features, float(c.closure_reward),
               float(c.motion_penalty), float(c.accel_penalty), self.reward, self._all,
-              self.radii, self.probe_col)
+              self.radii, self.probe_col, self.ahead_steps, self.ahead_col)
         return self.k >= self.t_len - 1
