@@ -260,9 +260,9 @@ class LearnedPlanner(Planner):
             agents = self.env.possible_agents
             t0 = time.perf_counter()
             if self.bundle.mode == "shared":
-                acts = self._policies["shared"](np.stack([self._obs[a] for a in agents]))
+                acts = self._policies["shared"].packed(np.stack([self._obs[a] for a in agents]))
             else:
-                acts = np.stack([self._policies[a](self._obs[a][None])[0] for a in agents])
+                acts = np.stack([self._policies[a].packed(self._obs[a][None])[0] for a in agents])
             self._decisions.append(time.perf_counter() - t0)
             self._obs, *_ = self.env.step({a: acts[i] for i, a in enumerate(agents)})
         self._t += 1

@@ -187,9 +187,11 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
     from agents import make_task
     from training.benchmark import POLICY_DIR
 
-    casc = float(_decision_ms("cascaded", make_task("paper")).mean()) * 1e-3
+    ms = _decision_ms("cascaded", make_task("paper"))
+    casc = float(ms.mean()) * 1e-3
     rows = [("cascaded optimiser: time per decision, 'paper'", f"{casc * 1e6:.1f} us",
-             "the reference (1x)")]
+             f"the reference (1x): the mean over the path (median {np.median(ms) * 1e3:.1f} us;"
+             " its first steps are global searches)")]
     for path in sorted(POLICY_DIR.glob("*.zip")):
         rows += _policy_decision_rows(path, casc)
     return rows
@@ -217,11 +219,12 @@ def _policy_decision_rows(path, casc: float) -> list[tuple[str, str, str]]:
             for f in forwards:
                 f(obs1)
 
-    one = _best(lambda: decide(actors), 5) / 1000
+    kernels = [a.packed for a in actors]  # what LearnedPlanner calls
+    one = _best(lambda: decide(kernels), 5) / 1000
     ref = _best(lambda: decide([a.reference for a in actors]), 3) / 1000
     obs_n = np.repeat(obs1[:1], 1024, axis=0)
     gantry_calls = 4 if bundle.mode != "single" else 1
-    batch = _best(lambda: actors[0](obs_n), 5) / 1024 * gantry_calls
+    batch = _best(lambda: kernels[0](obs_n), 5) / 1024 * gantry_calls
     label = f"{path.stem} ({bundle.mode}, {width})"
     return [(f"{label}: one decision", f"{one * 1e6:.2f} us",
              f"{casc / one:.0f}x faster than cascaded (numpy actor: {ref * 1e6:.1f} us, "
