@@ -351,20 +351,28 @@ def test_ahead_is_the_tf_of_staying_put_at_later_poses(paper):
     """The "ahead" part against the model layer's own TF, with and without the probe."""
     from cable_envs.envs.core import AHEAD_STEPS
 
-    for parts in (("gantries", "ahead"), ("gantries", "probe", "ahead")):
-        env = GantryTransportEnv(obs_include=parts, trajectory="paper", action_mode="velocity")
+    for parts, steps in ((("gantries", "ahead"), AHEAD_STEPS),
+                         (("gantries", "probe", "ahead"), (1, 3, 8, 40))):
+        env = GantryTransportEnv(obs_include=parts, trajectory="paper", action_mode="velocity",
+                                 ahead_steps=steps)
         obs, _ = env.reset(seed=0)
         core = env.unwrapped.core
         names = env.observation_names
-        assert names[-len(AHEAD_STEPS):] == [f"ahead_tf{h}" for h in AHEAD_STEPS]
+        assert names[-len(steps):] == [f"ahead_tf{h}" for h in steps]
         rng = np.random.default_rng(4)
         for _ in range(core.t_len[0] - 1):  # to the end: the lookahead clips to the last pose
             l1 = core.l1[0].copy()
-            poses = core.traj[0, np.minimum(core.k[0] + np.array(AHEAD_STEPS), core.t_len[0] - 1)]
+            poses = core.traj[0, np.minimum(core.k[0] + np.array(steps), core.t_len[0] - 1)]
             want = paper.tension_factor(poses, np.tile(l1, (len(poses), 1)))
-            np.testing.assert_allclose(obs[-len(AHEAD_STEPS):], np.float32(want), atol=1e-6)
+            np.testing.assert_allclose(obs[-len(steps):], np.float32(want), atol=1e-6)
             assert env.observation_space.contains(obs)
             obs, *_ = env.step(rng.uniform(-1, 1, 4))
+
+
+@pytest.mark.parametrize("steps", [(), (0, 5), (2.5,), "5", (True,)])
+def test_bad_ahead_steps_are_named(steps):
+    with pytest.raises(ValueError, match="ahead_steps must be a non-empty list"):
+        GantryTransportEnv(obs_include=("pose", "ahead"), ahead_steps=steps)
 
 
 def test_probe_is_optional_and_named_in_errors():

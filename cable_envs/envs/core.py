@@ -42,7 +42,8 @@ OBS_PARTS = ("pose", "path", "gantries", "cables", "tf")
 OPTIONAL_OBS_PARTS = ("probe", "ahead")
 #: the probe's radii, as fractions of one step's maximum motion ``v_max * dt``
 PROBE_RADII = (1.0, 0.25)
-#: the "ahead" part's lookahead: TF of the current carriages this many poses on
+#: the "ahead" part's default lookahead (``ahead_steps``): TF of the current carriages
+#: this many poses on
 AHEAD_STEPS = (5, 10, 15, 20)
 RESET_OPTIONS = ("trajectory", "initial_positions")
 ACTION_MODES = ("position", "velocity")
@@ -68,6 +69,8 @@ class EnvConfig:
     payload_max_speed: Pace = 0.2
     payload_max_turn_rate: Pace = 0.5
     payload_tempo: Pace = 1.0  #: frequency multiplier of the random paths
+    #: the "ahead" observation part: poses ahead at which it evaluates the current carriages
+    ahead_steps: tuple[int, ...] = AHEAD_STEPS
 
     @classmethod
     def from_kwargs(cls, kwargs: dict, who: str = "GantryTransport") -> EnvConfig:
@@ -102,6 +105,12 @@ class EnvConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
                 raise bad(name, f"must be an integer >= {least}, got {v!r}")
+        steps = self.ahead_steps
+        if (not isinstance(steps, (list, tuple)) or not steps
+                or not all(isinstance(h, (int, np.integer)) and not isinstance(h, bool) and h >= 1
+                           for h in steps)):
+            raise bad("ahead_steps", f"must be a non-empty list of integers >= 1, got {steps!r}")
+        object.__setattr__(self, "ahead_steps", tuple(int(h) for h in steps))
         for name in ("closure_reward", "motion_penalty", "accel_penalty"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v)):
@@ -312,10 +321,10 @@ class GantryCore:
         self.probe_col = self.n_features if "probe" in config.obs_include else -1
         if self.probe_col >= 0:
             self.n_features += 1 + 2 * len(PROBE_RADII) * self.m
-        self.ahead_steps = np.array(AHEAD_STEPS, dtype=np.int64)
+        self.ahead_steps = np.array(config.ahead_steps, dtype=np.int64)
         self.ahead_col = self.n_features if "ahead" in config.obs_include else -1
         if self.ahead_col >= 0:
-            self.n_features += len(AHEAD_STEPS)
+            self.n_features += len(self.ahead_steps)
         self.features = np.zeros((self.N, self.n_features))
         self.obs_index = self._obs_index(config.obs_include)
         full = np.array_equal(self.obs_index, np.arange(self.n_features))
@@ -335,7 +344,7 @@ class GantryCore:
             for r in PROBE_RADII:
                 names += [f"probe_d{s}{r:g}_{a}" for a in agents for s in ("+", "-")]
         if self.ahead_col >= 0:
-            names += [f"ahead_tf{h}" for h in AHEAD_STEPS]
+            names += [f"ahead_tf{h}" for h in self.ahead_steps]
         return names
 
     def _obs_index(self, parts) -> NDArray[np.int64]:
@@ -366,8 +375,8 @@ class GantryCore:
             lo += [-1.0] + [-2.0] * n
             hi += [1.0] + [2.0] * n
         if self.ahead_col >= 0:
-            lo += [-1.0] * len(AHEAD_STEPS)
-            hi += [1.0] * len(AHEAD_STEPS)
+            lo += [-1.0] * len(self.ahead_steps)
+            hi += [1.0] * len(self.ahead_steps)
         return np.array(lo), np.array(hi)
 
     # ---------------------------------------------------------- episodes

@@ -32,9 +32,9 @@ probe      1 + 4 m               *optional, not in the default*: TF at the **nex
                                  the current carriages, then its change when carriage ``j``
                                  moves ``+r`` and ``-r``, for ``r = v_max dt`` and
                                  ``v_max dt / 4`` (``1 + 4 m`` TF evaluations per step)
-ahead      4                     *optional*: TF of the current carriages at the poses 5, 10,
-                                 15 and 20 ahead (clipped to the last): a closure loss that
-                                 only an early move avoids (4 TF evaluations per step)
+ahead      len(ahead_steps)      *optional*: TF of the current carriages at the poses
+                                 ``ahead_steps`` ahead (default 5, 10, 15, 20; clipped to
+                                 the last): a closure loss that only an early move avoids
 =========  ====================  ==========================================================
 
 ``env.unwrapped.observation_names`` names every element.
