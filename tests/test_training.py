@@ -475,3 +475,21 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     fourth.pretrain.init_from = str(path)
     with pytest.raises(ValueError, match="init_from: .* ppo/single policy"):
         Trainer(fourth, tmp_path / "d", progress=False, log=lambda *a: None).setup(resume=False)
+
+
+def test_fast_validation_trajectories_take_the_top_of_the_pace_ranges():
+    from cable_envs.trajectories import random_smooth
+    from training.evaluation import SEED_BASES, make_eval_tasks, parse_eval_trajectory
+
+    env = {"payload_max_speed": [0.3, 1.2], "payload_max_turn_rate": [0.6, 1.2],
+           "payload_tempo": [1.0, 2.5], "trajectory_length": 60}
+    slow, fast = make_eval_tasks(["validation:0", "validation_fast:0"], env)
+    want = random_smooth(SEED_BASES["validation_fast"], 60, 0.1, fast.scenario.arena, 1.2, 1.2,
+                         tempo=2.5)
+    np.testing.assert_array_equal(fast.trajectory, want)
+    assert len(set(SEED_BASES.values())) == len(SEED_BASES)  # no two kinds share seeds
+    speed = np.hypot(*np.diff(fast.trajectory[:, :2], axis=0).T).max() / 0.1
+    assert 0.3 < speed <= 1.2 + 1e-9
+    assert parse_eval_trajectory("validation_fast:3") == ("validation_fast", 3)
+    with pytest.raises(ValueError, match="validation_fast:<non-negative integer>"):
+        parse_eval_trajectory("validation_fast:x")

@@ -13,7 +13,15 @@ __all__ = ["SEED_BASES", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 
 #: seeds of the random trajectories a spec ``"validation:k"`` / ``"test:k"`` names. Training
 #: draws its trajectories from the run's seed stream, never from these.
-SEED_BASES = {"validation": 1_000_000, "test": 2_000_000}
+#: ``"validation_fast:k"`` is drawn at the fast end of the env's pace ranges: random paths
+#: of the pace where closure is at stake, so that choosing the best checkpoint does not
+#: need the benchmark's hard trajectories.
+SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000, "test": 2_000_000}
+
+
+def _fastest(pace):
+    """The top of a pace range (a number is its own top)."""
+    return max(pace) if isinstance(pace, (list, tuple)) else pace
 
 
 def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
@@ -40,10 +48,12 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
         if k is not None:
-            traj = random_smooth(SEED_BASES[kind] + k, T, dt, scen.arena,
-                                 env.get("payload_max_speed", 0.2),
-                                 env.get("payload_max_turn_rate", 0.5),
-                                 tempo=env.get("payload_tempo", 1.0))
+            pace = [env.get("payload_max_speed", 0.2), env.get("payload_max_turn_rate", 0.5),
+                    env.get("payload_tempo", 1.0)]
+            if kind == "validation_fast":
+                pace = [_fastest(p) for p in pace]
+            traj = random_smooth(SEED_BASES[kind] + k, T, dt, scen.arena, pace[0], pace[1],
+                                 tempo=pace[2])
         else:
             traj = resolve_trajectory(spec, scen.arena)
         tasks.append(Task(scen, traj, dt, v_max, None, spec))
