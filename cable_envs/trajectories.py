@@ -23,6 +23,7 @@ __all__ = [
     "circle",
     "figure_eight",
     "line",
+    "random_hard",
     "load_trajectory",
     "make_trajectory",
     "paper_fig8",
@@ -228,6 +229,29 @@ def random_batch(params: NDArray, T: int, dt: float, arena, max_speed: ArrayLike
                  0.5 * (ymax - ymin), 0.5 * (xmin + xmax), 0.5 * (ymin + ymax), per_row(max_speed),
                  per_row(max_turn_rate), per_row(tempo), float(max_rotation), out)
     return out
+
+
+def random_hard(seed: int | np.random.Generator) -> NDArray[np.float64]:
+    """A random path of the kind of the named hard ones: even seeds a fast figure-eight
+    (like ``fast_eight`` / ``sprint_eight``), odd seeds fast waypoints (like
+    ``fast_waypoints``), each with its sizes, turns and length drawn from ``seed``.
+
+    Random smooth paths, even at the top of the pace ranges, keep every method in closure;
+    these lose it for a myopic one, so a validation set made of them can rank policies on
+    the hard benchmark paths without touching those paths themselves."""
+    rng = np.random.default_rng(seed)
+    kind = int(seed) % 2 if not isinstance(seed, np.random.Generator) else int(rng.integers(2))
+    if kind == 0:
+        center = rng.uniform(-0.05, 0.05, 2)
+        return figure_eight(center, rng.uniform(0.3, 0.38), rng.uniform(0.2, 0.28),
+                            int(rng.integers(30, 41)), phi_amplitude=rng.uniform(0.5, 0.7)
+                            * rng.choice([-1.0, 1.0]))
+    quadrants = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)
+    order = rng.permutation(4)
+    xy = quadrants[order] * rng.uniform(0.25, 0.35, (4, 2))
+    phi = rng.uniform(0.25, 0.4, 4) * np.where(np.arange(4) % 2 == 0, 1.0, -1.0)
+    return waypoints(np.column_stack([xy, phi * rng.choice([-1.0, 1.0])]),
+                     int(rng.integers(35, 46)))
 
 
 NAMED: dict[str, Callable[[int], NDArray[np.float64]]] = {

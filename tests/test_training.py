@@ -493,3 +493,21 @@ def test_fast_validation_trajectories_take_the_top_of_the_pace_ranges():
     assert parse_eval_trajectory("validation_fast:3") == ("validation_fast", 3)
     with pytest.raises(ValueError, match="validation_fast:<non-negative integer>"):
         parse_eval_trajectory("validation_fast:x")
+
+
+def test_hard_validation_paths_are_seeded_and_cost_a_myopic_method_closure():
+    from agents import make_planner
+    from cable_envs.trajectories import random_hard
+    from training.evaluation import evaluate, make_eval_tasks
+
+    np.testing.assert_array_equal(random_hard(5), random_hard(5))
+    assert not np.array_equal(random_hard(5), random_hard(7))
+    tasks = make_eval_tasks([f"validation_hard:{k}" for k in range(8)], {"v_max": 0.5})
+    xmin, xmax, ymin, ymax = tasks[0].scenario.arena
+    for t in tasks:
+        tr = t.trajectory
+        assert 30 <= len(tr) <= 45 and np.all(np.isfinite(tr))
+        assert xmin < tr[:, 0].min() and tr[:, 0].max() < xmax
+        assert ymin < tr[:, 1].min() and tr[:, 1].max() < ymax
+    # what they are for: random paths keep every method in closure, these do not
+    assert evaluate(make_planner("cascaded"), tasks)["closure_fraction"] < 0.99

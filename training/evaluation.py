@@ -7,7 +7,7 @@ import numpy as np
 
 from agents import Planner, Task, rollout
 from cable_envs.model import Scenario, load_scenario
-from cable_envs.trajectories import NAMED, random_smooth, resolve_trajectory
+from cable_envs.trajectories import NAMED, random_hard, random_smooth, resolve_trajectory, validate_trajectory
 
 __all__ = ["SEED_BASES", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 
@@ -16,7 +16,11 @@ __all__ = ["SEED_BASES", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 #: ``"validation_fast:k"`` is drawn at the fast end of the env's pace ranges: random paths
 #: of the pace where closure is at stake, so that choosing the best checkpoint does not
 #: need the benchmark's hard trajectories.
-SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000, "test": 2_000_000}
+#: ``"validation_hard:k"`` is :func:`cable_envs.trajectories.random_hard`: random paths of
+#: the kind of the benchmark's hard ones (fast figure-eights and waypoints), which do lose
+#: closure; the benchmark's own hard paths stay held out.
+SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000,
+              "validation_hard": 1_700_000, "test": 2_000_000}
 
 
 def _fastest(pace):
@@ -48,6 +52,10 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
         if k is not None:
+            if kind == "validation_hard":
+                tasks.append(Task(scen, validate_trajectory(random_hard(SEED_BASES[kind] + k),
+                                                            scen.arena), dt, v_max, None, spec))
+                continue
             pace = [env.get("payload_max_speed", 0.2), env.get("payload_max_turn_rate", 0.5),
                     env.get("payload_tempo", 1.0)]
             if kind == "validation_fast":
