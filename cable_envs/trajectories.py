@@ -231,7 +231,7 @@ def random_batch(params: NDArray, T: int, dt: float, arena, max_speed: ArrayLike
     return out
 
 
-def random_hard(seed: int | np.random.Generator) -> NDArray[np.float64]:
+def random_hard(seed: int) -> NDArray[np.float64]:
     """A random path of the kind of the named hard ones: even seeds a fast figure-eight
     (like ``fast_eight`` / ``sprint_eight``), odd seeds fast waypoints (like
     ``fast_waypoints``), each with its sizes, turns and length drawn from ``seed``.
@@ -240,8 +240,7 @@ def random_hard(seed: int | np.random.Generator) -> NDArray[np.float64]:
     these lose it for a myopic one, so a validation set made of them can rank policies on
     the hard benchmark paths without touching those paths themselves."""
     rng = np.random.default_rng(seed)
-    kind = int(seed) % 2 if not isinstance(seed, np.random.Generator) else int(rng.integers(2))
-    if kind == 0:
+    if seed % 2 == 0:
         center = rng.uniform(-0.05, 0.05, 2)
         return figure_eight(center, rng.uniform(0.3, 0.38), rng.uniform(0.2, 0.28),
                             int(rng.integers(30, 41)), phi_amplitude=rng.uniform(0.5, 0.7)

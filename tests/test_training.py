@@ -471,6 +471,16 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     third.pretrain.init_from = str(path)
     with pytest.raises(ValueError, match="init_from: .* horizon"):
         Trainer(third, tmp_path / "c", progress=False, log=lambda *a: None).setup(resume=False)
+    # the same number of "ahead" entries at other poses is another observation too
+    ahead = tiny("ppo")
+    ahead.env["obs_include"] = ["pose", "gantries", "ahead"]
+    src_path = train(ahead, tmp_path / "e", progress=False, log=lambda *a: None)
+    moved = tiny("ppo")
+    moved.env["obs_include"] = ["pose", "gantries", "ahead"]
+    moved.env["ahead_steps"] = [1, 2, 3, 4]
+    moved.pretrain.init_from = str(src_path)
+    with pytest.raises(ValueError, match="init_from: .* ahead_steps"):
+        Trainer(moved, tmp_path / "f", progress=False, log=lambda *a: None).setup(resume=False)
     fourth = tiny("sac")
     fourth.pretrain.init_from = str(path)
     with pytest.raises(ValueError, match="init_from: .* ppo/single policy"):

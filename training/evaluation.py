@@ -51,11 +51,9 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
     tasks = []
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
-        if k is not None:
-            if kind == "validation_hard":
-                tasks.append(Task(scen, validate_trajectory(random_hard(SEED_BASES[kind] + k),
-                                                            scen.arena), dt, v_max, None, spec))
-                continue
+        if kind == "validation_hard":
+            traj = validate_trajectory(random_hard(SEED_BASES[kind] + k), scen.arena)
+        elif k is not None:
             pace = [env.get("payload_max_speed", 0.2), env.get("payload_max_turn_rate", 0.5),
                     env.get("payload_tempo", 1.0)]
             if kind == "validation_fast":

@@ -178,7 +178,10 @@ class Trainer:
         from cable_envs.envs.core import EnvConfig
 
         theirs, ours = EnvConfig.from_kwargs(dict(meta["env"])), EnvConfig.from_kwargs(dict(self.cfg.env))
-        for k in ("obs_include", "horizon", "action_mode"):  # what the network reads and writes
+        # what the network reads and writes (ahead_steps only where the "ahead" part is seen)
+        keys = ("obs_include", "horizon", "action_mode") + (
+            ("ahead_steps",) if "ahead" in ours.obs_include else ())
+        for k in keys:
             if getattr(theirs, k) != getattr(ours, k):
                 raise ValueError(f"pretrain.init_from: {path} was trained with env {k} = "
                                  f"{getattr(theirs, k)!r}, the config has {getattr(ours, k)!r}")
