@@ -250,6 +250,33 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
     assert mse() == pytest.approx(after, rel=0.5)
 
 
+def test_cloning_lr_schedule_cosine_falls_to_zero_and_bad_names_are_named():
+    import torch
+
+    from training.config import PretrainConfig
+    from training.imitation import lr_scheduler
+
+    p = PretrainConfig(learning_rate=1e-3, lr_schedule="cosine")
+    opt = torch.optim.Adam([torch.zeros(1, requires_grad=True)], lr=p.learning_rate)
+    sched = lr_scheduler(opt, p, 10)
+    lrs = []
+    for _ in range(10):
+        lrs.append(opt.param_groups[0]["lr"])
+        opt.step()
+        sched.step()
+    # cos(pi k / 10): 1e-3 at the start, half way at step 5, 0 after the last
+    np.testing.assert_allclose(lrs, 0.5e-3 * (1 + np.cos(np.pi * np.arange(10) / 10)), rtol=1e-6)
+    assert opt.param_groups[0]["lr"] == pytest.approx(0.0, abs=1e-12)
+    assert lr_scheduler(opt, PretrainConfig(), 10) is None
+
+
+def test_a_bad_lr_schedule_is_named(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text('algo = "ppo"\n[pretrain]\nlr_schedule = "linear"\n')
+    with pytest.raises(ConfigError, match=r"pretrain.lr_schedule.*'cosine'.*'linear'"):
+        load_config(p)
+
+
 def test_pretrained_run_logs_the_cloned_policy_first(tmp_path):
     cfg = tiny("ppo_bc")
     cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 5
@@ -465,6 +492,17 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     now = NumpyPolicy.from_model(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
     obs = np.random.default_rng(0).normal(size=(20, src.packed.obs_dim)).astype(np.float32)
     np.testing.assert_array_equal(now(obs), src(obs))  # same weights, same normalisation
+    # exploration is the new run's own: PPO's action std restarts at its log_std_init
+    assert second.policy.log_std_init == first.policy.log_std_init == 0.0
+    other = tiny("ppo", total_timesteps=100)
+    other.policy.log_std_init = -1.7
+    other.pretrain.init_from = str(path)
+    t2 = Trainer(other, tmp_path / "g", progress=False, log=lambda *a: None)
+    t2.setup(resume=False)
+    np.testing.assert_allclose(t2.models["shared"].policy.log_std.detach().numpy(), -1.7)
+    np.testing.assert_array_equal(
+        NumpyPolicy.from_model(t2.models["shared"], obs_norm_stats(t2.vecnorms["shared"]))(obs),
+        src(obs))  # the mean action is still the file's
     # a policy of another observation is named
     third = tiny("ppo")
     third.env["horizon"] = 3

@@ -55,6 +55,10 @@ class EvalConfig:
                                                              "validation:2"])
 
 
+#: behaviour cloning's learning-rate schedules ([pretrain] lr_schedule)
+LR_SCHEDULES = ("constant", "cosine")
+
+
 @dataclass
 class PretrainConfig:
     demos: int = 0  #: expert trajectories for a behaviour-cloning warm start; 0: none
@@ -63,6 +67,9 @@ class PretrainConfig:
     epochs: int = 30
     batch_size: int = 256
     learning_rate: float = 1e-3
+    #: "constant", or "cosine": each fit's learning rate falls to 0 along a cosine over its
+    #: epochs (a finer fit of the last epochs)
+    lr_schedule: str = "constant"
     #: DAgger rounds after cloning: the policy drives the demo trajectories, every state it
     #: visits is labelled with the move toward the expert's positions, and it is refit
     dagger_rounds: int = 0
@@ -70,7 +77,8 @@ class PretrainConfig:
     #: "": plan afresh every run
     plan_cache: str = ""
     #: a policy file to start from (its weights and observation statistics) instead of a
-    #: fresh network: fine-tune a cloned or shipped policy under another RL setting
+    #: fresh network: fine-tune a cloned or shipped policy under another RL setting (PPO's
+    #: action std restarts at [policy] log_std_init)
     init_from: str = ""
 
 
@@ -175,6 +183,9 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.expert", f"must be a planner {list(PLANNERS)}, got {cfg.pretrain.expert!r}")
     if cfg.pretrain.demos < 0 or cfg.pretrain.epochs < 1 or cfg.pretrain.batch_size < 1:
         raise bad("pretrain", "needs demos >= 0, epochs >= 1 and batch_size >= 1")
+    if cfg.pretrain.lr_schedule not in LR_SCHEDULES:
+        raise bad("pretrain.lr_schedule", f"must be one of {list(LR_SCHEDULES)}, "
+                  f"got {cfg.pretrain.lr_schedule!r}")
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):

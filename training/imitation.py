@@ -140,6 +140,16 @@ def _mean_action(model, obs_t):
     return model.policy.actor(obs_t)
 
 
+def lr_scheduler(opt, p, steps: int):
+    """The scheduler of ``[pretrain] lr_schedule`` over a fit of ``steps`` batches (None:
+    constant)."""
+    import torch
+
+    if p.lr_schedule == "cosine":
+        return torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
+    return None
+
+
 def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
                     log=print, new_obs: np.ndarray | None = None) -> float:
     """Fit the policy's mean action to ``actions`` (MSE); returns the final loss.
@@ -162,6 +172,7 @@ def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
                          if not n.startswith(("value_net", "critic", "mlp_extractor.value_net",
                                               "log_std"))]
     opt = torch.optim.Adam(params, lr=p.learning_rate)
+    sched = lr_scheduler(opt, p, p.epochs * -(-len(X) // p.batch_size))
     gen = torch.Generator().manual_seed(cfg.seed)
     loss = float("nan")
     for epoch in range(p.epochs):
@@ -174,6 +185,8 @@ def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
             opt.zero_grad()
             batch_loss.backward()
             opt.step()
+            if sched is not None:
+                sched.step()
             total += float(batch_loss.detach()) * len(idx)
         loss = total / len(X)
         if (epoch + 1) % max(1, p.epochs // 5) == 0:

@@ -194,6 +194,11 @@ class Trainer:
                                      f"{want} (a different [env] observation)")
                 model.set_parameters(io.BytesIO(z.read(f"model_{key}.zip")), exact_match=True,
                                      device="cpu")
+                if hasattr(model.policy, "log_std"):  # PPO: exploration is this run's setting
+                    import torch
+
+                    with torch.no_grad():
+                        model.policy.log_std.fill_(self.cfg.policy.log_std_init)
                 vn, actor = self.vecnorms[key], bundle.actors[key]
                 if vn is not None and actor.obs_mean is not None:
                     vn.obs_rms.mean = np.asarray(actor.obs_mean, np.float64).copy()
