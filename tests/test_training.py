@@ -525,6 +525,39 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
         Trainer(fourth, tmp_path / "d", progress=False, log=lambda *a: None).setup(resume=False)
 
 
+def test_critic_warmup_trains_the_critic_only_until_it_ends(tmp_path):
+    import torch
+
+    from training.train import ACTOR_PARAMETERS
+
+    def split(model):
+        sd = {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
+        return ({k: v for k, v in sd.items() if k.startswith(ACTOR_PARAMETERS)},
+                {k: v for k, v in sd.items() if not k.startswith(ACTOR_PARAMETERS)})
+
+    def run(warmup, total, sub):
+        cfg = tiny("ppo", total_timesteps=total)
+        cfg.pretrain.critic_warmup = warmup
+        t = Trainer(cfg, tmp_path / sub, progress=False, log=lambda *a: None)
+        t.setup(resume=False)
+        before = split(t.models["shared"])
+        t.train()
+        return before, split(t.models["shared"])
+
+    (actor0, critic0), (actor1, critic1) = run(10_000, 256, "frozen")  # all within warm-up
+    assert all(torch.equal(actor0[k], actor1[k]) for k in actor0)
+    assert any(not torch.equal(critic0[k], critic1[k]) for k in critic0)
+    (actor0, _), (actor1, _) = run(128, 512, "thawed")  # the actor learns after it
+    assert any(not torch.equal(actor0[k], actor1[k]) for k in actor0)
+
+
+def test_a_bad_critic_warmup_is_named(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text('algo = "sac"\n[pretrain]\ncritic_warmup = 1000\n')
+    with pytest.raises(ConfigError, match=r"pretrain.critic_warmup.*needs algo = 'ppo'"):
+        load_config(p)
+
+
 def test_fast_validation_trajectories_take_the_top_of_the_pace_ranges():
     from cable_envs.trajectories import random_smooth
     from training.evaluation import SEED_BASES, make_eval_tasks, parse_eval_trajectory

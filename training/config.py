@@ -76,6 +76,9 @@ class PretrainConfig:
     #: a folder for the expert's plans, shared between runs (training/plan_cache.py);
     #: "": plan afresh every run
     plan_cache: str = ""
+    #: PPO: timesteps at the start of RL in which the actor is frozen and only the critic
+    #: learns (a cloned actor would otherwise follow a fresh critic's noise); 0: none
+    critic_warmup: int = 0
     #: a policy file to start from (its weights and observation statistics) instead of a
     #: fresh network: fine-tune a cloned or shipped policy under another RL setting (PPO's
     #: action std restarts at [policy] log_std_init)
@@ -186,6 +189,9 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     if cfg.pretrain.lr_schedule not in LR_SCHEDULES:
         raise bad("pretrain.lr_schedule", f"must be one of {list(LR_SCHEDULES)}, "
                   f"got {cfg.pretrain.lr_schedule!r}")
+    if cfg.pretrain.critic_warmup < 0 or (cfg.pretrain.critic_warmup and cfg.algo != "ppo"):
+        raise bad("pretrain.critic_warmup", f"must be >= 0 timesteps and needs algo = 'ppo', "
+                  f"got {cfg.pretrain.critic_warmup} with algo {cfg.algo!r}")
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):

@@ -79,6 +79,10 @@ def _callback(trainer: Trainer):
     return RunCallback()
 
 
+#: the names of a PPO policy's actor parameters (the rest is the critic's)
+ACTOR_PARAMETERS = ("mlp_extractor.policy_net", "action_net", "log_std")
+
+
 class Trainer:
     """One training run in ``run_dir`` (see the module docstring)."""
 
@@ -264,6 +268,8 @@ class Trainer:
     def on_step(self) -> None:
         t = self.timesteps()
         c = self.cfg
+        if c.pretrain.critic_warmup:
+            self._train_actor(t >= c.pretrain.critic_warmup)
         if t >= self.state.get("next_eval", c.eval.every):
             self.evaluate()
             self.state["next_eval"] = (t // c.eval.every + 1) * c.eval.every
@@ -271,6 +277,18 @@ class Trainer:
             self.checkpoint()
             self.state["next_ckpt"] = (t // c.checkpoint.every + 1) * c.checkpoint.every
         self.bar.set(min(t, c.total_timesteps), best=f"{self.state['best_mean_tf']:.3f}")
+
+    def _train_actor(self, on: bool) -> None:
+        """PPO: let the actor (and its action std) learn, or freeze it so that only the
+        critic learns (``[pretrain] critic_warmup``: a cloned actor meets a fresh critic,
+        whose first advantages are noise)."""
+        if getattr(self, "_actor_on", None) is on:
+            return
+        self._actor_on = on
+        for model in self.models.values():
+            for name, q in model.policy.named_parameters():
+                if name.startswith(ACTOR_PARAMETERS):
+                    q.requires_grad_(on)
 
     def evaluate(self) -> dict[str, float]:
         t = self.timesteps()
