@@ -42,12 +42,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_training_parsers(sub) -> None:
-    """``train`` and ``benchmark``: their modules import SB3 only when they run."""
+    """``train``, ``benchmark`` and ``compare``: their modules import SB3 only when they run."""
     from training.benchmark import add_parser as add_benchmark
+    from training.compare import add_parser as add_compare
     from training.train import add_parser as add_train
 
     add_train(sub)
     add_benchmark(sub)
+    add_compare(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

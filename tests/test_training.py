@@ -592,3 +592,37 @@ def test_hard_validation_paths_are_seeded_and_cost_a_myopic_method_closure():
         assert ymin < tr[:, 1].min() and tr[:, 1].max() < ymax
     # what they are for: random paths keep every method in closure, these do not
     assert evaluate(make_planner("cascaded"), tasks)["closure_fraction"] < 0.99
+
+
+# ------------------------------------------------------------------ compare
+def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
+    from agents import make_planner
+    from cable_envs.cli import main
+    from training.compare import compare, expand_set, format_table
+    from training.evaluation import make_eval_tasks
+
+    assert expand_set("validation:2-4") == ["validation:2", "validation:3", "validation:4"]
+    assert expand_set("circle") == ["circle"]
+    env = dict(load_config("ppo_bc").env, trajectory_length=15)
+    policy = "training/policies/ppo_bc.zip"
+    res = compare([policy, "cascaded"], ["validation:0-1", "validation_hard:0"], env,
+                  log=lambda *a: None)
+    # each cell is the mean over that set's paths of a rollout run on its own
+    tasks = make_eval_tasks(["validation:0", "validation:1"], env)
+    want = np.mean([rollout(make_planner("cascaded"), t).metrics.mean_tf for t in tasks])
+    assert res["cascaded"]["validation:0-1"]["mean_tf"] == pytest.approx(want, abs=1e-12)
+    hard = make_eval_tasks(["validation_hard:0"], env)[0]
+    want = rollout(LearnedPlanner(policy), hard).metrics
+    assert res[policy]["validation_hard:0"]["mean_tf"] == pytest.approx(want.mean_tf, abs=1e-12)
+    table = format_table(res)
+    assert "| method | validation:0-1 | validation_hard:0 | mean over sets |" in table
+    mean = (res["cascaded"]["validation:0-1"]["mean_tf"]
+            + res["cascaded"]["validation_hard:0"]["mean_tf"]) / 2
+    assert "| cascaded | " in table and f"| {mean:.4f} |" in table
+    # the command line names what is wrong
+    assert main(["compare", "no_such_planner", "--sets", "validation:0"]) == 2
+    assert "neither a policy file (.zip) nor a planner" in capsys.readouterr().err
+    assert main(["compare", "cascaded", "--sets", "validation:5-3"]) == 2
+    assert "'validation:<first>-<last>'" in capsys.readouterr().err
+    assert main(["compare", "cascaded", "--sets", "nowhere:1"]) == 2
+    assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err

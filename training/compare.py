@@ -1,0 +1,120 @@
+"""``cable-envs compare`` (or ``python -m training.compare``): planners and policy files side
+by side on evaluation sets, one row per method and one column per set.
+
+For choosing between recipes without looking at the benchmark: the sets are validation
+specs (``validation:4-19`` is ``validation:4`` ... ``validation:19``) whose seeds training
+never draws, and which a run's own ``[eval]`` need not contain either::
+
+    cable-envs compare training/policies/ppo_bc.zip results/runs/x/policy.zip cascaded \\
+        --sets validation:4-19 validation_hard:4-19 validation_fast:4-19
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from agents import PLANNERS, Planner, make_planner
+
+from .evaluation import evaluate, make_eval_tasks, parse_eval_trajectory
+
+__all__ = ["add_parser", "compare", "expand_set", "format_table", "main"]
+
+
+def expand_set(spec: str) -> list[str]:
+    """``"validation:4-7"`` -> ``["validation:4", ..., "validation:7"]``; any other
+    evaluation spec -> ``[spec]``."""
+    kind, sep, rng = spec.partition(":")
+    if sep and "-" in rng:
+        lo, _, hi = rng.partition("-")
+        if not (lo.isdigit() and hi.isdigit()) or int(hi) < int(lo):
+            raise ValueError(f"compare: set {spec!r}: use '{kind}:<first>-<last>' with "
+                             "0 <= first <= last")
+        specs = [f"{kind}:{k}" for k in range(int(lo), int(hi) + 1)]
+    else:
+        specs = [spec]
+    for s in specs:
+        parse_eval_trajectory(s)  # names an unknown kind or trajectory
+    return specs
+
+
+def _method(name: str, dp_points: int) -> Planner:
+    if name.endswith(".zip"):
+        from agents.learned import LearnedPlanner
+
+        return LearnedPlanner(name, Path(name).stem)
+    if name not in PLANNERS:
+        raise ValueError(f"compare: {name!r} is neither a policy file (.zip) nor a planner "
+                         f"{sorted(PLANNERS)}")
+    return make_planner(name, points=dp_points) if name in ("dp", "greedy") else make_planner(name)
+
+
+def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
+            log=print) -> dict[str, dict[str, dict[str, float]]]:
+    """``{method: {set: evaluate() metrics}}``: each method over each set's trajectories
+    with the limits of environment options ``env`` (e.g. a training config's ``[env]``)."""
+    tasks = {s: make_eval_tasks(expand_set(s), env) for s in sets}
+    planners = {m: _method(m, dp_points) for m in methods}  # bad names fail before any work
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for m, planner in planners.items():
+        out[m] = {}
+        for s, ts in tasks.items():
+            out[m][s] = evaluate(planner, ts)
+            log(f"  {m} on {s} ({len(ts)} paths): mean TF {out[m][s]['mean_tf']:.4f}")
+    return out
+
+
+def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
+    """A markdown table: mean TF (closure fraction) per set, then the mean over sets."""
+    sets = list(next(iter(results.values())))
+    lines = ["| method | " + " | ".join(sets) + " | mean over sets |",
+             "|---|" + "---|" * (len(sets) + 1)]
+    for m, row in results.items():
+        cells = [f"{row[s]['mean_tf']:.4f} ({100 * row[s]['closure_fraction']:.1f}%)" for s in sets]
+        mean = sum(row[s]["mean_tf"] for s in sets) / len(sets)
+        lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean:.4f} |")
+    return "\n".join(lines)
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("compare", help="planners and policy files side by side on validation sets")
+    p.add_argument("methods", nargs="+", help="policy .zip files and/or planner names")
+    p.add_argument("--sets", nargs="+", default=["validation:4-19", "validation_hard:4-19"],
+                   help="evaluation specs, with ranges: validation:4-19")
+    p.add_argument("--config", default="ppo_bc",
+                   help="training config whose [env] sets dt, v_max, length and pace")
+    p.add_argument("--dp-points", type=int, default=21, help="DP / greedy grid points per stroke")
+    p.set_defaults(func=_run)
+    return p
+
+
+def _run(args: argparse.Namespace) -> int:
+    from agents.learned import PolicyFileError
+
+    from .config import load_config
+
+    env = dict(load_config(args.config).env)
+    try:
+        results = compare(args.methods, args.sets, env, args.dp_points,
+                          log=lambda msg: print(msg, file=sys.stderr, flush=True))
+    except PolicyFileError as exc:
+        raise ValueError(str(exc)) from None
+    print(format_table(results))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.compare")
+    sub = p.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    args = p.parse_args(["compare", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        print(f"compare: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
