@@ -594,6 +594,28 @@ def test_hard_validation_paths_are_seeded_and_cost_a_myopic_method_closure():
     assert evaluate(make_planner("cascaded"), tasks)["closure_fraction"] < 0.99
 
 
+def test_slow_validation_paths_are_as_slow_as_the_named_ones_whatever_the_env_pace():
+    from cable_envs.trajectories import random_smooth
+    from training.evaluation import SEED_BASES, SLOW_LENGTH, SLOW_PACE, make_eval_tasks
+    from training.imitation import DEMO_SEED_BASE
+
+    env = {"payload_max_speed": [0.3, 1.2], "payload_tempo": [1.0, 2.5], "trajectory_length": 60}
+    a, b = make_eval_tasks(["validation_slow:2", "validation_slow:3"], env)
+    again = make_eval_tasks(["validation_slow:2"], {"payload_max_speed": 0.9})[0]
+    np.testing.assert_array_equal(a.trajectory, again.trajectory)  # the env's pace is ignored
+    np.testing.assert_array_equal(a.trajectory, random_smooth(
+        SEED_BASES["validation_slow"] + 2, SLOW_LENGTH, 0.1, a.scenario.arena, *SLOW_PACE[:2],
+        tempo=SLOW_PACE[2]))
+    assert not np.array_equal(a.trajectory, b.trajectory)
+    assert len(a.trajectory) == SLOW_LENGTH == 100
+    speed = np.hypot(*np.diff(a.trajectory[:, :2], axis=0).T) / 0.1
+    assert speed.max() <= SLOW_PACE[0] + 1e-9
+    # no evaluation seed is a demonstration's (DEMO_SEED_BASE + 10_000 * seed + k)
+    assert max(SEED_BASES.values()) + 100_000 < DEMO_SEED_BASE
+    with pytest.raises(ValueError, match="'validation_slow:<k>'"):
+        make_eval_tasks(["slow:1"], env)
+
+
 # ------------------------------------------------------------------ compare
 def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     from agents import make_planner

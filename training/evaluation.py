@@ -9,7 +9,7 @@ from agents import Planner, Task, rollout
 from cable_envs.model import Scenario, load_scenario
 from cable_envs.trajectories import NAMED, random_hard, random_smooth, resolve_trajectory, validate_trajectory
 
-__all__ = ["SEED_BASES", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
+__all__ = ["SEED_BASES", "SLOW_LENGTH", "SLOW_PACE", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 
 #: seeds of the random trajectories a spec ``"validation:k"`` / ``"test:k"`` names. Training
 #: draws its trajectories from the run's seed stream, never from these.
@@ -19,8 +19,13 @@ __all__ = ["SEED_BASES", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 #: ``"validation_hard:k"`` is :func:`cable_envs.trajectories.random_hard`: random paths of
 #: the kind of the benchmark's hard ones (fast figure-eights and waypoints), which do lose
 #: closure; the benchmark's own hard paths stay held out.
+#: ``"validation_slow:k"`` is a random path of :data:`SLOW_PACE` over :data:`SLOW_LENGTH`
+#: poses, whatever the env's pace: as slow as the benchmark's named paths, where TF = 1
+#: holds on a wide plateau and precision decides.
 SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000,
-              "validation_hard": 1_700_000, "test": 2_000_000}
+              "validation_hard": 1_700_000, "validation_slow": 1_800_000, "test": 2_000_000}
+#: ``validation_slow``'s (max speed m/s, max turn rate rad/s, tempo) and its length
+SLOW_PACE, SLOW_LENGTH = (0.15, 0.3, 1.0), 100
 
 
 def _fastest(pace):
@@ -40,7 +45,8 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
     if spec in NAMED or spec.endswith((".npy", ".csv")):
         return spec, None
     raise ValueError(f"unknown evaluation trajectory {spec!r}: use a named one "
-                     f"{sorted(NAMED)}, 'validation:<k>', 'test:<k>' or a .npy/.csv file")
+                     f"{sorted(NAMED)}, {', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "
+                     ".npy/.csv file")
 
 
 def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = None) -> list[Task]:
@@ -53,6 +59,9 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
         kind, k = parse_eval_trajectory(spec)
         if kind == "validation_hard":
             traj = validate_trajectory(random_hard(SEED_BASES[kind] + k), scen.arena)
+        elif kind == "validation_slow":
+            traj = random_smooth(SEED_BASES[kind] + k, SLOW_LENGTH, dt, scen.arena, SLOW_PACE[0],
+                                 SLOW_PACE[1], tempo=SLOW_PACE[2])
         elif k is not None:
             pace = [env.get("payload_max_speed", 0.2), env.get("payload_max_turn_rate", 0.5),
                     env.get("payload_tempo", 1.0)]
