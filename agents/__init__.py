@@ -32,6 +32,7 @@ from .static import BestStaticPlanner, StaticPlanner
 from .task import Task, make_task
 
 __all__ = [
+    "GRID_PLANNERS",
     "PLANNERS",
     "BestStaticPlanner",
     "CascadedPlanner",
@@ -45,6 +46,7 @@ __all__ = [
     "StaticPlanner",
     "Task",
     "make_planner",
+    "make_planner_on_grid",
     "make_task",
     "path_metrics",
     "rollout",
@@ -70,3 +72,13 @@ def make_planner(name: str, **options: Any) -> Planner:
         return PLANNERS[name](**options)
     except TypeError as exc:
         raise ValueError(f"planner {name!r}: bad option: {exc}") from None
+
+
+#: the planners that search a grid of carriage positions (their ``points`` option)
+GRID_PLANNERS = ("greedy", "dp")
+
+
+def make_planner_on_grid(name: str, points: int) -> Planner:
+    """:func:`make_planner` with ``points`` grid points per stroke where the planner takes a
+    grid (:data:`GRID_PLANNERS`), its defaults otherwise."""
+    return make_planner(name, **({"points": points} if name in GRID_PLANNERS else {}))

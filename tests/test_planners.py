@@ -243,6 +243,17 @@ def test_planner_in_parallel_env_matches_the_model_rollout(paper):
     np.testing.assert_allclose(rewards, want.tf[1:], atol=1e-7)
 
 
+def test_make_planner_on_grid_gives_points_only_to_the_grid_planners():
+    from agents import GRID_PLANNERS, make_planner_on_grid
+
+    assert set(GRID_PLANNERS) == {"dp", "greedy"}
+    for name in GRID_PLANNERS:
+        assert make_planner_on_grid(name, 13).points == 13
+    assert type(make_planner_on_grid("cascaded", 13)) is PLANNERS["cascaded"]  # no points option
+    with pytest.raises(ValueError, match="unknown planner 'sqp'"):
+        make_planner_on_grid("sqp", 13)
+
+
 # ------------------------------------------------------------------ errors and CLI
 def test_bad_inputs_give_clear_errors(paper, tmp_path):
     with pytest.raises(ValueError, match="unknown planner 'sqp'"):

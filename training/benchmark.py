@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import Planner, Result, Task, make_planner, rollout
+from agents import Planner, Result, Task, make_planner_on_grid, rollout
 from agents.learned import LearnedPlanner, PolicyFileError, load_bundle
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
@@ -90,10 +90,8 @@ def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, P
     for m in methods:
         if m in policies:
             out[m] = LearnedPlanner(policies[m], m)
-        elif m in ("dp", "greedy"):
-            out[m] = make_planner(m, points=dp_points)
         else:
-            out[m] = make_planner(m)
+            out[m] = make_planner_on_grid(m, dp_points)
     return out
 
 

@@ -15,7 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from agents import PLANNERS, Planner, make_planner
+from agents import PLANNERS, Planner, make_planner_on_grid
 
 from .evaluation import evaluate, make_eval_tasks, parse_eval_trajectory
 
@@ -47,7 +47,7 @@ def _method(name: str, dp_points: int) -> Planner:
     if name not in PLANNERS:
         raise ValueError(f"compare: {name!r} is neither a policy file (.zip) nor a planner "
                          f"{sorted(PLANNERS)}")
-    return make_planner(name, points=dp_points) if name in ("dp", "greedy") else make_planner(name)
+    return make_planner_on_grid(name, dp_points)
 
 
 def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,

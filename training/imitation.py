@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from agents import make_planner
+from agents import make_planner_on_grid
 from agents.drive import action_for, task_of_core
 from cable_envs.trajectories import random_smooth
 
@@ -35,7 +35,7 @@ DEMO_SEED_BASE = 3_000_000
 
 def _planner(cfg):
     p = cfg.pretrain
-    return make_planner(p.expert, **({"points": p.dp_points} if p.expert in ("dp", "greedy") else {}))
+    return make_planner_on_grid(p.expert, p.dp_points)
 
 
 def collect_demos(cfg, log=print, plans: list | None = None
