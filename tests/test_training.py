@@ -311,7 +311,7 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
     vstep = cfg.env["v_max"] * cfg.env["dt"]
     k = 0
     strayed = 0.0
-    for traj, track in plans:
+    for traj, track, _ in plans:
         o, _ = env.reset(options={"trajectory": traj})
         for t_ in range(T - 1):
             np.testing.assert_allclose(got_obs[k], o, atol=1e-6)  # the policy's own state
@@ -648,3 +648,109 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "'validation:<first>-<last>'" in capsys.readouterr().err
     assert main(["compare", "cascaded", "--sets", "nowhere:1"]) == 2
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ slow demonstrations
+def test_slow_demos_are_labelled_by_the_slow_expert_replanning_from_each_state():
+    import gymnasium as gym
+
+    from agents import make_planner
+    from agents.drive import action_for, task_of_core
+    from cable_envs.trajectories import random_smooth
+    from training import imitation as im
+    from training.algos import build_model
+    from training.evaluation import SEED_BASES
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert = 1, "cascaded"
+    cfg.pretrain.slow_demos, cfg.pretrain.slow_pace = 2, [0.1, 0.2, 1.0]
+    T = cfg.env["trajectory_length"]
+    plans: list = []
+    obs, act = im.collect_demos(cfg, log=lambda *a: None, plans=plans)["shared"]
+    assert len(obs) == len(act) == 3 * (T - 1) and len(plans) == 3
+    assert plans[0][2] is None and plans[1][1] is None and plans[1][2].name == "cascaded"
+    env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
+    core = env.unwrapped.core
+    for j in (1, 2):
+        want_traj = random_smooth(im.SLOW_DEMO_SEED_BASE + j - 1, T, 0.1, core.scenario.arena,
+                                  0.1, 0.2, tempo=1.0)
+        np.testing.assert_array_equal(plans[j][0], want_traj)
+        speed = np.hypot(*np.diff(want_traj[:, :2], axis=0).T) / 0.1
+        assert speed.max() <= 0.1 + 1e-9  # the slow pace, not the env's
+    # the policy drives; every label is a fresh cascaded planner's move from its state
+    t = Trainer(cfg, "/nonexistent-unused", progress=False)
+    venv = t._vec_env(None)
+    model = build_model(cfg, venv, None)
+    got_obs, got_act, got_own = im.dagger_round(cfg, model, venv, plans)
+    k = T - 1  # past the DP-style demonstration
+    for traj, _, _ in plans[1:]:
+        o, _ = env.reset(options={"trajectory": traj})
+        expert = make_planner("cascaded")
+        expert.reset(task_of_core(core))
+        for t_ in range(T - 1):
+            np.testing.assert_allclose(got_obs[k], o, atol=1e-6)
+            want = action_for(core, expert.act(t_, core.l1[0].copy()))
+            np.testing.assert_allclose(got_act[k], want, atol=1e-9)
+            o, *_ = env.step(got_own[k])
+            k += 1
+    # the streams stay apart: demonstrations, slow ones, evaluation
+    assert im.SLOW_DEMO_SEED_BASE >= im.DEMO_SEED_BASE + im.MAX_DEMOS
+    assert im.SLOW_DEMO_SEED_BASE + im.MAX_DEMOS <= im.DEMO_SEED_BASE + 10_000
+    assert max(SEED_BASES.values()) + 100_000 < im.DEMO_SEED_BASE
+
+
+@pytest.mark.parametrize("table,match", [
+    ('mode = "shared"\n[pretrain]\ndemos = 2\nslow_demos = 2', r"slow_demos.*needs mode = 'single'"),
+    ("[pretrain]\nslow_demos = 2", r"slow_demos.*pretrain.demos > 0"),
+    ('[pretrain]\ndemos = 2\nslow_demos = 2\nslow_expert = "oracle"', r"slow_expert must be a planner"),
+    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, 0.2]", r"slow_pace must be \[max speed"),
+    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, -0.2, 1.0]", r"slow_pace must be"),
+    ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),
+    ("[pretrain]\nbc_steps = 5", r"bc_steps.*needs pretrain.demos > 0"),
+    ('mode = "independent"\n[pretrain]\ndemos = 2\nbc_steps = 5', r"bc_steps.*'single' or 'shared'"),
+])
+def test_bad_slow_demo_and_kept_cloning_settings_are_named(tmp_path, table, match):
+    p = tmp_path / "c.toml"
+    p.write_text(table + "\n")
+    with pytest.raises(ConfigError, match=match):
+        load_config(p)
+
+
+def test_kept_cloning_moves_the_actor_toward_the_demonstrations_only(tmp_path):
+    import torch
+
+    from training.imitation import KeptCloning, collect_demos
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.bc_steps = 2, "cascaded", 20
+    cfg.pretrain.bc_learning_rate = 1e-3
+    obs, act = collect_demos(cfg, log=lambda *a: None)["shared"]
+    t = Trainer(cfg, tmp_path, progress=False)
+    venv = t._vec_env(None)
+    venv.obs_rms.update(obs)
+    from training.algos import build_model
+
+    model = build_model(cfg, venv, None)
+    before = {n: q.detach().clone() for n, q in model.policy.named_parameters()}
+
+    def mse() -> float:
+        with torch.no_grad():
+            x = torch.as_tensor(venv.normalize_obs(obs), dtype=torch.float32)
+            mean = model.policy.get_distribution(x).distribution.mean
+            return float(torch.mean((mean - torch.as_tensor(act)) ** 2))
+
+    kept = KeptCloning(model, venv, obs, act, cfg)
+    first = mse()
+    for _ in range(5):
+        kept.step()
+    assert mse() < 0.5 * first
+    for n, q in model.policy.named_parameters():
+        moved = not torch.equal(q, before[n])
+        assert moved == n.startswith(("mlp_extractor.policy_net", "action_net")), n
+    # in a run: after every rollout, logged
+    cfg.total_timesteps = 64
+    t.setup(resume=False)
+    assert len(t.kept_cloning) == 1
+    t.train()
+    logs = list((tmp_path / "logs").glob("shared_*/progress.csv"))
+    assert "train/kept_cloning_mse" in logs[0].read_text().splitlines()[0]

@@ -83,6 +83,19 @@ class PretrainConfig:
     #: fresh network: fine-tune a cloned or shipped policy under another RL setting (PPO's
     #: action std restarts at [policy] log_std_init)
     init_from: str = ""
+    #: the cloning loss kept during RL (as DAPG, Rajeswaran et al. 2018, keeps its
+    #: demonstrations): after each rollout, this many batches (of batch_size) of the MSE to
+    #: the expert's actions on the demonstrations and DAgger states; 0: none
+    bc_steps: int = 0
+    #: extra demonstration trajectories at ``slow_pace`` (max speed m/s, max turn rate
+    #: rad/s, tempo), labelled by ``slow_expert`` re-planning from every state met, the
+    #: policy's own ones in the DAgger rounds too (single mode). On slow paths TF = 1 holds
+    #: on a wide plateau: the DP's plan wanders across it for later needs, which no state
+    #: shows, while a one-step optimiser's move is a function of the state; 0: none
+    slow_demos: int = 0
+    slow_expert: str = "cascaded"
+    slow_pace: list[float] = field(default_factory=lambda: [0.15, 0.3, 1.0])
+    bc_learning_rate: float = 1e-4  #: Adam's learning rate of those steps (actor only)
 
 
 @dataclass
@@ -196,6 +209,29 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):
         raise bad("pretrain.dagger_rounds", "needs mode = 'single' and pretrain.demos > 0")
+    sp = cfg.pretrain
+    from .imitation import MAX_DEMOS
+
+    for key in ("demos", "slow_demos"):
+        if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories
+            raise bad(f"pretrain.{key}", f"must be <= {MAX_DEMOS}, got {getattr(sp, key)}")
+    if sp.slow_demos < 0 or (sp.slow_demos and (cfg.mode != "single" or sp.demos == 0)):
+        raise bad("pretrain.slow_demos", f"must be >= 0 and needs mode = 'single' and "
+                  f"pretrain.demos > 0, got {sp.slow_demos} with mode {cfg.mode!r}, demos "
+                  f"{sp.demos}")
+    if sp.slow_expert not in PLANNERS:
+        raise bad("pretrain.slow_expert", f"must be a planner {list(PLANNERS)}, "
+                  f"got {sp.slow_expert!r}")
+    if not (isinstance(sp.slow_pace, list) and len(sp.slow_pace) == 3 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+            for v in sp.slow_pace)):
+        raise bad("pretrain.slow_pace", f"must be [max speed, max turn rate, tempo], three "
+                  f"positive numbers, got {sp.slow_pace!r}")
+    if cfg.pretrain.bc_steps < 0 or (cfg.pretrain.bc_steps and (
+            cfg.pretrain.demos == 0 or cfg.mode == "independent")):
+        raise bad("pretrain.bc_steps", f"must be >= 0 and needs pretrain.demos > 0 and mode "
+                  f"'single' or 'shared', got {cfg.pretrain.bc_steps} with demos "
+                  f"{cfg.pretrain.demos}, mode {cfg.mode!r}")
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")

@@ -76,6 +76,9 @@ def _callback(trainer: Trainer):
             trainer.on_step()
             return True
 
+        def _on_rollout_end(self) -> None:
+            trainer.on_rollout_end(self.model)
+
     return RunCallback()
 
 
@@ -94,6 +97,7 @@ class Trainer:
         self.vecnorms: dict[str, Any] = {}
         self.state: dict[str, Any] = {"round": 0, "turn": 0, "best_mean_tf": -math.inf}
         self.eval_rows: list[list] = []
+        self.kept_cloning: dict[int, Any] = {}  #: id(model) -> KeptCloning ([pretrain] bc_steps)
         self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env)
 
     # ------------------------------------------------------------ building
@@ -235,7 +239,20 @@ class Trainer:
                          f"{len(obs)} in all")
                 loss = pretrain_policy(model, vecnorm, obs, act, self.cfg, self.log, new_obs)
             self.state["pretrain_mse"]["shared"] = loss
+            demos["shared"] = (obs, act)
+        if p.bc_steps:
+            self._keep_cloning(demos)
         self._evaluate_first = True  # eval.csv's first row: the cloned policy before RL
+
+    def _keep_cloning(self, demos: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        from .imitation import KeptCloning
+
+        for key, (obs, act) in demos.items():
+            self.kept_cloning[id(self.models[key])] = KeptCloning(
+                self.models[key], self.vecnorms[key], obs, act, self.cfg)
+        n = sum(len(k.obs) for k in self.kept_cloning.values())
+        self.log(f"  cloning kept during RL: {self.cfg.pretrain.bc_steps} batches after each "
+                 f"rollout, on {n} states")
 
     def _resume(self, ckpt: Path, keys: list[str]) -> None:
         bundle, vns, rbs, state = load_checkpoint(ckpt)
@@ -277,6 +294,11 @@ class Trainer:
             self.checkpoint()
             self.state["next_ckpt"] = (t // c.checkpoint.every + 1) * c.checkpoint.every
         self.bar.set(min(t, c.total_timesteps), best=f"{self.state['best_mean_tf']:.3f}")
+
+    def on_rollout_end(self, model) -> None:
+        kept = self.kept_cloning.get(id(model))
+        if kept is not None:
+            model.logger.record("train/kept_cloning_mse", kept.step())
 
     def _train_actor(self, on: bool) -> None:
         """PPO: let the actor (and its action std) learn, or freeze it so that only the
