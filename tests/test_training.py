@@ -754,3 +754,26 @@ def test_kept_cloning_moves_the_actor_toward_the_demonstrations_only(tmp_path):
     t.train()
     logs = list((tmp_path / "logs").glob("shared_*/progress.csv"))
     assert "train/kept_cloning_mse" in logs[0].read_text().splitlines()[0]
+
+
+def test_resume_gathers_the_kept_cloning_demonstrations_again(tmp_path):
+    cfg = tiny("ppo", total_timesteps=64)
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.bc_steps = 2, "cascaded", 2
+    cfg.pretrain.epochs = 1
+    cfg.checkpoint.every = 32
+    t = Trainer(cfg, tmp_path, progress=False)
+    t.setup(resume=False)
+    t.train()
+    first = next(iter(t.kept_cloning.values()))
+    cfg.total_timesteps = 128
+    lines: list[str] = []
+    again = Trainer(cfg, tmp_path, progress=False, log=lines.append)
+    again.setup(resume=True)
+    kept = next(iter(again.kept_cloning.values()))
+    assert kept.model is again.models["shared"]
+    # the expert's demonstrations (not the DAgger states, of which this run has none)
+    np.testing.assert_array_equal(kept.obs, first.obs)
+    np.testing.assert_array_equal(kept.actions, first.actions)
+    assert any("gathering the demonstrations again" in m for m in lines)
+    again.train()
+    assert again.timesteps() >= 128

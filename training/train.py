@@ -156,6 +156,13 @@ class Trainer:
         keys = self._keys()
         if resume:
             self._resume(ckpt, keys)
+            if self.cfg.pretrain.bc_steps:
+                # checkpoints do not hold the (large) demonstration set: gather it again
+                from .imitation import collect_demos
+
+                self.log("  cloning kept during RL: gathering the demonstrations again "
+                         "(a checkpoint does not keep them, nor the DAgger states)")
+                self._keep_cloning(collect_demos(self.cfg, self.log))
         else:
             for i, key in enumerate(keys):
                 venv = self._vec_env(None if key == "shared" else key)
