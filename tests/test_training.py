@@ -777,3 +777,72 @@ def test_resume_gathers_the_kept_cloning_demonstrations_again(tmp_path):
     assert any("gathering the demonstrations again" in m for m in lines)
     again.train()
     assert again.timesteps() >= 128
+
+
+# ------------------------------------------------------------------ soup
+def test_average_state_dicts_weights_every_float_tensor():
+    import torch
+
+    from training.soup import average_state_dicts, soup_weights
+
+    a = {"w": torch.tensor([1.0, 2.0]), "n": torch.tensor(3)}
+    b = {"w": torch.tensor([3.0, 6.0]), "n": torch.tensor(9)}
+    out = average_state_dicts([a, b], [0.25, 0.75])
+    torch.testing.assert_close(out["w"], torch.tensor([2.5, 5.0]))
+    assert int(out["n"]) == 3  # not a float: the first model's
+    assert soup_weights(4, 0.2) == pytest.approx([0.2, 0.2, 0.2, 0.2, 0.2])
+    with pytest.raises(ValueError, match="sum to 1"):
+        average_state_dicts([a, b], [0.5, 0.6])
+    with pytest.raises(ValueError, match="differ in architecture"):
+        average_state_dicts([a, {"w": torch.zeros(3), "n": torch.tensor(1)}], [0.5, 0.5])
+
+
+def _actor_layers(path):
+    actor = load_bundle(path).actors["shared"]
+    return [p for kind, p in actor.layers if kind == "linear"], actor
+
+
+def test_a_soup_run_averages_its_fine_tunes_and_resumes_the_unfinished_one(tmp_path):
+    cfg = tiny("ppo", total_timesteps=64)
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 2
+    cfg.soup.runs, cfg.soup.clone_weight = 2, 0.5
+    train(cfg, tmp_path, progress=False, log=lambda *a: None)
+    for name in ("clone.zip", "soup_0.zip", "soup_1.zip", "policy.zip", "final.zip"):
+        assert (tmp_path / name).exists(), name
+    (c, ca), (s0, a0), (s1, a1), (got, ga) = (_actor_layers(tmp_path / n) for n in
+                                              ("clone.zip", "soup_0.zip", "soup_1.zip", "policy.zip"))
+    assert not np.allclose(s0[0][0], s1[0][0])  # two seeds, two fine-tunes
+    assert not np.allclose(s0[0][0], c[0][0])  # RL moved them off the clone
+    for (W, b), (Wc, bc), (W0, b0), (W1, b1) in zip(got, c, s0, s1):
+        np.testing.assert_allclose(W, 0.5 * Wc + 0.25 * W0 + 0.25 * W1, atol=1e-6)
+        np.testing.assert_allclose(b, 0.5 * bc + 0.25 * b0 + 0.25 * b1, atol=1e-6)
+    np.testing.assert_allclose(ga.obs_mean, 0.5 * ca.obs_mean + 0.25 * a0.obs_mean
+                               + 0.25 * a1.obs_mean, atol=1e-6)
+    meta = load_bundle(tmp_path / "policy.zip").meta
+    assert meta["soup"]["weights"] == pytest.approx([0.5, 0.25, 0.25])
+    assert meta["timesteps"] == 128
+    # a run stopped during the second fine-tune: --resume keeps the first, redoes the second
+    before = got
+    (tmp_path / "soup_1.zip").unlink()
+    (tmp_path / "policy.zip").unlink()
+    lines: list[str] = []
+    train(cfg, tmp_path, resume=True, progress=False, log=lines.append)
+    assert any("1 of 2 fine-tunes done" in m for m in lines)
+    assert any("fine-tune 2/2" in m for m in lines) and not any("fine-tune 1/2" in m for m in lines)
+    again, _ = _actor_layers(tmp_path / "policy.zip")
+    for (W, b), (W2, b2) in zip(before, again):  # the same seed gives the same fine-tune
+        np.testing.assert_allclose(W, W2, atol=1e-6)
+        np.testing.assert_allclose(b, b2, atol=1e-6)
+
+
+@pytest.mark.parametrize("table,match", [
+    ("[soup]\nruns = 0", "needs runs >= 1"),
+    ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nclone_weight = 1.0", "clone_weight < 1"),
+    ("[soup]\nruns = 3", "needs pretrain.demos > 0 or pretrain.init_from"),
+    ("[pretrain]\ndemos = 2\nbc_steps = 2\n[soup]\nruns = 2", "no pretrain.bc_steps"),
+])
+def test_bad_soup_settings_are_named(tmp_path, table, match):
+    p = tmp_path / "c.toml"
+    p.write_text(table + "\n")
+    with pytest.raises(ConfigError, match=match):
+        load_config(p)

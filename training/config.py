@@ -3,7 +3,8 @@
 A config has top-level keys (:data:`TOP_KEYS`) and the tables ``[env]`` (keyword
 arguments of ``gymnasium.make("cable_envs/GantryTransport-v0")``), ``[algo_kwargs]``
 (keyword arguments of the SB3 algorithm class), ``[policy]``, ``[normalize]``, ``[eval]``,
-``[pretrain]`` (an optional behaviour-cloning warm start) and ``[checkpoint]``. An
+``[pretrain]`` (an optional behaviour-cloning warm start), ``[soup]`` (averaging several
+RL fine-tunes of that start) and ``[checkpoint]``. An
 unknown key, a wrong type or a bad value is an error naming the file and the key.
 :func:`dump_config` writes the resolved config back as TOML.
 """
@@ -99,6 +100,18 @@ class PretrainConfig:
 
 
 @dataclass
+class SoupConfig:
+    #: RL fine-tunes of the warm-started policy, with seeds seed, seed + 1, ...; with
+    #: runs > 1 the run's policy is the weight average of their final weights (a "model
+    #: soup", Wortsman et al., 2022): fine-tunes from one start stay in one basin, and their
+    #: average scores like the best of them, where one seed alone varies a lot
+    runs: int = 1
+    #: the warm-start (cloned) policy's share of that average (WiSE-FT, Wortsman et al.,
+    #: 2022): the cloned policy is the more precise on slow paths, RL's on the hard ones
+    clone_weight: float = 0.0
+
+
+@dataclass
 class CheckpointConfig:
     every: int = 100_000  #: timesteps between checkpoints
     replay_buffer: bool = True  #: off-policy algorithms: keep the replay buffer for --resume
@@ -122,6 +135,7 @@ class TrainConfig:
     normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
     pretrain: PretrainConfig = field(default_factory=PretrainConfig)
+    soup: SoupConfig = field(default_factory=SoupConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     source: str = field(default="<dict>", repr=False)
 
@@ -133,7 +147,7 @@ class TrainConfig:
 
 TOP_KEYS = [f.name for f in fields(TrainConfig) if f.name != "source"]
 _TABLES = {"policy": PolicyConfig, "normalize": NormalizeConfig, "eval": EvalConfig,
-           "pretrain": PretrainConfig, "checkpoint": CheckpointConfig}
+           "pretrain": PretrainConfig, "soup": SoupConfig, "checkpoint": CheckpointConfig}
 
 
 def _check_type(where: str, key: str, value: Any, want: Any) -> None:
@@ -232,6 +246,15 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.bc_steps", f"must be >= 0 and needs pretrain.demos > 0 and mode "
                   f"'single' or 'shared', got {cfg.pretrain.bc_steps} with demos "
                   f"{cfg.pretrain.demos}, mode {cfg.mode!r}")
+    so = cfg.soup
+    if so.runs < 1 or not 0.0 <= so.clone_weight < 1.0:
+        raise bad("soup", f"needs runs >= 1 and 0 <= clone_weight < 1, got runs {so.runs}, "
+                  f"clone_weight {so.clone_weight}")
+    if so.runs > 1 or so.clone_weight > 0:
+        if not (sp.demos or sp.init_from) or cfg.mode == "independent" or sp.bc_steps:
+            raise bad("soup", "averages fine-tunes of one warm start: it needs pretrain.demos "
+                      "> 0 or pretrain.init_from, mode 'single' or 'shared', and no "
+                      "pretrain.bc_steps")
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")

@@ -9,6 +9,11 @@ each against the others' current policies).
 A run folder holds ``policy.zip`` (best on the validation trajectories), ``final.zip``,
 ``checkpoint.zip`` (for ``--resume``), ``config.toml`` (resolved), ``eval.csv``, and
 ``logs/`` (SB3's CSV and TensorBoard logs). Every file is written atomically.
+
+With ``[soup] runs > 1`` (or a ``clone_weight``) the warm-started policy is kept as
+``clone.zip``, each RL fine-tune of it as ``soup_<i>.zip``, and ``policy.zip`` and
+``final.zip`` hold their weight average (:mod:`training.soup`); ``--resume`` keeps the
+finished fine-tunes and starts the interrupted one again from the clone.
 """
 
 from __future__ import annotations
@@ -98,6 +103,7 @@ class Trainer:
         self.state: dict[str, Any] = {"round": 0, "turn": 0, "best_mean_tf": -math.inf}
         self.eval_rows: list[list] = []
         self.kept_cloning: dict[int, Any] = {}  #: id(model) -> KeptCloning ([pretrain] bc_steps)
+        self._t_offset = 0  #: timesteps of the soup's finished fine-tunes
         self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env)
 
     # ------------------------------------------------------------ building
@@ -150,11 +156,15 @@ class Trainer:
 
         torch.set_num_threads(self.cfg.torch_threads)
         self.run.mkdir(parents=True, exist_ok=True)
-        ckpt = self.run / "checkpoint.zip"
+        ckpt = self.run / ("clone.zip" if self.souping else "checkpoint.zip")
         if resume and not ckpt.exists():
             raise ValueError(f"--resume: no checkpoint at {ckpt}")
         keys = self._keys()
-        if resume:
+        if resume and self.souping:
+            self._load_eval_rows()
+            done = sum((self.run / f"soup_{i}.zip").exists() for i in range(self.cfg.soup.runs))
+            self.log(f"resumed {self.cfg.name}: {done} of {self.cfg.soup.runs} fine-tunes done")
+        elif resume:
             self._resume(ckpt, keys)
             if self.cfg.pretrain.bc_steps:
                 # checkpoints do not hold the (large) demonstration set: gather it again
@@ -175,9 +185,17 @@ class Trainer:
                 self._init_from(Path(self.cfg.pretrain.init_from))
             if self.cfg.pretrain.demos > 0:
                 self._pretrain()
+            if self.souping:  # every fine-tune starts from this, exactly (counts included)
+                save_checkpoint(self.run / "clone.zip", self.cfg, self.models, self.vecnorms,
+                                0, dict(self.state))
         for key, model in self.models.items():
             model.set_logger(self._logger(key))
         atomic_write_text(self.run / "config.toml", dump_config(self.cfg))
+
+    @property
+    def souping(self) -> bool:
+        """Whether the run averages fine-tunes (``[soup]``)."""
+        return self.cfg.soup.runs > 1 or self.cfg.soup.clone_weight > 0
 
     def _init_from(self, path: Path) -> None:
         """Load a policy file's SB3 weights and observation statistics into the fresh
@@ -280,14 +298,17 @@ class Trainer:
                 if key in rbs:
                     self.models[key].replay_buffer = rbs[key]
         self.state.update(state)
+        self._load_eval_rows()
+        self.log(f"resumed {self.cfg.name} at {self.timesteps():,} timesteps from {ckpt}")
+
+    def _load_eval_rows(self) -> None:
         ev = self.run / "eval.csv"
         if ev.exists():
             self.eval_rows = [r for r in csv.reader(ev.read_text().splitlines())][1:]
-        self.log(f"resumed {self.cfg.name} at {self.timesteps():,} timesteps from {ckpt}")
 
     # ------------------------------------------------------------ running
     def timesteps(self) -> int:
-        return int(sum(m.num_timesteps for m in self.models.values()))
+        return self._t_offset + int(sum(m.num_timesteps for m in self.models.values()))
 
     def on_step(self) -> None:
         t = self.timesteps()
@@ -297,10 +318,10 @@ class Trainer:
         if t >= self.state.get("next_eval", c.eval.every):
             self.evaluate()
             self.state["next_eval"] = (t // c.eval.every + 1) * c.eval.every
-        if t >= self.state.get("next_ckpt", c.checkpoint.every):
+        if not self.souping and t >= self.state.get("next_ckpt", c.checkpoint.every):
             self.checkpoint()
             self.state["next_ckpt"] = (t // c.checkpoint.every + 1) * c.checkpoint.every
-        self.bar.set(min(t, c.total_timesteps), best=f"{self.state['best_mean_tf']:.3f}")
+        self.bar.set(min(t, self.bar.total), best=f"{self.state['best_mean_tf']:.3f}")
 
     def on_rollout_end(self, model) -> None:
         kept = self.kept_cloning.get(id(model))
@@ -331,8 +352,9 @@ class Trainer:
             model.logger.record("eval/closure_fraction", res["closure_fraction"])
         if res["mean_tf"] > self.state["best_mean_tf"]:
             self.state["best_mean_tf"] = res["mean_tf"]
-            save_bundle(self.run / "policy.zip", self.cfg, self.models, self.vecnorms, t,
-                        {"validation": res})
+            if not self.souping:  # a soup's policy is the average, written at the end
+                save_bundle(self.run / "policy.zip", self.cfg, self.models, self.vecnorms, t,
+                            {"validation": res})
         return res
 
     def checkpoint(self) -> None:
@@ -342,6 +364,8 @@ class Trainer:
     def train(self) -> Path:
         c = self.cfg
         self.t0 = time.perf_counter()
+        if self.souping:
+            return self._train_soup()
         self.bar = _Progress(c.total_timesteps, self.timesteps(), self.progress_enabled,
                              f"{c.name} ({c.algo}, {c.mode})")
         cb = _callback(self)
@@ -375,6 +399,89 @@ class Trainer:
         self.log(f"{c.name}: {t:,} timesteps in {time.perf_counter() - self.t0:.0f} s; "
                  f"validation mean TF {final['mean_tf']:.4f} (best {self.state['best_mean_tf']:.4f}); "
                  f"wrote {self.run / 'policy.zip'}")
+        return self.run / "policy.zip"
+
+
+    # ------------------------------------------------------------ soup
+    def _start_from_clone(self, i: int) -> None:
+        """Fresh models seeded ``seed + i`` holding ``clone.zip``'s weights and its exact
+        observation statistics."""
+        import copy
+
+        clone = self.run / "clone.zip"
+        _, vns, _, _ = load_checkpoint(clone)
+        seed_cfg = TrainConfig(**{**self.cfg.__dict__, "seed": self.cfg.seed + i})
+        with zipfile.ZipFile(clone) as z:
+            for key in self._keys():
+                venv = self._vec_env(None)
+                model = build_model(seed_cfg, venv, None)
+                model.set_parameters(io.BytesIO(z.read(f"model_{key}.zip")), exact_match=True,
+                                     device="cpu")
+                if key in vns:
+                    venv.obs_rms = copy.deepcopy(vns[key].obs_rms)
+                model.set_logger(self._logger(key))
+                self.models[key] = model
+                self.vecnorms[key] = venv if self.cfg.normalize.obs else None
+        self._actor_on = None  # critic_warmup starts over with each fine-tune
+
+    def _ingredient(self) -> tuple[dict, dict]:
+        """The current models' ``(state dicts, observation statistics)`` by key."""
+        import copy
+
+        return ({k: copy.deepcopy(m.policy.state_dict()) for k, m in self.models.items()},
+                {k: copy.deepcopy(v.obs_rms) for k, v in self.vecnorms.items() if v is not None})
+
+    def _train_soup(self) -> Path:
+        from .soup import average_obs_stats, average_state_dicts, soup_weights
+
+        c, so = self.cfg, self.cfg.soup
+        total = so.runs * c.total_timesteps
+        self.bar = _Progress(total, 0, self.progress_enabled, f"{c.name} ({c.algo}, soup of {so.runs})")
+        cb = _callback(self)
+        self._start_from_clone(0)
+        parts = [self._ingredient()]
+        if getattr(self, "_evaluate_first", False):
+            self.evaluate()
+        try:
+            for i in range(so.runs):
+                path = self.run / f"soup_{i}.zip"
+                self._t_offset = i * c.total_timesteps
+                if path.exists():  # finished before a --resume
+                    _, vns, _, _ = load_checkpoint(path)
+                    self.models = load_bundle(path).sb3_models()
+                    parts.append(({k: m.policy.state_dict() for k, m in self.models.items()},
+                                  {k: v.obs_rms for k, v in vns.items()}))
+                    self.bar.set(self._t_offset + c.total_timesteps)
+                    continue
+                self._start_from_clone(i)
+                self.state["next_eval"] = self._t_offset + c.eval.every
+                self.log(f"{c.name}: fine-tune {i + 1}/{so.runs} (seed {c.seed + i})")
+                model = self.models["shared"]
+                model.learn(c.total_timesteps, callback=cb, reset_num_timesteps=True,
+                            progress_bar=False)
+                parts.append(self._ingredient())
+                self._t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
+                save_checkpoint(path, c, self.models, self.vecnorms, self.timesteps(),
+                                {"soup_part": i})
+        finally:
+            self.bar.close()
+        weights = soup_weights(so.runs, so.clone_weight)
+        self._start_from_clone(0)  # the soup goes into fresh models of the same shape
+        for key, model in self.models.items():
+            model.policy.load_state_dict(average_state_dicts([p[0][key] for p in parts], weights))
+            vn = self.vecnorms[key]
+            if vn is not None:
+                vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = average_obs_stats(
+                    [p[1][key] for p in parts], weights)
+        self._t_offset = total
+        final = self.evaluate()
+        info = {"validation": final, "soup": {"runs": so.runs, "weights": weights}}
+        for name in ("policy.zip", "final.zip"):
+            save_bundle(self.run / name, c, self.models, self.vecnorms, total, info)
+        self.checkpoint()
+        self.log(f"{c.name}: a soup of {so.runs} fine-tunes of {c.total_timesteps:,} timesteps "
+                 f"(clone weight {so.clone_weight:g}) in {time.perf_counter() - self.t0:.0f} s; "
+                 f"validation mean TF {final['mean_tf']:.4f}; wrote {self.run / 'policy.zip'}")
         return self.run / "policy.zip"
 
 
