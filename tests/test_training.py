@@ -833,6 +833,14 @@ def test_a_soup_run_averages_its_fine_tunes_and_resumes_the_unfinished_one(tmp_p
     for (W, b), (W2, b2) in zip(before, again):  # the same seed gives the same fine-tune
         np.testing.assert_allclose(W, W2, atol=1e-6)
         np.testing.assert_allclose(b, b2, atol=1e-6)
+    # more runs reuse the finished fine-tunes; another RL setting does not
+    cfg.soup.runs = 3
+    lines.clear()
+    train(cfg, tmp_path, resume=True, progress=False, log=lines.append)
+    assert any("2 of 3 fine-tunes done" in m for m in lines) and (tmp_path / "soup_2.zip").exists()
+    cfg.algo_kwargs["learning_rate"] = 1e-3
+    with pytest.raises(ValueError, match="soup_0.zip is a fine-tune of another config"):
+        train(cfg, tmp_path, resume=True, progress=False, log=lambda *a: None)
 
 
 @pytest.mark.parametrize("table,match", [

@@ -431,6 +431,13 @@ class Trainer:
         return ({k: copy.deepcopy(m.policy.state_dict()) for k, m in self.models.items()},
                 {k: copy.deepcopy(v.obs_rms) for k, v in self.vecnorms.items() if v is not None})
 
+    def _soup_key(self) -> str:
+        """What a fine-tune depends on: the config but its ``[soup]`` table (more runs or
+        another clone weight reuse the finished fine-tunes)."""
+        from .config import SoupConfig
+
+        return dump_config(TrainConfig(**{**self.cfg.__dict__, "soup": SoupConfig()}))
+
     def _train_soup(self) -> Path:
         from .soup import average_obs_stats, average_state_dicts, soup_weights
 
@@ -447,7 +454,11 @@ class Trainer:
                 path = self.run / f"soup_{i}.zip"
                 self._t_offset = i * c.total_timesteps
                 if path.exists():  # finished before a --resume
-                    _, vns, _, _ = load_checkpoint(path)
+                    b, vns, _, _ = load_checkpoint(path)
+                    if b.meta.get("state", {}).get("soup_key") != self._soup_key():
+                        raise ValueError(f"--resume: {path} is a fine-tune of another config "
+                                         "(only [soup] may change between resumes); delete it "
+                                         "to train it again")
                     self.models = load_bundle(path).sb3_models()
                     parts.append(({k: m.policy.state_dict() for k, m in self.models.items()},
                                   {k: v.obs_rms for k, v in vns.items()}))
@@ -462,7 +473,7 @@ class Trainer:
                 parts.append(self._ingredient())
                 self._t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
                 save_checkpoint(path, c, self.models, self.vecnorms, self.timesteps(),
-                                {"soup_part": i})
+                                {"soup_part": i, "soup_key": self._soup_key()})
         finally:
             self.bar.close()
         weights = soup_weights(so.runs, so.clone_weight)
