@@ -492,6 +492,9 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     now = NumpyPolicy.from_model(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
     obs = np.random.default_rng(0).normal(size=(20, src.packed.obs_dim)).astype(np.float32)
     np.testing.assert_array_equal(now(obs), src(obs))  # same weights, same normalisation
+    # and the statistics weigh exactly as many observations as the run that wrote the file
+    count = load_bundle(path).meta["obs_count"]["shared"]
+    assert count > 1 and t.vecnorms["shared"].obs_rms.count == count
     # exploration is the new run's own: PPO's action std restarts at its log_std_init
     assert second.policy.log_std_init == first.policy.log_std_init == 0.0
     other = tiny("ppo", total_timesteps=100)

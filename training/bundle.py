@@ -34,9 +34,13 @@ def effective_algo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return out
 
 
-def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = None) -> dict:
+def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = None,
+          vecnorms: dict | None = None) -> dict:
+    # how many observations the normalisation statistics hold: a fine-tune started from the
+    # file (init_from) weighs its new observations against exactly these
+    counts = {k: float(v.obs_rms.count) for k, v in (vecnorms or {}).items() if v is not None}
     return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,
-            "models": list(models), "timesteps": int(timesteps), "env": dict(cfg.env),
+            "obs_count": counts, "models": list(models), "timesteps": int(timesteps), "env": dict(cfg.env),
             "project_version": cable_envs.__version__, "config_toml": dump_config(cfg),
             "algo_kwargs_effective": effective_algo_kwargs(cfg),
             "saved": time.strftime("%Y-%m-%dT%H:%M:%S"), **(extra or {})}
@@ -68,7 +72,8 @@ def save_bundle(path: str | Path, cfg: TrainConfig, models: dict, vecnorms: dict
     """A policy file: models, normalisation statistics, config and version, one zip."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("meta.json", json.dumps(_meta(cfg, models, timesteps, extra), indent=2))
+        z.writestr("meta.json", json.dumps(_meta(cfg, models, timesteps, extra, vecnorms),
+                                           indent=2))
         _write_models(z, models, vecnorms)
         z.writestr("config.toml", dump_config(cfg))
     return atomic_write_bytes(path, buf.getvalue())
@@ -86,8 +91,8 @@ def save_checkpoint(path: str | Path, cfg: TrainConfig, models: dict, vecnorms: 
     replay buffers (off-policy, if configured) and the trainer's ``state``."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("meta.json", json.dumps(_meta(cfg, models, timesteps, {"state": state}),
-                                           indent=2))
+        z.writestr("meta.json", json.dumps(_meta(cfg, models, timesteps, {"state": state},
+                                                 vecnorms), indent=2))
         _write_models(z, models, vecnorms)
         for key, vn in vecnorms.items():
             if vn is not None:

@@ -236,7 +236,9 @@ class Trainer:
                 if vn is not None and actor.obs_mean is not None:
                     vn.obs_rms.mean = np.asarray(actor.obs_mean, np.float64).copy()
                     vn.obs_rms.var = np.asarray(actor.obs_var, np.float64).copy()
-                    vn.obs_rms.count = float(max(meta.get("timesteps", 0), 10_000))
+                    # files from before obs_count: a count that lets the stats move slowly
+                    vn.obs_rms.count = float(meta.get("obs_count", {}).get(
+                        key, max(meta.get("timesteps", 0), 10_000)))
         self.log(f"{self.cfg.name}: starting from {path} ({meta.get('name')}, "
                  f"{meta.get('timesteps', 0):,} timesteps)")
         self._evaluate_first = True
