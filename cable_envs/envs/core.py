@@ -123,6 +123,15 @@ def _wrap(a):
 
 
 @nb.njit(cache=True)
+def _closure(P, f):
+    """``(TF, status)`` of pulling map columns ``P`` (3, m), tensions into ``f``: the
+    4-cable closed form where it applies, the general solver otherwise."""
+    if P.shape[1] == 4:
+        return closure4_of_columns(P, f)
+    return closure_core(P, False, f)
+
+
+@nb.njit(cache=True)
 def _evaluate(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, tensions,
               lengths, angles):
     m = l1.shape[1]
@@ -134,12 +143,7 @@ def _evaluate(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, t
             status[i] = DEGENERATE
             tensions[i, :] = 0.0
         else:
-            if m == 4:
-                t, st = closure4_of_columns(P, tensions[i])
-            else:
-                t, st = closure_core(P, False, tensions[i])
-            tf[i] = t
-            status[i] = st
+            tf[i], status[i] = _closure(P, tensions[i])
 
 
 @nb.njit(cache=True)
@@ -196,10 +200,7 @@ def _tf_at(pose, l1, origin, direction, attach, inv_lc, P, f, lengths, angles):
     """TF of one configuration (-1 outside closure or degenerate); scratch arrays given."""
     if rail_map(pose, l1, origin, direction, attach, inv_lc, P, lengths, angles):
         return -1.0
-    if l1.shape[0] == 4:
-        t, st = closure4_of_columns(P, f)
-    else:
-        t, st = closure_core(P, False, f)
+    t, st = _closure(P, f)
     return t if st == CLOSED else -1.0
 
 
