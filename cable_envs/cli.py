@@ -42,14 +42,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_training_parsers(sub) -> None:
-    """``train``, ``benchmark`` and ``compare``: their modules import SB3 only when they run."""
+    """``train``, ``benchmark``, ``compare`` and ``soup``: their modules import SB3 only when
+    they run."""
     from training.benchmark import add_parser as add_benchmark
     from training.compare import add_parser as add_compare
+    from training.soup import add_parser as add_soup
     from training.train import add_parser as add_train
 
     add_train(sub)
     add_benchmark(sub)
     add_compare(sub)
+    add_soup(sub)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -857,3 +857,37 @@ def test_bad_soup_settings_are_named(tmp_path, table, match):
     p.write_text(table + "\n")
     with pytest.raises(ConfigError, match=match):
         load_config(p)
+
+
+def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, capsys):
+    from cable_envs.cli import main
+
+    a = train(tiny("ppo"), tmp_path / "a", progress=False, log=lambda *x: None)
+    b = train(tiny("ppo", seed=1), tmp_path / "b", progress=False, log=lambda *x: None)
+    out = tmp_path / "soup.zip"
+    assert main(["soup", str(out), str(a), str(b), "--weights", "1", "3"]) == 0
+    (la, _), (lb, _), (got, actor) = (_actor_layers(p) for p in (a, b, out))
+    for (W, bias), (Wa, ba), (Wb, bb) in zip(got, la, lb):
+        np.testing.assert_allclose(W, 0.25 * Wa + 0.75 * Wb, atol=1e-6)
+        np.testing.assert_allclose(bias, 0.25 * ba + 0.75 * bb, atol=1e-6)
+    bundle = load_bundle(out)
+    assert bundle.meta["soup"]["weights"] == pytest.approx([0.25, 0.75])
+    # the SB3 model inside is the same average (what init_from would fine-tune)
+    sb3 = bundle.sb3_models()["shared"].policy.state_dict()
+    pa = load_bundle(a).sb3_models()["shared"].policy.state_dict()
+    pb = load_bundle(b).sb3_models()["shared"].policy.state_dict()
+    for k in ("value_net.weight", "log_std"):
+        np.testing.assert_allclose(sb3[k].numpy(), 0.25 * pa[k].numpy() + 0.75 * pb[k].numpy(),
+                                   atol=1e-6)
+    assert rollout(LearnedPlanner(out), make_task("line")).metrics.velocity_violations == 0
+    # what does not fit is named
+    s = train(tiny("sac"), tmp_path / "s", progress=False, log=lambda *x: None)
+    capsys.readouterr()
+    for args, match in ([[str(out), str(a)], "at least two policy files"],
+                        [[str(out), str(a), str(b), "--weights", "1"], "one weight >= 0 per file"],
+                        [[str(out), str(a), str(b), "--weights", "1", "-1"], "one weight >= 0"],
+                        [[str(out), str(a), str(s)], "s/policy.zip is a sac/single policy"],
+                        [[str(out), str(a), str(tmp_path / "missing.zip")], "missing.zip does not exist"]):
+        assert main(["soup", *args]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("cable-envs soup: error:") and match in err, err

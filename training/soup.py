@@ -9,17 +9,27 @@ take a share of the average (WiSE-FT, Wortsman et al., 2022): cloning is the mos
 on slow paths, RL gains on the hard ones.
 
 The average has the architecture of each ingredient, so a decision costs what one
-policy's does.
+policy's does. ``cable-envs soup OUT.zip A.zip B.zip ... [--weights ...]`` averages policy
+files offline (e.g. a run's ``clone.zip`` and ``soup_<i>.zip``, or fine-tunes of one start
+made with ``init_from``), to try weights without training again.
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 from collections.abc import Sequence
+from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-__all__ = ["average_obs_stats", "average_state_dicts", "soup_weights"]
+__all__ = ["add_parser", "average_obs_stats", "average_state_dicts", "main", "soup_files",
+           "soup_weights"]
+
+#: what a policy reads and writes: files that differ here cannot be averaged
+_OBS_KEYS = ("obs_include", "horizon", "action_mode", "ahead_steps")
 
 
 def soup_weights(runs: int, clone_weight: float) -> list[float]:
@@ -60,3 +70,92 @@ def average_obs_stats(stats: Sequence[Any], weights: Sequence[float]) -> tuple[n
     mean = sum(wi * np.asarray(s.mean, float) for wi, s in zip(w, stats))
     var = sum(wi * np.asarray(s.var, float) for wi, s in zip(w, stats))
     return mean, var, float(max(s.count for s in stats))
+
+
+def soup_files(out: str | Path, sources: Sequence[str | Path],
+               weights: Sequence[float] | None = None) -> Path:
+    """Write the weighted average of policy files ``sources`` to ``out`` (a policy file of
+    the first one's config, with ``meta["soup"]`` naming the sources and weights).
+
+    The files must share algorithm, mode, observation and architecture; ``weights``
+    (default equal) are normalised to sum to 1.
+    """
+    from agents.learned import load_bundle
+    from cable_envs.envs.core import EnvConfig
+
+    from .bundle import save_bundle
+    from .config import load_config, tomllib
+
+    if len(sources) < 2:
+        raise ValueError(f"soup: needs at least two policy files, got {len(sources)}")
+    w = np.ones(len(sources)) if weights is None else np.asarray(weights, dtype=float)
+    if len(w) != len(sources) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        raise ValueError(f"soup: needs one weight >= 0 per file ({len(sources)}), not all 0; "
+                         f"got {None if weights is None else list(weights)}")
+    w = w / w.sum()
+    bundles = [load_bundle(p) for p in sources]
+    first = bundles[0].meta
+    env0 = EnvConfig.from_kwargs(dict(first["env"]))
+    for path, b in zip(sources[1:], bundles[1:]):
+        m = b.meta
+        if (m["algo"], m["mode"], sorted(m["models"])) != (first["algo"], first["mode"],
+                                                             sorted(first["models"])):
+            raise ValueError(f"soup: {path} is a {m['algo']}/{m['mode']} policy of models "
+                             f"{m['models']}, {sources[0]} a {first['algo']}/{first['mode']} "
+                             f"one of {first['models']}")
+        env = EnvConfig.from_kwargs(dict(m["env"]))
+        for k in _OBS_KEYS:
+            if getattr(env, k) != getattr(env0, k):
+                raise ValueError(f"soup: {path} has env {k} = {getattr(env, k)!r}, "
+                                 f"{sources[0]} {getattr(env0, k)!r}")
+    models = [b.sb3_models() for b in bundles]
+    vecnorms: dict[str, Any] = {}
+    for key, target in models[0].items():
+        try:
+            avg = average_state_dicts([m[key].policy.state_dict() for m in models], w)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (model {key!r} of {list(map(str, sources))})") from None
+        target.policy.load_state_dict(avg)
+        actors = [b.actors[key] for b in bundles]
+        if actors[0].obs_mean is not None:
+            stats = [SimpleNamespace(mean=a.obs_mean, var=a.obs_var,
+                                     count=b.meta.get("obs_count", {}).get(key, 0.0))
+                     for a, b in zip(actors, bundles)]
+            mean, var, count = average_obs_stats(stats, w)
+            vecnorms[key] = SimpleNamespace(obs_rms=SimpleNamespace(mean=mean, var=var, count=count),
+                                            clip_obs=actors[0].clip_obs, epsilon=actors[0].epsilon)
+    cfg = load_config(tomllib.loads(first["config_toml"]))
+    info = {"soup": {"sources": [str(p) for p in sources], "weights": [float(x) for x in w]}}
+    return save_bundle(out, cfg, models[0], vecnorms,
+                       max(int(b.meta.get("timesteps", 0)) for b in bundles), info)
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("soup", help="average policy files (fine-tunes of one start) into one")
+    p.add_argument("out", help="the policy file to write")
+    p.add_argument("sources", nargs="+", help="policy files of one algorithm, mode and observation")
+    p.add_argument("--weights", nargs="+", type=float, default=None,
+                   help="one per source (normalised to sum to 1); default: equal")
+    p.set_defaults(func=_run)
+    return p
+
+
+def _run(args: argparse.Namespace) -> int:
+    from agents.learned import PolicyFileError
+
+    try:
+        path = soup_files(args.out, args.sources, args.weights)
+    except PolicyFileError as exc:
+        raise ValueError(str(exc)) from None
+    print(f"wrote {path}: the average of {len(args.sources)} policy files")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from cable_envs.cli import main as cli_main
+
+    return cli_main(["soup", *(sys.argv[1:] if argv is None else argv)])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
