@@ -125,7 +125,7 @@ class TrainConfig:
     algo: str = "ppo"
     mode: str = "single"
     seed: int = 0
-    total_timesteps: int = 1_000_000
+    total_timesteps: int = 1_000_000  #: of RL; with [soup] runs > 1, of each fine-tune
     n_envs: int = 16  #: parallel environments (copies of the team in the multi-agent modes)
     rounds: int = 10  #: independent mode: learners train in turn, this many rounds
     torch_threads: int = 1

@@ -513,7 +513,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="a TOML file, or the name of a shipped config in training/configs/")
     p.add_argument("--out", default=None, help="run folder (default results/runs/<name>)")
     p.add_argument("--resume", action="store_true", help="continue from the run's checkpoint")
-    p.add_argument("--total-timesteps", type=int, default=None, help="override the config")
+    p.add_argument("--total-timesteps", type=int, default=None,
+                   help="override the config (per fine-tune in a [soup] run)")
     p.add_argument("--seed", type=int, default=None, help="override the config")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
