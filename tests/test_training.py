@@ -184,6 +184,19 @@ def test_config_round_trip(tmp_path):
     ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ("seed = ", "not valid TOML"),
+    # slow demonstrations, the kept cloning loss and the soup
+    ('mode = "shared"\n[pretrain]\ndemos = 2\nslow_demos = 2', r"slow_demos.*needs mode = 'single'"),
+    ("[pretrain]\nslow_demos = 2", r"slow_demos.*pretrain.demos > 0"),
+    ('[pretrain]\ndemos = 2\nslow_demos = 2\nslow_expert = "oracle"', r"slow_expert must be a planner"),
+    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, 0.2]", r"slow_pace must be \[max speed"),
+    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, -0.2, 1.0]", r"slow_pace must be"),
+    ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),
+    ("[pretrain]\nbc_steps = 5", r"bc_steps.*needs pretrain.demos > 0"),
+    ('mode = "independent"\n[pretrain]\ndemos = 2\nbc_steps = 5', r"bc_steps.*'single' or 'shared'"),
+    ("[soup]\nruns = 0", "needs runs >= 1"),
+    ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nclone_weight = 1.0", "clone_weight < 1"),
+    ("[soup]\nruns = 3", "needs pretrain.demos > 0 or pretrain.init_from"),
+    ("[pretrain]\ndemos = 2\nbc_steps = 2\n[soup]\nruns = 2", "no pretrain.bc_steps"),
 ])
 def test_config_errors_name_the_file_and_key(tmp_path, text, match):
     p = tmp_path / "bad.toml"
@@ -702,23 +715,6 @@ def test_slow_demos_are_labelled_by_the_slow_expert_replanning_from_each_state()
     assert max(SEED_BASES.values()) + 100_000 < im.DEMO_SEED_BASE
 
 
-@pytest.mark.parametrize("table,match", [
-    ('mode = "shared"\n[pretrain]\ndemos = 2\nslow_demos = 2', r"slow_demos.*needs mode = 'single'"),
-    ("[pretrain]\nslow_demos = 2", r"slow_demos.*pretrain.demos > 0"),
-    ('[pretrain]\ndemos = 2\nslow_demos = 2\nslow_expert = "oracle"', r"slow_expert must be a planner"),
-    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, 0.2]", r"slow_pace must be \[max speed"),
-    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, -0.2, 1.0]", r"slow_pace must be"),
-    ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),
-    ("[pretrain]\nbc_steps = 5", r"bc_steps.*needs pretrain.demos > 0"),
-    ('mode = "independent"\n[pretrain]\ndemos = 2\nbc_steps = 5', r"bc_steps.*'single' or 'shared'"),
-])
-def test_bad_slow_demo_and_kept_cloning_settings_are_named(tmp_path, table, match):
-    p = tmp_path / "c.toml"
-    p.write_text(table + "\n")
-    with pytest.raises(ConfigError, match=match):
-        load_config(p)
-
-
 def test_kept_cloning_moves_the_actor_toward_the_demonstrations_only(tmp_path):
     import torch
 
@@ -844,19 +840,6 @@ def test_a_soup_run_averages_its_fine_tunes_and_resumes_the_unfinished_one(tmp_p
     cfg.algo_kwargs["learning_rate"] = 1e-3
     with pytest.raises(ValueError, match="soup_0.zip is a fine-tune of another config"):
         train(cfg, tmp_path, resume=True, progress=False, log=lambda *a: None)
-
-
-@pytest.mark.parametrize("table,match", [
-    ("[soup]\nruns = 0", "needs runs >= 1"),
-    ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nclone_weight = 1.0", "clone_weight < 1"),
-    ("[soup]\nruns = 3", "needs pretrain.demos > 0 or pretrain.init_from"),
-    ("[pretrain]\ndemos = 2\nbc_steps = 2\n[soup]\nruns = 2", "no pretrain.bc_steps"),
-])
-def test_bad_soup_settings_are_named(tmp_path, table, match):
-    p = tmp_path / "c.toml"
-    p.write_text(table + "\n")
-    with pytest.raises(ConfigError, match=match):
-        load_config(p)
 
 
 def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, capsys):
