@@ -263,7 +263,10 @@ def test_multi_agent_bad_input():
         gantry_v0.parallel_env(obs_mode="telepathic")
 
 
-@pytest.mark.parametrize("kw", [{"obs_mode": "local"}, {"obs_mode": "global", "trajectory": "paper"}])
+@pytest.mark.parametrize("kw", [
+    {"obs_mode": "local"}, {"obs_mode": "global", "trajectory": "paper"},
+    {"obs_mode": "local", "obs_include": ["pose", "path", "gantries", "cables", "tf", "probe", "ahead"]},
+])
 def test_pettingzoo_conformance(kw):
     from pettingzoo.test import api_test, parallel_api_test, render_test, seed_test
 
@@ -415,3 +418,28 @@ def test_pace_ranges_draw_one_pace_per_episode():
 def test_bad_pace_is_named(value):
     with pytest.raises(ValueError, match="payload_tempo must be a positive number or a"):
         GantryTransportEnv(payload_tempo=value)
+
+
+def test_local_observations_add_this_gantrys_probe_and_the_teams_tf_ahead():
+    kw = dict(horizon=2, obs_include=["pose", "path", "gantries", "cables", "tf", "probe", "ahead"])
+    p = gantry_v0.parallel_env(obs_mode="local", **kw)
+    g = gantry_v0.parallel_env(obs_mode="global", **kw)
+    obs, _ = p.reset(seed=3)
+    full, _ = g.reset(seed=3)
+    names_g = g.observation_names["A"]
+    for a in p.possible_agents:
+        names = p.observation_names[a]
+        want = ["probe_tf_next"] + [f"probe_d{s}{r:g}_{a}" for r in (1.0, 0.25) for s in "+-"]
+        want += [n for n in names_g if n.startswith("ahead_tf")]
+        assert [n for n in names if n.startswith(("probe", "ahead"))] == want
+        assert not any(n.startswith("probe") and not n.endswith(a) and n != "probe_tf_next"
+                       for n in names)
+        # the same values as the global observation's entries of those names
+        for n in want:
+            np.testing.assert_allclose(obs[a][names.index(n)], full[a][names_g.index(n)])
+        assert obs[a].shape == p.observation_space(a).shape
+    # the default local observation is unchanged (what the shipped multi-agent policies read)
+    assert gantry_v0.parallel_env(obs_mode="local", horizon=2).observation_space("A").shape == (
+        3 + 3 * 2 + 3 + 4,)
+    with pytest.raises(ValueError, match=r"obs_include can only add .* leaves out \['path'"):
+        gantry_v0.parallel_env(obs_mode="local", obs_include=["pose", "gantries", "cables", "tf"])

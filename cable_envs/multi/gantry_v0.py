@@ -13,7 +13,11 @@ Observation modes:
 ``"local"``
     What one robot could sense: the payload pose and path ahead, its own carriage
     position, its own cable angle and length, and a one-hot agent id (so one shared
-    policy can tell the gantries apart).
+    policy can tell the gantries apart). The optional parts of ``obs_include`` add, where
+    named: ``"probe"``, the team's TF at the next pose and its change when this gantry
+    alone moves (the single-agent probe's entries for this gantry); ``"ahead"``, the
+    team's TF at the poses ahead. The team's TF is the shared reward, which every robot
+    is told anyway.
 
 ``max_cycles`` truncates an episode after that many steps (default: the trajectory).
 Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC.
@@ -29,7 +33,7 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
-from ..envs.core import EnvConfig, GantryCore
+from ..envs.core import OBS_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII, EnvConfig, GantryCore
 from ..envs.gantry import check_action
 from ..model.kernels import CLOSED
 
@@ -59,14 +63,13 @@ class GantryParallelEnv(ParallelEnv):
         self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
         self.possible_agents = list(self.core.scenario.agent_names)
         self.agents: list[str] = []
-        m, K = self.core.m, self.core.K
+        m = self.core.m
         lo, hi = self.core.feature_bounds()
         names = self.core.feature_names()
         if obs_mode == "global":
             idx = [self.core.obs_index] * m
         else:
-            c = 3 + 3 * K
-            idx = [np.r_[0:c, c + i, c + m + i, c + 2 * m + i] for i in range(m)]
+            idx = self._local_index()
         self._index = idx
         self._obs_spaces = {}
         self.observation_names = {}
@@ -83,6 +86,27 @@ class GantryParallelEnv(ParallelEnv):
         self._rng, _ = seeding.np_random(None)
         self._renderer = None
         self._cycles = 0
+
+    def _local_index(self) -> list[np.ndarray]:
+        """Per agent, the core features a local observation holds (see the module docs)."""
+        core, inc = self.core, self.config.obs_include
+        dropped = [p for p in OBS_PARTS if p not in inc]
+        if dropped:
+            raise ValueError(f"gantry_v0: a local observation always holds the pose, the path "
+                             f"and the agent's own gantry and cable, so obs_include can only add "
+                             f"{list(OPTIONAL_OBS_PARTS)} to {list(OBS_PARTS)}; it leaves out "
+                             f"{dropped}")
+        m, c = core.m, 3 + 3 * core.K
+        out = []
+        for i in range(m):
+            parts = [np.arange(c), [c + i, c + m + i, c + 2 * m + i]]
+            if core.probe_col >= 0:  # its base, then this gantry's +r and -r per radius
+                parts.append([core.probe_col] + [core.probe_col + 1 + 2 * (r * m + i) + s
+                                                 for r in range(len(PROBE_RADII)) for s in (0, 1)])
+            if core.ahead_col >= 0:
+                parts.append(np.arange(core.ahead_col, core.ahead_col + len(core.ahead_steps)))
+            out.append(np.concatenate([np.asarray(p, dtype=np.int64) for p in parts]))
+        return out
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self._obs_spaces[agent]
