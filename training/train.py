@@ -403,7 +403,6 @@ class Trainer:
                  f"wrote {self.run / 'policy.zip'}")
         return self.run / "policy.zip"
 
-
     # ------------------------------------------------------------ soup
     def _start_from_clone(self, i: int) -> None:
         """Fresh models seeded ``seed + i`` holding ``clone.zip``'s weights and its exact
@@ -461,7 +460,7 @@ class Trainer:
                         raise ValueError(f"--resume: {path} is a fine-tune of another config "
                                          "(only [soup] may change between resumes); delete it "
                                          "to train it again")
-                    self.models = load_bundle(path).sb3_models()
+                    self.models = b.sb3_models()
                     parts.append(({k: m.policy.state_dict() for k, m in self.models.items()},
                                   {k: v.obs_rms for k, v in vns.items()}))
                     self.bar.set(self._t_offset + c.total_timesteps)
