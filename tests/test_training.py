@@ -191,6 +191,9 @@ def test_config_round_trip(tmp_path):
     ("[pretrain]\ndemos = 2\nslow_pace = [0.1, 0.2]", r"slow_pace must be \[max speed"),
     ("[pretrain]\ndemos = 2\nslow_pace = [0.1, -0.2, 1.0]", r"slow_pace must be"),
     ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),
+    ("[pretrain]\nhard_demos = 2", r"hard_demos.*needs pretrain.demos > 0"),
+    ("[pretrain]\ndemos = 2\nhard_demos = -1", r"hard_demos must be >= 0"),
+    ("[pretrain]\ndemos = 2\nhard_demos = 5001", r"pretrain.hard_demos must be <= 5000"),
     ("[pretrain]\nbc_steps = 5", r"bc_steps.*needs pretrain.demos > 0"),
     ('mode = "independent"\n[pretrain]\ndemos = 2\nbc_steps = 5', r"bc_steps.*'single' or 'shared'"),
     ("[soup]\nruns = 0", "needs runs >= 1"),
@@ -713,6 +716,56 @@ def test_slow_demos_are_labelled_by_the_slow_expert_replanning_from_each_state()
     assert im.SLOW_DEMO_SEED_BASE >= im.DEMO_SEED_BASE + im.MAX_DEMOS
     assert im.SLOW_DEMO_SEED_BASE + im.MAX_DEMOS <= im.DEMO_SEED_BASE + 10_000
     assert max(SEED_BASES.values()) + 100_000 < im.DEMO_SEED_BASE
+
+
+def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_lengths(
+        tmp_path, monkeypatch):
+    from agents import make_planner
+    from agents.drive import action_for, task_of_core
+    from cable_envs.envs import GantryTransportEnv
+    from cable_envs.trajectories import random_hard
+    from training import imitation as im
+    from training.evaluation import SEED_BASES
+    from training.plan_cache import PlanCache
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.hard_demos, cfg.pretrain.expert = 1, 2, "cascaded"
+    cfg.pretrain.plan_cache = str(tmp_path / "plans")
+    T = cfg.env["trajectory_length"]
+    plans: list = []
+    obs, act = im.collect_demos(cfg, log=lambda *a: None, plans=plans)["shared"]
+    hard = [random_hard(im.HARD_DEMO_SEED_BASE + k) for k in range(2)]
+    assert len(hard[0]) != len(hard[1])  # the cache must keep two lengths apart
+    assert len(plans) == 3 and len(obs) == len(act) == T - 1 + sum(len(h) - 1 for h in hard)
+    # each hard demonstration: the seeded hard path, and the expert's moves along it
+    env = GantryTransportEnv(**cfg.env)
+    core, k = env.core, T - 1
+    for j, path in enumerate(hard):
+        np.testing.assert_array_equal(plans[j + 1][0], path)
+        o, _ = env.reset(seed=im.HARD_DEMO_SEED_BASE + j, options={"trajectory": path})
+        expert = make_planner("cascaded")
+        expert.reset(task_of_core(core))
+        for t_ in range(len(path) - 1):
+            want = action_for(core, expert.act(t_, core.l1[0].copy()))
+            np.testing.assert_allclose(obs[k], o, atol=1e-6)
+            np.testing.assert_allclose(act[k], want, atol=1e-6)
+            o, *_ = env.step(want)
+            k += 1
+    # the cache holds both lengths, and a rerun replays them without planning
+    cache = PlanCache(cfg.pretrain.plan_cache, cfg)
+    assert cache.loaded == 3
+    assert [len(cache.get(im.HARD_DEMO_SEED_BASE + j)[0]) for j in range(2)] == [len(h) for h in hard]
+
+    class NoPlanning:
+        def reset(self, task):
+            raise AssertionError("the expert planned although its plans were cached")
+
+    monkeypatch.setattr(im, "_planner", lambda cfg: NoPlanning())
+    again = im.collect_demos(cfg, log=lambda *a: None)["shared"]
+    np.testing.assert_allclose(again[1], act, atol=1e-9)
+    # the stream stays apart from the others and from the evaluation seeds
+    assert im.HARD_DEMO_SEED_BASE >= im.DEMO_SEED_BASE + 10_000 * 99 + im.MAX_DEMOS
+    assert max(SEED_BASES.values()) + 100_000 < im.HARD_DEMO_SEED_BASE
 
 
 def test_kept_cloning_moves_the_actor_toward_the_demonstrations_only(tmp_path):

@@ -97,6 +97,11 @@ class PretrainConfig:
     slow_expert: str = "cascaded"
     slow_pace: list[float] = field(default_factory=lambda: [0.15, 0.3, 1.0])
     bc_learning_rate: float = 1e-4  #: Adam's learning rate of those steps (actor only)
+    #: extra demonstrations by the same expert on random paths of the hard kind
+    #: (:func:`cable_envs.trajectories.random_hard`, their own seed stream): random smooth
+    #: paths, even the fastest, never lose closure, so without these a cloned policy never
+    #: sees the moves the DP starts ahead of a closure loss; DAgger drives them too; 0: none
+    hard_demos: int = 0
 
 
 @dataclass
@@ -226,13 +231,16 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     sp = cfg.pretrain
     from .imitation import MAX_DEMOS
 
-    for key in ("demos", "slow_demos"):
+    for key in ("demos", "slow_demos", "hard_demos"):
         if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories
             raise bad(f"pretrain.{key}", f"must be <= {MAX_DEMOS}, got {getattr(sp, key)}")
     if sp.slow_demos < 0 or (sp.slow_demos and (cfg.mode != "single" or sp.demos == 0)):
         raise bad("pretrain.slow_demos", f"must be >= 0 and needs mode = 'single' and "
                   f"pretrain.demos > 0, got {sp.slow_demos} with mode {cfg.mode!r}, demos "
                   f"{sp.demos}")
+    if sp.hard_demos < 0 or (sp.hard_demos and sp.demos == 0):
+        raise bad("pretrain.hard_demos", f"must be >= 0 and needs pretrain.demos > 0, got "
+                  f"{sp.hard_demos} with demos {sp.demos}")
     if sp.slow_expert not in PLANNERS:
         raise bad("pretrain.slow_expert", f"must be a planner {list(PLANNERS)}, "
                   f"got {sp.slow_expert!r}")

@@ -22,18 +22,20 @@ import numpy as np
 
 from agents import make_planner_on_grid
 from agents.drive import action_for, task_of_core
-from cable_envs.trajectories import random_smooth
+from cable_envs.trajectories import random_hard, random_smooth, validate_trajectory
 
 from .plan_cache import PlanCache
 
-__all__ = ["DEMO_SEED_BASE", "MAX_DEMOS", "SLOW_DEMO_SEED_BASE", "KeptCloning",
+__all__ = ["DEMO_SEED_BASE", "HARD_DEMO_SEED_BASE", "MAX_DEMOS", "SLOW_DEMO_SEED_BASE", "KeptCloning",
            "collect_demos", "dagger_round", "pretrain_policy"]
 
 #: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
 #: away from the validation and test seeds; the slow ones ([pretrain] slow_demos) from
-#: SLOW_DEMO_SEED_BASE + 10_000 * run seed + k. k < MAX_DEMOS keeps the streams apart.
+#: SLOW_DEMO_SEED_BASE + 10_000 * run seed + k, the hard ones ([pretrain] hard_demos) from
+#: HARD_DEMO_SEED_BASE + 10_000 * run seed + k. k < MAX_DEMOS keeps the streams apart.
 DEMO_SEED_BASE = 3_000_000
 SLOW_DEMO_SEED_BASE = DEMO_SEED_BASE + 5_000
+HARD_DEMO_SEED_BASE = 4_000_000
 MAX_DEMOS = 5_000
 
 
@@ -63,50 +65,65 @@ def collect_demos(cfg, log=print, plans: list | None = None
     cache = PlanCache(p.plan_cache, cfg) if p.plan_cache else None
     if cache is not None and cache.loaded:
         log(f"  plan cache {cache.path}: {cache.loaded} plans")
-    for k in range(p.demos):
-        seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
-        cached = cache.get(seed) if cache is not None else None
-        if cached is None:
-            traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
-                                 core.config.payload_max_speed, core.config.payload_max_turn_rate,
-                                 tempo=core.config.payload_tempo)
-        else:
-            traj = cached[0]
-        obs, _ = env.reset(seed=seed, options={"trajectory": traj})
-        if cached is None:
-            planner.reset(task_of_core(core))
-        elif not np.allclose(core.l1[0], cached[1][0], atol=1e-9):
-            raise ValueError(f"plan cache {cache.path}: demonstration {seed} starts elsewhere "
-                             "than this environment does; delete the cache to re-plan")
-        track = [core.l1[0].copy()]
-        for t in range(T - 1):
-            target = planner.act(t, core.l1[0].copy()) if cached is None else cached[1][t + 1]
-            a = action_for(core, target)
-            if single:
-                data.setdefault("shared", ([], []))[0].append(obs)
-                data["shared"][1].append(a)
-                obs, *_ = env.step(a)
+    streams = [("", DEMO_SEED_BASE, p.demos, None),
+               ("hard ", HARD_DEMO_SEED_BASE, p.hard_demos, random_hard)]
+    for label, base, n, draw in streams:
+        for k in range(n):
+            seed = base + 10_000 * cfg.seed + k
+            cached = cache.get(seed) if cache is not None else None
+            if cached is not None:
+                traj = cached[0]
+            elif draw is not None:
+                traj = validate_trajectory(draw(seed), core.scenario.arena,
+                                           f"hard demonstration {seed}")
             else:
-                for i, ag in enumerate(env.possible_agents):
-                    key = "shared" if cfg.mode == "shared" else ag
-                    data.setdefault(key, ([], []))[0].append(obs[ag])
-                    data[key][1].append(a[i: i + 1])
-                obs, *_ = env.step({ag: a[i: i + 1] for i, ag in enumerate(env.possible_agents)})
-            track.append(core.l1[0].copy())
-        if cache is not None and cached is None:
-            cache.put(seed, traj, np.array(track))
-        if plans is not None:
-            plans.append((traj, np.array(track), None))
-        if (k + 1) % max(1, p.demos // 5) == 0:
-            if cache is not None:
-                cache.save()  # planning is the slow part: keep it if the run stops here
-            log(f"  demonstrations: {k + 1}/{p.demos} trajectories ({p.expert})")
+                traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
+                                     core.config.payload_max_speed,
+                                     core.config.payload_max_turn_rate,
+                                     tempo=core.config.payload_tempo)
+            _demonstrate(cfg, env, planner, cache, seed, traj, cached, data, plans)
+            if (k + 1) % max(1, n // 5) == 0:
+                if cache is not None:
+                    cache.save()  # planning is the slow part: keep it if the run stops here
+                log(f"  {label}demonstrations: {k + 1}/{n} trajectories ({p.expert})")
     if cache is not None:
         cache.save()
     if p.slow_demos:
         _slow_demos(cfg, env, data["shared"], plans, log)
     return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))
             for key, (o, a) in data.items()}
+
+
+def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
+                 data: dict, plans: list | None) -> None:
+    """Drive ``env`` along ``traj`` with the expert's moves (planned now, or replayed from
+    the ``cached`` plan), appending each agent's observations and moves to ``data``."""
+    core, single = env.core, cfg.mode == "single"
+    obs, _ = env.reset(seed=seed, options={"trajectory": traj})
+    if cached is None:
+        planner.reset(task_of_core(core))
+    elif not np.allclose(core.l1[0], cached[1][0], atol=1e-9):
+        raise ValueError(f"plan cache {cache.path}: demonstration {seed} starts elsewhere "
+                         "than this environment does; delete the cache to re-plan")
+    track = [core.l1[0].copy()]
+    for t in range(len(traj) - 1):
+        target = planner.act(t, core.l1[0].copy()) if cached is None else cached[1][t + 1]
+        a = action_for(core, target)
+        if single:
+            data.setdefault("shared", ([], []))[0].append(obs)
+            data["shared"][1].append(a)
+            obs, *_ = env.step(a)
+        else:
+            for i, ag in enumerate(env.possible_agents):
+                key = "shared" if cfg.mode == "shared" else ag
+                data.setdefault(key, ([], []))[0].append(obs[ag])
+                data[key][1].append(a[i: i + 1])
+            obs, *_ = env.step({ag: a[i: i + 1] for i, ag in enumerate(env.possible_agents)})
+        track.append(core.l1[0].copy())
+    if cache is not None and cached is None:
+        cache.put(seed, traj, np.array(track))
+    if plans is not None:
+        plans.append((traj, np.array(track), None))
 
 
 def _slow_demos(cfg, env, data: tuple[list, list], plans: list | None, log) -> None:

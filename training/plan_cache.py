@@ -44,7 +44,8 @@ def _key(cfg) -> dict:
 
 
 class PlanCache:
-    """Expert plans ``seed -> (trajectory (T, 3), positions (T, m))`` in one ``.npz``.
+    """Expert plans ``seed -> (trajectory (T, 3), positions (T, m))`` in one ``.npz``
+    (``T`` may differ from plan to plan).
 
     Parameters
     ----------
@@ -71,8 +72,12 @@ class PlanCache:
             with np.load(self.path, allow_pickle=False) as d:
                 if str(d["key"]) != self._text:
                     raise ValueError("its key does not match this run's")
-                for s, tr, tk in zip(d["seeds"], d["trajectories"], d["tracks"]):
-                    self.plans[int(s)] = (tr, tk)
+                # plans of several lengths are padded to the longest (files from before
+                # "lengths" hold one length)
+                lengths = (d["lengths"] if "lengths" in d.files
+                           else [d["trajectories"].shape[1]] * len(d["seeds"]))
+                for s, n, tr, tk in zip(d["seeds"], lengths, d["trajectories"], d["tracks"]):
+                    self.plans[int(s)] = (tr[:n], tk[:n])
         except (OSError, KeyError, ValueError, EOFError) as exc:
             raise ValueError(f"plan cache {self.path} is unreadable ({exc}); delete it to "
                              "re-plan") from None
@@ -90,9 +95,16 @@ class PlanCache:
         if not self._dirty:
             return
         seeds = sorted(self.plans)
+        lengths = np.array([len(self.plans[s][0]) for s in seeds], np.int64)
+
+        def padded(i: int) -> NDArray:  # NaN past each plan's end
+            out = np.full((len(seeds), int(lengths.max()), self.plans[seeds[0]][i].shape[1]), np.nan)
+            for row, s in enumerate(seeds):
+                out[row, : lengths[row]] = self.plans[s][i]
+            return out
+
         buf = io.BytesIO()
         np.savez(buf, key=np.array(self._text), seeds=np.array(seeds, np.int64),
-                 trajectories=np.stack([self.plans[s][0] for s in seeds]),
-                 tracks=np.stack([self.plans[s][1] for s in seeds]))
+                 lengths=lengths, trajectories=padded(0), tracks=padded(1))
         atomic_write_bytes(self.path, buf.getvalue())
         self._dirty = False
