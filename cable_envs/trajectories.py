@@ -21,6 +21,7 @@ __all__ = [
     "Pace",
     "check_pace",
     "circle",
+    "draw_hard",
     "figure_eight",
     "line",
     "random_hard",
@@ -239,8 +240,17 @@ def random_hard(seed: int) -> NDArray[np.float64]:
     Random smooth paths, even at the top of the pace ranges, keep every method in closure;
     these lose it for a myopic one, so a validation set made of them can rank policies on
     the hard benchmark paths without touching those paths themselves."""
-    rng = np.random.default_rng(seed)
-    if seed % 2 == 0:
+    return draw_hard(np.random.default_rng(seed), eight=seed % 2 == 0)
+
+
+def draw_hard(rng: np.random.Generator, eight: bool | None = None) -> NDArray[np.float64]:
+    """A random path of the hard kind (see :func:`random_hard`) drawn from ``rng``: a fast
+    figure-eight if ``eight``, fast waypoints if not, and either (one more draw) if None.
+
+    The paths are sized for the ``paper`` scenario's arena (about +-0.4 m around its centre)."""
+    if eight is None:
+        eight = bool(rng.random() < 0.5)
+    if eight:
         center = rng.uniform(-0.05, 0.05, 2)
         return figure_eight(center, rng.uniform(0.3, 0.38), rng.uniform(0.2, 0.28),
                             int(rng.integers(30, 41)), phi_amplitude=rng.uniform(0.5, 0.7)

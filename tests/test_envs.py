@@ -16,6 +16,7 @@ CONFIGS = [
     {"obs_include": ("pose", "gantries", "tf"), "trajectory": "fast_circle", "trajectory_length": 30},
     {"obs_include": ("pose", "path", "tf", "probe"), "payload_max_speed": [0.3, 1.2],
      "payload_tempo": (1.0, 2.5)},
+    {"hard_paths": 0.5, "obs_include": ("pose", "path", "tf", "ahead"), "trajectory_length": 60},
 ]
 
 
@@ -443,3 +444,48 @@ def test_local_observations_add_this_gantrys_probe_and_the_teams_tf_ahead():
         3 + 3 * 2 + 3 + 4,)
     with pytest.raises(ValueError, match=r"obs_include can only add .* leaves out \['path'"):
         gantry_v0.parallel_env(obs_mode="local", obs_include=["pose", "gantries", "cables", "tf"])
+
+
+def test_hard_paths_share_of_episodes_and_their_own_lengths():
+    from cable_envs.envs.core import EnvConfig, GantryCore
+    from cable_envs.trajectories import draw_hard
+
+    T = 60
+    plain = GantryCore(EnvConfig(trajectory_length=T))
+    off = GantryCore(EnvConfig(trajectory_length=T, hard_paths=0.0))
+    # 0 leaves the random stream as it was: the same paths as without the option
+    np.testing.assert_array_equal(plain.draw_trajectories([np.random.default_rng(3)]),
+                                  off.draw_trajectories([np.random.default_rng(3)]))
+    half = GantryCore(EnvConfig(trajectory_length=T, hard_paths=0.5))
+    paths = half.draw_trajectories([np.random.default_rng(s) for s in range(400)])
+    hard = [p for p in paths if len(p) != T]
+    assert 160 < len(hard) < 240  # about half, binomial(400, 0.5) within 4 sigma
+    assert all(30 <= len(p) <= 45 for p in hard)
+    # a hard path is fast: its peak speed is above every smooth one's at these paces
+    speed = [np.hypot(*np.diff(p[:, :2], axis=0).T).max() / 0.1 for p in paths]
+    smooth_peak = max(v for v, p in zip(speed, paths) if len(p) == T)
+    assert min(v for v, p in zip(speed, paths) if len(p) != T) > smooth_peak
+    # the drawn path is draw_hard's, from the generator where the env left it
+    r = np.random.default_rng(7)
+    got = GantryCore(EnvConfig(trajectory_length=T, hard_paths=1.0)).draw_trajectories([r])[0]
+    r2 = np.random.default_rng(7)
+    GantryCore(EnvConfig(trajectory_length=T)).draw_trajectories([r2])  # the smooth draws
+    r2.random()
+    np.testing.assert_array_equal(got, draw_hard(r2))
+    # episodes run to each path's own end, and the vector env autoresets across lengths
+    venv = GantryTransportVectorEnv(4, hard_paths=1.0, trajectory_length=T)
+    venv.reset(seed=0)
+    lengths = venv.core.t_len.copy()
+    steps = np.zeros(4, int)
+    done_at = np.zeros(4, int)
+    for _ in range(50):
+        _, _, term, trunc, _ = venv.step(np.zeros((4, 4), np.float32))
+        steps += 1
+        done_at = np.where((term | trunc) & (done_at == 0), steps, done_at)
+    np.testing.assert_array_equal(done_at, lengths - 1)
+
+
+@pytest.mark.parametrize("value", [1.5, -0.1, "half", True, float("nan")])
+def test_bad_hard_paths_is_named(value):
+    with pytest.raises(ValueError, match=r"hard_paths must be a number in \[0, 1\]"):
+        GantryTransportEnv(hard_paths=value)

@@ -26,6 +26,7 @@ from ..trajectories import (
     N_PARAMS,
     Pace,
     check_pace,
+    draw_hard,
     draw_pace,
     make_trajectory,
     random_batch,
@@ -69,6 +70,10 @@ class EnvConfig:
     payload_max_speed: Pace = 0.2
     payload_max_turn_rate: Pace = 0.5
     payload_tempo: Pace = 1.0  #: frequency multiplier of the random paths
+    #: the share of random episodes on a path of the hard kind instead
+    #: (:func:`cable_envs.trajectories.draw_hard`: fast figure-eights and waypoints of their
+    #: own lengths, sized for the paper's arena), on which a myopic policy loses closure
+    hard_paths: float = 0.0
     #: the "ahead" observation part: poses ahead at which it evaluates the current carriages
     ahead_steps: tuple[int, ...] = AHEAD_STEPS
 
@@ -111,6 +116,9 @@ class EnvConfig:
                            for h in steps)):
             raise bad("ahead_steps", f"must be a non-empty list of integers >= 1, got {steps!r}")
         object.__setattr__(self, "ahead_steps", tuple(int(h) for h in steps))
+        h = self.hard_paths
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h <= 1.0:
+            raise bad("hard_paths", f"must be a number in [0, 1], got {h!r}")
         for name in ("closure_reward", "motion_penalty", "accel_penalty"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v)):
@@ -381,14 +389,23 @@ class GantryCore:
         return np.array(lo), np.array(hi)
 
     # ---------------------------------------------------------- episodes
-    def draw_trajectories(self, rngs: list[np.random.Generator]) -> NDArray:
-        """One random trajectory per generator (seeded per environment)."""
+    def draw_trajectories(self, rngs: list[np.random.Generator]) -> NDArray | list[NDArray]:
+        """One random trajectory per generator (seeded per environment): a ``(n, T, 3)``
+        array, or with ``hard_paths`` a list (the hard paths have their own lengths)."""
         c = self.config
         params = np.array([random_smooth_params(r) for r in rngs]).reshape(len(rngs), N_PARAMS)
         pace = np.array([draw_pace(r, c.payload_max_speed, c.payload_max_turn_rate,
                                    c.payload_tempo) for r in rngs]).reshape(len(rngs), 3)
-        return random_batch(params, self.t_max, c.dt, self.scenario.arena, pace[:, 0],
-                            pace[:, 1], tempo=pace[:, 2])
+        smooth = random_batch(params, self.t_max, c.dt, self.scenario.arena, pace[:, 0],
+                              pace[:, 1], tempo=pace[:, 2])
+        if c.hard_paths == 0.0:
+            return smooth
+        out = list(smooth)
+        for i, r in enumerate(rngs):
+            if r.random() < c.hard_paths:
+                out[i] = validate_trajectory(draw_hard(r), self.scenario.arena,
+                                             "a hard_paths path")
+        return out
 
     def reset(self, idx: NDArray, trajectories: list[NDArray] | NDArray) -> None:
         """Start episodes in envs ``idx`` on the given (validated) trajectories."""
