@@ -734,7 +734,8 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     T = cfg.env["trajectory_length"]
     plans: list = []
     obs, act = im.collect_demos(cfg, log=lambda *a: None, plans=plans)["shared"]
-    hard = [random_hard(im.HARD_DEMO_SEED_BASE + k) for k in range(2)]
+    seeds = im.hard_demo_seeds(0, 2)
+    hard = [random_hard(seed) for seed in seeds]
     assert len(hard[0]) != len(hard[1])  # the cache must keep two lengths apart
     assert len(plans) == 3 and len(obs) == len(act) == T - 1 + sum(len(h) - 1 for h in hard)
     # each hard demonstration: the seeded hard path, and the expert's moves along it
@@ -742,7 +743,7 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     core, k = env.core, T - 1
     for j, path in enumerate(hard):
         np.testing.assert_array_equal(plans[j + 1][0], path)
-        o, _ = env.reset(seed=im.HARD_DEMO_SEED_BASE + j, options={"trajectory": path})
+        o, _ = env.reset(seed=seeds[j], options={"trajectory": path})
         expert = make_planner("cascaded")
         expert.reset(task_of_core(core))
         for t_ in range(len(path) - 1):
@@ -754,7 +755,7 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     # the cache holds both lengths, and a rerun replays them without planning
     cache = PlanCache(cfg.pretrain.plan_cache, cfg)
     assert cache.loaded == 3
-    assert [len(cache.get(im.HARD_DEMO_SEED_BASE + j)[0]) for j in range(2)] == [len(h) for h in hard]
+    assert [len(cache.get(seed)[0]) for seed in seeds] == [len(h) for h in hard]
 
     class NoPlanning:
         def reset(self, task):
@@ -766,6 +767,30 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     # the stream stays apart from the others and from the evaluation seeds
     assert im.HARD_DEMO_SEED_BASE >= im.DEMO_SEED_BASE + 10_000 * 99 + im.MAX_DEMOS
     assert max(SEED_BASES.values()) + 100_000 < im.HARD_DEMO_SEED_BASE
+
+
+def test_hard_demos_skip_paths_near_the_benchmarks():
+    from cable_envs.trajectories import make_trajectory, random_hard
+    from training import imitation as im
+    from training.benchmark import DEFAULT_TRAJECTORIES
+
+    # the distance: a copy shifted by (0.03, 0.04) m is 0.05 m away; the common length counts
+    p = make_trajectory("circle", 50)
+    q = p.copy()
+    q[:, :2] += [0.03, 0.04]
+    assert im.rms_distance(p, [q, p[:10] + 1.0]) == pytest.approx(0.05)
+    assert im.rms_distance(p, []) == np.inf
+    named = [make_trajectory(t) for t in DEFAULT_TRAJECTORIES if ":" not in t]
+    seeds = im.hard_demo_seeds(1, 60)
+    assert len(seeds) == 60 and seeds == sorted(seeds)
+    assert seeds[0] >= im.HARD_DEMO_SEED_BASE + 10_000
+    # every kept path is clear of them, every skipped one in between is near one
+    for seed in range(seeds[0], seeds[-1] + 1):
+        near = im.rms_distance(random_hard(seed), named) < im.HARD_DEMO_MIN_RMS
+        assert near == (seed not in seeds)
+    assert seeds[-1] - seeds[0] + 1 > 60  # the stream does hold near copies: some skipped
+    with pytest.raises(ValueError, match="hard_demos: only .* clear of the benchmark"):
+        im.hard_demo_seeds(0, im.MAX_DEMOS)
 
 
 def test_kept_cloning_moves_the_actor_toward_the_demonstrations_only(tmp_path):

@@ -22,12 +22,19 @@ import numpy as np
 
 from agents import make_planner_on_grid
 from agents.drive import action_for, task_of_core
-from cable_envs.trajectories import random_hard, random_smooth, validate_trajectory
+from cable_envs.trajectories import (
+    NAMED,
+    make_trajectory,
+    random_hard,
+    random_smooth,
+    validate_trajectory,
+)
 
 from .plan_cache import PlanCache
 
-__all__ = ["DEMO_SEED_BASE", "HARD_DEMO_SEED_BASE", "MAX_DEMOS", "SLOW_DEMO_SEED_BASE", "KeptCloning",
-           "collect_demos", "dagger_round", "pretrain_policy"]
+__all__ = ["DEMO_SEED_BASE", "HARD_DEMO_MIN_RMS", "HARD_DEMO_SEED_BASE", "MAX_DEMOS",
+           "SLOW_DEMO_SEED_BASE", "KeptCloning", "collect_demos", "dagger_round",
+           "hard_demo_seeds", "pretrain_policy", "rms_distance"]
 
 #: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
 #: away from the validation and test seeds; the slow ones ([pretrain] slow_demos) from
@@ -37,6 +44,8 @@ DEMO_SEED_BASE = 3_000_000
 SLOW_DEMO_SEED_BASE = DEMO_SEED_BASE + 5_000
 HARD_DEMO_SEED_BASE = 4_000_000
 MAX_DEMOS = 5_000
+#: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
+HARD_DEMO_MIN_RMS = 0.1
 
 
 def _planner(cfg):
@@ -65,11 +74,11 @@ def collect_demos(cfg, log=print, plans: list | None = None
     cache = PlanCache(p.plan_cache, cfg) if p.plan_cache else None
     if cache is not None and cache.loaded:
         log(f"  plan cache {cache.path}: {cache.loaded} plans")
-    streams = [("", DEMO_SEED_BASE, p.demos, None),
-               ("hard ", HARD_DEMO_SEED_BASE, p.hard_demos, random_hard)]
-    for label, base, n, draw in streams:
-        for k in range(n):
-            seed = base + 10_000 * cfg.seed + k
+    streams = [("", [DEMO_SEED_BASE + 10_000 * cfg.seed + k for k in range(p.demos)], None),
+               ("hard ", hard_demo_seeds(cfg.seed, p.hard_demos), random_hard)]
+    for label, seeds, draw in streams:
+        n = len(seeds)
+        for k, seed in enumerate(seeds):
             cached = cache.get(seed) if cache is not None else None
             if cached is not None:
                 traj = cached[0]
@@ -92,6 +101,40 @@ def collect_demos(cfg, log=print, plans: list | None = None
         _slow_demos(cfg, env, data["shared"], plans, log)
     return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))
             for key, (o, a) in data.items()}
+
+
+def hard_demo_seeds(run_seed: int, n: int) -> list[int]:
+    """The first ``n`` seeds of the hard stream whose :func:`random_hard` path stays clear
+    of every named benchmark trajectory.
+
+    ``random_hard`` draws paths of the kind of the benchmark's hard ones, so some of its
+    draws nearly repeat one of them (one is 2 cm RMS from ``sprint_eight``). The benchmark
+    must stay held out, so a path whose RMS distance (x, y, pose by pose over the common
+    length) to any of them is under :data:`HARD_DEMO_MIN_RMS` is skipped."""
+    from .benchmark import DEFAULT_TRAJECTORIES
+
+    named = [make_trajectory(t) for t in DEFAULT_TRAJECTORIES if t in NAMED]
+    seeds: list[int] = []
+    for k in range(MAX_DEMOS):
+        if len(seeds) == n:
+            break
+        seed = HARD_DEMO_SEED_BASE + 10_000 * run_seed + k
+        if rms_distance(random_hard(seed), named) >= HARD_DEMO_MIN_RMS:
+            seeds.append(seed)
+    if len(seeds) < n:
+        raise ValueError(f"pretrain.hard_demos: only {len(seeds)} of the stream's {MAX_DEMOS} "
+                         f"hard paths are clear of the benchmark's, asked for {n}")
+    return seeds
+
+
+def rms_distance(path: np.ndarray, others: list[np.ndarray]) -> float:
+    """The smallest RMS distance in (x, y) between ``path`` and one of ``others``, pose by
+    pose over their common length (inf if ``others`` is empty)."""
+    best = np.inf
+    for o in others:
+        n = min(len(path), len(o))
+        best = min(best, float(np.sqrt(np.mean(np.sum((path[:n, :2] - o[:n, :2]) ** 2, axis=1)))))
+    return best
 
 
 def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
