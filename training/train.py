@@ -188,6 +188,7 @@ class Trainer:
             if self.souping:  # every fine-tune starts from this, exactly (counts included)
                 save_checkpoint(self.run / "clone.zip", self.cfg, self.models, self.vecnorms,
                                 0, dict(self.state))
+                self._clone = None  # _start_from_clone reads the new file
         for key, model in self.models.items():
             model.set_logger(self._logger(key))
         atomic_write_text(self.run / "config.toml", dump_config(self.cfg))
@@ -409,20 +410,22 @@ class Trainer:
         observation statistics."""
         import copy
 
-        clone = self.run / "clone.zip"
-        _, vns, _, _ = load_checkpoint(clone)
+        if getattr(self, "_clone", None) is None:  # read once: each fine-tune starts here
+            clone = self.run / "clone.zip"
+            _, vns, _, _ = load_checkpoint(clone)
+            with zipfile.ZipFile(clone) as z:
+                self._clone = (vns, {key: z.read(f"model_{key}.zip") for key in self._keys()})
+        vns, model_bytes = self._clone
         seed_cfg = TrainConfig(**{**self.cfg.__dict__, "seed": self.cfg.seed + i})
-        with zipfile.ZipFile(clone) as z:
-            for key in self._keys():
-                venv = self._vec_env(None)
-                model = build_model(seed_cfg, venv, None)
-                model.set_parameters(io.BytesIO(z.read(f"model_{key}.zip")), exact_match=True,
-                                     device="cpu")
-                if key in vns:
-                    venv.obs_rms = copy.deepcopy(vns[key].obs_rms)
-                model.set_logger(self._logger(key))
-                self.models[key] = model
-                self.vecnorms[key] = venv if self.cfg.normalize.obs else None
+        for key in self._keys():
+            venv = self._vec_env(None)
+            model = build_model(seed_cfg, venv, None)
+            model.set_parameters(io.BytesIO(model_bytes[key]), exact_match=True, device="cpu")
+            if key in vns:
+                venv.obs_rms = copy.deepcopy(vns[key].obs_rms)
+            model.set_logger(self._logger(key))
+            self.models[key] = model
+            self.vecnorms[key] = venv if self.cfg.normalize.obs else None
         self._actor_on = None  # critic_warmup starts over with each fine-tune
 
     def _ingredient(self) -> tuple[dict, dict]:
