@@ -164,7 +164,9 @@ def test_benchmark_unknown_method(tmp_path, capsys):
 
 # ------------------------------------------------------------------ configs
 def test_config_round_trip(tmp_path):
-    for name in ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_independent"):
+    from training.benchmark import SHIPPED_CONFIGS
+
+    for name in SHIPPED_CONFIGS:
         cfg = load_config(name)
         p = tmp_path / f"{name}.toml"
         p.write_text(dump_config(cfg))
@@ -919,6 +921,36 @@ def test_a_soup_run_averages_its_fine_tunes_and_resumes_the_unfinished_one(tmp_p
     cfg.algo_kwargs["learning_rate"] = 1e-3
     with pytest.raises(ValueError, match="soup_0.zip is a fine-tune of another config"):
         train(cfg, tmp_path, resume=True, progress=False, log=lambda *a: None)
+
+
+def test_a_shared_decentralised_run_clones_hard_demos_and_soups(tmp_path):
+    """ma_shared_bc's recipe, tiny: each gantry's local observation labelled with its own
+    share of the DP's move (hard paths too), then a soup of PPO fine-tunes."""
+    from training.imitation import collect_demos
+
+    cfg = tiny("ma_shared_bc", total_timesteps=64)
+    cfg.pretrain.demos, cfg.pretrain.hard_demos = 1, 1
+    cfg.pretrain.expert, cfg.pretrain.epochs = "cascaded", 2
+    cfg.soup.runs, cfg.soup.clone_weight = 2, 0.5
+    T = cfg.env["trajectory_length"]
+    obs, act = collect_demos(cfg, log=lambda *a: None)["shared"]
+    from cable_envs.trajectories import random_hard
+    from training.imitation import hard_demo_seeds
+
+    steps = (T - 1) + len(random_hard(hard_demo_seeds(0, 1)[0])) - 1
+    assert act.shape == (4 * steps, 1)  # one row per gantry and step, each its own move
+    train(cfg, tmp_path, progress=False, log=lambda *a: None)
+    (c, ca), (s0, _), (s1, _), (got, _) = (_actor_layers(tmp_path / n) for n in
+                                           ("clone.zip", "soup_0.zip", "soup_1.zip", "policy.zip"))
+    for (W, b), (Wc, bc), (W0, b0), (W1, b1) in zip(got, c, s0, s1):
+        np.testing.assert_allclose(W, 0.5 * Wc + 0.25 * W0 + 0.25 * W1, atol=1e-6)
+        np.testing.assert_allclose(b, 0.5 * bc + 0.25 * b0 + 0.25 * b1, atol=1e-6)
+    # the file acts as a decentralised team in the benchmark's loop
+    from agents import make_task, rollout
+    from agents.learned import LearnedPlanner
+
+    res = rollout(LearnedPlanner(tmp_path / "policy.zip"), make_task("line", T=T))
+    assert np.isfinite(res.metrics.mean_tf) and -1.0 <= res.metrics.mean_tf <= 1.0
 
 
 def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, capsys):

@@ -37,7 +37,7 @@ __all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR", "SHIPPED_CONFIGS", "mai
 
 POLICY_DIR = Path(__file__).parent / "policies"
 #: configs whose policies ship in POLICY_DIR (``--retrain`` trains these)
-SHIPPED_CONFIGS = ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_independent")
+SHIPPED_CONFIGS = ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_shared_bc", "ma_independent")
 DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", "test:0",
                         "test:1", "fast_eight", "sprint_eight", "fast_waypoints")
 #: fast payload relative to v_max: a myopic method loses TF or closure there
