@@ -111,6 +111,8 @@ def hard_demo_seeds(run_seed: int, n: int) -> list[int]:
     draws nearly repeat one of them (one is 2 cm RMS from ``sprint_eight``). The benchmark
     must stay held out, so a path whose RMS distance (x, y, pose by pose over the common
     length) to any of them is under :data:`HARD_DEMO_MIN_RMS` is skipped."""
+    if n == 0:  # no benchmark paths to build
+        return []
     from .benchmark import DEFAULT_TRAJECTORIES
 
     named = [make_trajectory(t) for t in DEFAULT_TRAJECTORIES if t in NAMED]

@@ -104,6 +104,7 @@ class Trainer:
         self.eval_rows: list[list] = []
         self.kept_cloning: dict[int, Any] = {}  #: id(model) -> KeptCloning ([pretrain] bc_steps)
         self._t_offset = 0  #: timesteps of the soup's finished fine-tunes
+        self._clone = None  #: clone.zip's statistics and model bytes, read once
         self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env)
 
     # ------------------------------------------------------------ building
@@ -410,7 +411,7 @@ class Trainer:
         observation statistics."""
         import copy
 
-        if getattr(self, "_clone", None) is None:  # read once: each fine-tune starts here
+        if self._clone is None:  # read once: each fine-tune starts here
             clone = self.run / "clone.zip"
             _, vns, _, _ = load_checkpoint(clone)
             with zipfile.ZipFile(clone) as z:
