@@ -1,0 +1,80 @@
+"""Writes ``rollout_paper.npz``: observations and rewards of every env on the ``paper``
+scenario under fixed seeds and actions. It was run once, before the env core was split
+into named parts; ``tests/test_rollout.py`` checks that the envs still give these numbers
+bit for bit. Rerun it only on purpose (it overwrites the reference)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import cable_envs  # noqa: F401
+from cable_envs.multi import gantry_v0
+
+#: env options each rollout runs with (the default, and each optional part of the step)
+CASES = {
+    "default": {},
+    "velocity": {"action_mode": "velocity"},
+    "probe_ahead": {"obs_include": ["pose", "path", "gantries", "cables", "tf", "probe", "ahead"],
+                    "horizon": 10},
+    "penalties": {"motion_penalty": 0.1, "accel_penalty": 0.05, "closure_reward": -2.0},
+    "hard": {"hard_paths": 0.5, "payload_max_speed": [0.2, 1.2]},
+}
+STEPS = 150
+
+
+def rollouts() -> dict[str, np.ndarray]:
+    out = {}
+    for name, kw in CASES.items():
+        env = gym.make("cable_envs/GantryTransport-v0", **kw).unwrapped
+        rng = np.random.default_rng(1)
+        obs, _ = env.reset(seed=3)
+        o, r = [obs], []
+        for _ in range(STEPS):
+            obs, rew, term, trunc, _ = env.step(rng.uniform(-1.2, 1.2, 4).astype(np.float32))
+            o.append(obs)
+            r.append(rew)
+            if term:
+                obs, _ = env.reset()
+                o.append(obs)
+        out[f"single_{name}_obs"], out[f"single_{name}_rew"] = np.array(o), np.array(r)
+
+        vec = gym.make_vec("cable_envs/GantryTransport-v0", num_envs=8,
+                           vectorization_mode="vector_entry_point", **kw)
+        rng = np.random.default_rng(2)
+        obs, _ = vec.reset(seed=5)
+        o, r = [obs], []
+        for _ in range(STEPS):
+            obs, rew, *_ = vec.step(rng.uniform(-1.2, 1.2, (8, 4)).astype(np.float32))
+            o.append(obs)
+            r.append(rew)
+        out[f"vector_{name}_obs"], out[f"vector_{name}_rew"] = np.array(o), np.array(r)
+
+        for mode in ("local", "global"):
+            par = gantry_v0.parallel_env(obs_mode=mode, **kw)
+            rng = np.random.default_rng(4)
+            obs, _ = par.reset(seed=7)
+            o, r = [np.stack([obs[a] for a in par.possible_agents])], []
+            for _ in range(STEPS):
+                if not par.agents:
+                    obs, _ = par.reset()
+                    o.append(np.stack([obs[a] for a in par.possible_agents]))
+                act = {a: rng.uniform(-1.2, 1.2, 1).astype(np.float32) for a in par.agents}
+                obs, rew, *_ = par.step(act)
+                o.append(np.stack([obs[a] for a in par.possible_agents]))
+                r.append(rew[par.possible_agents[0]] if rew else np.nan)
+            out[f"parallel_{mode}_{name}_obs"] = np.array(o)
+            out[f"parallel_{mode}_{name}_rew"] = np.array(r)
+    from agents import make_planner, make_task
+
+    for method in ("static", "greedy", "cascaded", "receding", "dp"):
+        for traj in ("paper", "figure_eight"):
+            task = make_task(traj, T=40, initial_positions=[0.2, 0.7, 0.4, 0.9])
+            out[f"plan_{method}_{traj}"] = make_planner(method).plan(task).l1
+    return out
+
+
+if __name__ == "__main__":
+    np.savez_compressed(Path(__file__).with_name("rollout_paper.npz"), **rollouts())
