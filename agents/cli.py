@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_text(out / "metrics.json", json.dumps(
             {"trajectory": task.name, "scenario": task.scenario.name,
              "methods": {n: m.as_dict() for n, m in rows}}, indent=2))
-        names = task.scenario.agent_names
+        names = task.scenario.robot_names
         write_csv(out / "positions.csv", ["method", "step", *[f"l1_{n}" for n in names], "tf"],
                   [(r.method, t, *map(float, r.plan.l1[t]), float(r.tf[t]))
                    for r in results for t in range(task.T)])

@@ -38,7 +38,7 @@ def fig8(scenario: Scenario, out: Path, trajectory: str | Path | ArrayLike = "pa
     plt = _plt()
     task = make_task(trajectory, scenario)
     results = [rollout(CascadedPlanner(), task), rollout(DPPlanner(points=dp_points), task)]
-    names = scenario.agent_names
+    names = scenario.robot_names
     t = np.arange(task.T) * task.dt
     fig, axes = plt.subplots(2, 5, figsize=(22, 8.5))
     rows = []

@@ -41,7 +41,7 @@ class Task:
         s = self.scenario
         if not s.is_gantry_only:
             raise ValueError("planners need a scenario whose agents are all gantries, got "
-                             f"{[a.kind for a in s.agents]}")
+                             f"{[a.kind for a in s.robots]}")
         for what in ("dt", "v_max"):
             v = getattr(self, what)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):

@@ -61,7 +61,7 @@ def bench_model(n: int) -> list[tuple[str, str, str]]:
     n_ref = min(n, 200_000)
 
     def reference():
-        winches = scen._rails[0] + base[:n_ref, :, None] * scen._rails[1]
+        winches = scen.rail_frames[0] + base[:n_ref, :, None] * scen.rail_frames[1]
         return numpy_tf_closed_form(numpy_pulling_maps(poses[:n_ref], winches, scen.attachments))
 
     t_ref = _best(reference, 3) * n / n_ref

@@ -85,7 +85,7 @@ def fig5(scenario: Scenario, out: Path) -> list[Path]:
         tf = draw_configuration(ax, scenario, pose, base, att, title=title)
         winches = scenario.winch_positions(base)
         rows += [(title, a.name, *map(float, winches[i]), *map(float, att[i]), tf)
-                 for i, a in enumerate(scenario.agents)]
+                 for i, a in enumerate(scenario.robots)]
     fig.suptitle("Fig. 5: reconfiguring a configuration into wrench closure")
     paths = [save_figure(fig, out / "fig5_reconfiguration.png"),
              write_csv(out / "fig5_reconfiguration.csv",

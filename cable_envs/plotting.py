@@ -32,7 +32,7 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
     xmin, xmax, ymin, ymax = scenario.arena
     ax.add_patch(plt.Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False,
                                ec="0.7", lw=0.8, ls=":"))
-    for agent in scenario.agents:
+    for agent in scenario.robots:
         if isinstance(agent, Gantry):
             o, d = agent.rail()
             end = o + agent.stroke * d
@@ -44,7 +44,7 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
     R = np.array([[c, -s], [s, c]])
     att_world = att @ R.T + pose[:2]
     cmap = plt.get_cmap("viridis")
-    for i, agent in enumerate(scenario.agents):
+    for i, agent in enumerate(scenario.robots):
         e, a = winches[i], att_world[i]
         if tf > 0:
             ax.plot([e[0], a[0]], [e[1], a[1]], color=cmap(f[i]), lw=2)

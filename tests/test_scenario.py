@@ -10,7 +10,7 @@ PAPER_TOML = (BUILTIN_DIR / "paper.toml").read_text()
 
 
 def test_paper_layout_is_the_documented_assumption(paper):
-    assert paper.num_agents == 4 and paper.agent_names == ["A", "B", "C", "D"]
+    assert paper.num_agents == 4 and paper.robot_names == ["A", "B", "C", "D"]
     mid = paper.mid_base()
     assert np.allclose(mid, 0.5)
     assert np.allclose(paper.winch_positions(mid), [[0, -1], [1, 0], [0, 1], [-1, 0]], atol=1e-12)
@@ -72,8 +72,8 @@ attachment = { point = [0.0, 0.3] }
     p = tmp_path / "mixed.toml"
     p.write_text(text)
     s = load_scenario(p)
-    assert [a.kind for a in s.agents] == ["gantry", "fixed", "mobile", "fixed"]
-    assert s.base_dim == 3 and s.agent_names == ["A", "B", "C", "D"]
+    assert [a.kind for a in s.robots] == ["gantry", "fixed", "mobile", "fixed"]
+    assert s.base_dim == 3 and s.robot_names == ["A", "B", "C", "D"]
     base = s.mid_base()
     assert np.allclose(s.winch_positions(base)[2], [0.0, 0.9])
     tf = s.tension_factor(np.zeros((1, 3)), base[None])
@@ -82,18 +82,18 @@ attachment = { point = [0.0, 0.3] }
 
 BAD = [
     ("name = ", "malformed TOML"),
-    (PAPER_TOML.replace("stroke = 1.0", "stroke = -1.0", 1), r"agents\[0\]\.stroke: must be positive"),
-    (PAPER_TOML.replace('kind = "gantry"', 'kind = "crane"', 1), r"agents\[0\]\.kind: unknown agent kind"),
+    (PAPER_TOML.replace("stroke = 1.0", "stroke = -1.0", 1), r"robots\[0\]\.stroke: must be positive"),
+    (PAPER_TOML.replace('kind = "gantry"', 'kind = "crane"', 1), r"robots\[0\]\.kind: unknown robot kind"),
     (PAPER_TOML.replace("attachment = { vertex = 1 }", "attachment = { vertex = 9 }"),
-     r"agents\[0\]\.attachment\.vertex: must be an integer in 0..5"),
+     r"robots\[0\]\.attachment\.vertex: must be an integer in 0..5"),
     (PAPER_TOML.replace("attachment = { vertex = 1 }", "attachment = { edge = 1 }"),
-     r"agents\[0\]\.attachment: give exactly one of"),
+     r"robots\[0\]\.attachment: give exactly one of"),
     (PAPER_TOML.replace("com = [0.12, 0.10]", "com = [0.12]"), r"payload\.com: must be two"),
     (PAPER_TOML.replace("com = [0.12, 0.10]", "com = [0.12, 0.1]\ncolour = 1"),
      r"payload\.colour: unknown field"),
-    (PAPER_TOML.replace('start = [-0.5, -1.0]\n', ''), r"agents\[0\]\.start: required field is missing"),
+    (PAPER_TOML.replace('start = [-0.5, -1.0]\n', ''), r"robots\[0\]\.start: required field is missing"),
     (PAPER_TOML.replace("x = [-1.0, 1.0]", "x = [1.0, -1.0]"), r"arena\.x: must be increasing"),
-    (PAPER_TOML.replace('name = "B"', 'name = "A"'), "agent names must be unique"),
+    (PAPER_TOML.replace('name = "B"', 'name = "A"'), "robot names must be unique"),
     (PAPER_TOML.replace("angle_deg = 0.0", 'angle_deg = "east"', 1), r"angle_deg: must be a finite number"),
 ]
 
@@ -115,7 +115,7 @@ def test_unknown_scenario_name():
 @pytest.mark.parametrize("poses,base,msg", [
     (np.array([[np.nan, 0, 0]]), np.full((1, 4), 0.5), r"poses has 1 non-finite value"),
     (np.zeros((1, 3)), np.array([[0.5, np.inf, 0.5, 0.5]]), r"base coordinates has 1 non-finite"),
-    (np.zeros((1, 3)), np.array([[0.5, 1.5, 0.5, 0.5]]), r"outside the range \[0, 1\] of agent 'B'"),
+    (np.zeros((1, 3)), np.array([[0.5, 1.5, 0.5, 0.5]]), r"outside the range \[0, 1\] of robot 'B'"),
     (np.zeros((1, 2)), np.full((1, 4), 0.5), r"poses must have shape \(..., 3\)"),
     (np.zeros((1, 3)), np.full((1, 3), 0.5), r"must have shape \(..., 4\)"),
     (np.zeros((2, 3)), np.full((3, 4), 0.5), "must match"),
@@ -147,3 +147,17 @@ def test_tf_and_closure_fast_path_agrees(paper):
         assert tf == pytest.approx(tf2[0], abs=1e-12) and status == Closure(int(st2[0]))
     with pytest.raises(ValueError, match="outside the range"):
         paper.tf_and_closure(np.zeros(3), [0.5, 0.5, 0.5, 2.0])
+
+
+def test_scenario_files_from_before_the_rename_still_load(tmp_path):
+    """``[[agents]]`` was the robots' table before it was called ``[[robots]]``."""
+    old = tmp_path / "old.toml"
+    old.write_text(PAPER_TOML.replace("[[robots]]", "[[agents]]"))
+    a, b = load_scenario(old), load_scenario("paper")
+    assert a.robot_names == b.robot_names
+    np.testing.assert_array_equal(a.winch_positions(a.q_mid), b.winch_positions(b.q_mid))
+    both = tmp_path / "both.toml"
+    both.write_text(PAPER_TOML + '\n[[agents]]\nname = "E"\nkind = "fixed"\nposition = [0, 1]\n'
+                    'attachment = { vertex = 0 }\n')
+    with pytest.raises(ScenarioError, match="use \\[\\[robots\\]\\] only"):
+        load_scenario(both)

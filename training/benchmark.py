@@ -137,7 +137,7 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         paths.append(save_figure(fig, out / "plots" / f"tf_{_stem(traj)}.png"))
         plt.close(fig)
         any_r = next(iter(by_method.values()))
-        names = any_r.task.scenario.agent_names
+        names = any_r.task.scenario.robot_names
         fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.6), sharey=True)
         for j, (ax, n) in enumerate(zip(np.atleast_1d(axes), names)):
             for m, r in by_method.items():

@@ -294,12 +294,12 @@ class GantryCore:
         self.scenario: Scenario = scen if isinstance(scen, Scenario) else load_scenario(scen)
         if not self.scenario.is_gantry_only:
             raise ValueError("GantryTransport needs a scenario whose agents are all gantries, got "
-                             f"{[a.kind for a in self.scenario.agents]}")
+                             f"{[a.kind for a in self.scenario.robots]}")
         s = self.scenario
         self.N, self.m, self.K = int(num_envs), s.num_agents, config.horizon
         self.lo, self.hi = s.base_bounds
-        self.origin, self.direction = s._rails
-        self.attach, self.inv_lc = s._attach, s._inv_lc
+        self.origin, self.direction = s.rail_frames
+        self.attach, self.inv_lc = s.attachments, s.inverse_length_scale
         self.vstep = np.full(self.m, config.v_max * config.dt)
         if initial_positions is None:
             self.l1_init = s.mid_base()
@@ -345,7 +345,7 @@ class GantryCore:
         names = ["x", "y", "phi"]
         for h in range(1, self.K + 1):
             names += [f"path{h}_dx", f"path{h}_dy", f"path{h}_dphi"]
-        agents = self.scenario.agent_names
+        agents = self.scenario.robot_names
         names += [f"l1_{a}" for a in agents] + [f"cable_angle_{a}" for a in agents]
         names += [f"cable_length_{a}" for a in agents] + ["tf"]
         if self.probe_col >= 0:

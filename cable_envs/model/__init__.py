@@ -1,6 +1,6 @@
 """The physics and analysis layer: numpy, scipy and numba only (never gymnasium)."""
 
-from .agents import Agent, FixedWinch, Gantry, MobileBase
+from .robots import Robot, FixedWinch, Gantry, MobileBase
 from .closure import (
     TF_METHODS,
     Closure,
@@ -23,7 +23,7 @@ from .statics import (
 __all__ = [
     "BUILTIN_SCENARIOS",
     "TF_METHODS",
-    "Agent",
+    "Robot",
     "Attachment",
     "Closure",
     "Evaluation",

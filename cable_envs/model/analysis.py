@@ -64,7 +64,7 @@ def attachment_sweep(
 ) -> NDArray[np.float64]:
     """TF ``(len(fractions_b), len(fractions_a))`` as two attachments slide along edges.
 
-    The defaults are the paper's Fig. 6: agent A's attachment moves along edge 1 (the
+    The defaults are the paper's Fig. 6: robot A's attachment moves along edge 1 (the
     side from (0.4, 0) to (0.4, 0.15), i.e. ``y_cA``), B's along edge 2 (from (0.4, 0.15)
     to (0.15, 0.15), i.e. ``x_cB``); the other attachments stay at their tips, the
     gantries at mid-stroke, the payload at x = -0.1, y = 0.1, phi = 30 deg.
@@ -124,7 +124,7 @@ def optimise_design(
     """Maximise TF at one pose (or mean TF over poses ``(T, 3)``) over all base
     coordinates or all attachment positions.
 
-    ``over="base"`` searches every agent's base coordinates within their bounds;
+    ``over="base"`` searches every robot's base coordinates within their bounds;
     ``over="attachments"`` every attachment's position along the payload perimeter
     (arclength fraction in [0, 1]) with the base fixed (default mid-stroke).
 

@@ -4,7 +4,7 @@ Two entry points do all the work:
 
 * :func:`closure_of_matrices` takes pulling maps ``(B, n, m)`` of any size.
 * :func:`closure_of_rails` goes straight from configurations (payload poses and the
-  agents' rail coordinates) to TF, without materialising the pulling maps. For the
+  robots' rail coordinates) to TF, without materialising the pulling maps. For the
   paper's ``m = n + 1 = 4`` it uses the closed form in a branch-free loop; otherwise it
   builds each map in a scratch buffer and calls the same core as the first entry point.
 
@@ -417,7 +417,7 @@ def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles
 @nb.njit(cache=True)
 def closure_of_rails(poses, rail_s, origin, direction, attach, inv_lc, use_lp, tf, status,
                      tensions):
-    """Configurations to TF for any number of rail agents (pulling map in a buffer).
+    """Configurations to TF for any number of rail robots (pulling map in a buffer).
 
     Same arguments as :func:`closure_of_rails4` with ``m`` rails, plus ``tensions (N, m)``.
     """

@@ -1,8 +1,8 @@
-"""A scenario: agents + payload + arena, the object every other layer works with.
+"""A scenario: robots + payload + arena, the object every other layer works with.
 
-Base coordinates ("base" below) are the concatenation of every agent's decision
-variables, in agent order. For a gantry-only scenario (the paper's) that is one
-carriage travel ``l1`` per agent, so ``base`` has shape ``(m,)`` and batches ``(N, m)``.
+Base coordinates ("base" below) are the concatenation of every robot's decision
+variables, in robot order. For a gantry-only scenario (the paper's) that is one
+carriage travel ``l1`` per robot, so ``base`` has shape ``(m,)`` and batches ``(N, m)``.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kernels
-from .agents import Agent, Gantry
+from .robots import Gantry, Robot
 from .closure import Closure
 from .payload import Payload
 from .validation import as_finite_array
@@ -66,40 +66,40 @@ class Evaluation:
 
 @dataclass
 class Scenario:
-    """Agents pulling one planar payload inside a rectangular arena.
+    """Robots pulling one planar payload inside a rectangular arena.
 
     Parameters
     ----------
-    agents : list of Agent
+    robots : list of Robot
         One cable each, in order; their names must be unique.
     payload : Payload
-        Its attachment specifications are matched to ``agents`` in order.
+        Its attachment specifications are matched to ``robots`` in order.
     arena : (xmin, xmax, ymin, ymax)
         Where the payload's COM may go (trajectories are validated against it).
     name : str
         Shown in figures and errors.
     """
 
-    agents: list[Agent]
+    robots: list[Robot]
     payload: Payload
     arena: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0)
     name: str = "scenario"
     _rails: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self.agents = list(self.agents)
-        names = [a.name for a in self.agents]
+        self.robots = list(self.robots)
+        names = [a.name for a in self.robots]
         if len(set(names)) != len(names):
-            raise ValueError(f"scenario {self.name!r}: agent names must be unique, got {names}")
-        m = len(self.agents)
+            raise ValueError(f"scenario {self.name!r}: robot names must be unique, got {names}")
+        m = len(self.robots)
         k = len(self.payload.attachment_specs)
         if k != m:
             raise ValueError(
-                f"scenario {self.name!r}: {m} agents but {k} payload attachments; "
-                "each agent needs exactly one attachment"
+                f"scenario {self.name!r}: {m} robots but {k} payload attachments; "
+                "each robot needs exactly one attachment"
             )
         if m < 1:
-            raise ValueError(f"scenario {self.name!r}: needs at least one agent")
+            raise ValueError(f"scenario {self.name!r}: needs at least one robot")
         xmin, xmax, ymin, ymax = (float(v) for v in self.arena)
         if not (xmin < xmax and ymin < ymax):
             raise ValueError(f"scenario {self.name!r}: arena must have xmin < xmax, ymin < ymax")
@@ -107,10 +107,10 @@ class Scenario:
         self._refresh()
 
     def _refresh(self) -> None:
-        rails = [a.rail() for a in self.agents]
+        rails = [a.rail() for a in self.robots]
         att = self.payload.attachments
         lc = float(max(np.abs(att).max(), 1e-3))
-        if all(r is not None for r in rails) and all(a.dof == 1 for a in self.agents):
+        if all(r is not None for r in rails) and all(a.dof == 1 for a in self.robots):
             origin = np.ascontiguousarray([r[0] for r in rails], dtype=float)
             direction = np.ascontiguousarray([r[1] for r in rails], dtype=float)
             self._rails = (origin, direction)
@@ -118,24 +118,61 @@ class Scenario:
             self._rails = None
         self._attach = np.ascontiguousarray(att)
         self._inv_lc = 1.0 / lc
-        lo, hi = zip(*(a.base_bounds() for a in self.agents))
+        lo, hi = zip(*(a.base_bounds() for a in self.robots))
         self._lo = np.concatenate(lo)
         self._hi = np.concatenate(hi)
         self._slices = []
         start = 0
-        for a in self.agents:
+        for a in self.robots:
             self._slices.append(slice(start, start + a.dof))
             start += a.dof
 
     # ------------------------------------------------------------------ names
     @property
     def num_agents(self) -> int:
-        """Number of agents (= cables) ``m``."""
-        return len(self.agents)
+        """Number of robots (= cables) ``m``."""
+        return len(self.robots)
 
     @property
-    def agent_names(self) -> list[str]:
-        return [a.name for a in self.agents]
+    def num_robots(self) -> int:
+        """Number of robots ``m`` (each pays out one cable)."""
+        return len(self.robots)
+
+    @property
+    def num_cables(self) -> int:
+        """Number of cables ``m``."""
+        return len(self.robots)
+
+    @property
+    def robot_names(self) -> list[str]:
+        return [a.name for a in self.robots]
+
+    @property
+    def dof(self) -> int:
+        """Length of the team's configuration ``q`` (DESIGN.md's name for ``base_dim``)."""
+        return int(self._lo.size)
+
+    @property
+    def q_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Bounds of the team's configuration ``q`` (the same as :attr:`base_bounds`)."""
+        return self.base_bounds
+
+    @property
+    def q_mid(self) -> NDArray[np.float64]:
+        """The middle of every robot's stroke or region (the same as :meth:`mid_base`)."""
+        return self.mid_base()
+
+    @property
+    def rail_frames(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """Every gantry's rail start ``(m, 2)`` and unit direction ``(m, 2)``, or None
+        unless every robot is a gantry (what the compiled rail kernels take)."""
+        return self._rails
+
+    @property
+    def inverse_length_scale(self) -> float:
+        """``1 / l_c``, ``l_c`` the largest attachment offset: scales the moment rows of
+        the pulling map so that TF does not depend on the payload's size."""
+        return self._inv_lc
 
     @property
     def base_dim(self) -> int:
@@ -149,7 +186,7 @@ class Scenario:
 
     @property
     def is_gantry_only(self) -> bool:
-        return all(isinstance(a, Gantry) for a in self.agents)
+        return all(isinstance(a, Gantry) for a in self.robots)
 
     @property
     def attachments(self) -> NDArray[np.float64]:
@@ -157,12 +194,12 @@ class Scenario:
         return self._attach.copy()
 
     def mid_base(self) -> NDArray[np.float64]:
-        """Every agent in the middle of its range (mid-stroke for gantries)."""
+        """Every robot in the middle of its range (mid-stroke for gantries)."""
         return 0.5 * (self._lo + self._hi)
 
     def with_payload(self, payload: Payload) -> Scenario:
         """A copy with another payload (e.g. other attachment points)."""
-        return Scenario(self.agents, payload, self.arena, self.name)
+        return Scenario(self.robots, payload, self.arena, self.name)
 
     # ------------------------------------------------------------- validation
     def check_base(self, base: ArrayLike, what: str = "base coordinates") -> NDArray[np.float64]:
@@ -186,9 +223,9 @@ class Scenario:
         return b
 
     def _coordinate_name(self, j: int) -> str:
-        for a, sl in zip(self.agents, self._slices):
+        for a, sl in zip(self.robots, self._slices):
             if sl.start <= j < sl.stop:
-                return f"agent {a.name!r} ({a.kind}) coordinate {j - sl.start}"
+                return f"robot {a.name!r} ({a.kind}) coordinate {j - sl.start}"
         return f"coordinate {j}"
 
     @staticmethod
@@ -206,7 +243,7 @@ class Scenario:
             origin, direction = self._rails
             return origin + b[..., :, None] * direction
         flat = b.reshape(int(np.prod(b.shape[:-1])), self.base_dim)
-        out = np.array([[a.winch(row[sl]) for a, sl in zip(self.agents, self._slices)]
+        out = np.array([[a.winch(row[sl]) for a, sl in zip(self.robots, self._slices)]
                         for row in flat]).reshape(len(flat), self.num_agents, 2)
         return out.reshape(*b.shape[:-1], self.num_agents, 2)
 
@@ -286,7 +323,7 @@ class Scenario:
 
     def _closure_rails4(self, poses: ArrayLike, base: ArrayLike):
         """``(tf, status)`` by the four-rail closed-form kernel, or None where it does not
-        apply (other agents, other shapes) or an input is bad (the caller's checks then
+        apply (other robots, other shapes) or an input is bad (the caller's checks then
         raise with the position of the bad value)."""
         if self._rails is None or self.num_agents != 4:
             return None
@@ -330,8 +367,8 @@ class Scenario:
         )
 
     def joints(self, pose: ArrayLike, base: ArrayLike) -> list[NDArray[np.float64]]:
-        """Each agent's joint vector ``q_i`` (base coordinates, ``theta2``, ``l3``) by IK."""
+        """Each robot's joint vector ``q_i`` (base coordinates, ``theta2``, ``l3``) by IK."""
         b = self.check_base(base)
         a = self.attachment_world(self.check_poses(pose))
         return [ag.inverse_kinematics(b[sl], a[i])
-                for i, (ag, sl) in enumerate(zip(self.agents, self._slices))]
+                for i, (ag, sl) in enumerate(zip(self.robots, self._slices))]

@@ -9,7 +9,7 @@ Schema (every length in metres, angles in degrees)::
     [payload]
     outline = [[x, y], ...]                # >= 3 vertices, drawing frame
     com = [x, y]                           # centre of mass, drawing frame
-    [[agents]]                             # one table per agent, in cable order
+    [[robots]]                             # one table per robot, in cable order
     name = "A"
     kind = "gantry"                        # "gantry", "fixed" or "mobile"
     start = [x0, y0]                       # gantry: rail start
@@ -34,7 +34,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from .agents import Agent, FixedWinch, Gantry, MobileBase
+from .robots import Robot, FixedWinch, Gantry, MobileBase
 from .payload import Attachment, Payload
 from .scenario import Scenario
 
@@ -122,14 +122,15 @@ def _attachment(spec: Any, where: str, source: str, n_vertices: int) -> Attachme
     )
 
 
-def _agent(table: Any, i: int, source: str, n_vertices: int) -> tuple[Agent, Attachment]:
-    where = f"agents[{i}]"
+def _agent(table: Any, i: int, source: str, n_vertices: int,
+           key: str = "robots") -> tuple[Robot, Attachment]:
+    where = f"{key}[{i}]"
     f = _Fields(table, where, source)
-    name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"agent{i}")
+    name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
     kind = f.string("kind", default="gantry")
     if kind == "gantry":
         x0, y0 = f.pair("start")
-        agent: Agent = Gantry(name, x0, y0, math.radians(f.number("angle_deg")),
+        agent: Robot = Gantry(name, x0, y0, math.radians(f.number("angle_deg")),
                               f.number("stroke", positive=True))
     elif kind == "fixed":
         agent = FixedWinch(name, *f.pair("position"))
@@ -137,7 +138,7 @@ def _agent(table: Any, i: int, source: str, n_vertices: int) -> tuple[Agent, Att
         agent = MobileBase(name, f.pair("x_range", increasing=True),
                            f.pair("y_range", increasing=True))
     else:
-        raise f.fail("kind", f"unknown agent kind {kind!r} (gantry, fixed or mobile)")
+        raise f.fail("kind", f"unknown robot kind {kind!r} (gantry, fixed or mobile)")
     att = _attachment(f.get("attachment"), f"{where}.attachment", source, n_vertices)
     f.finish()
     return agent, att
@@ -160,11 +161,15 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
         raise pay.fail("outline", "must be a list of at least 3 [x, y] pairs of finite numbers")
     com = pay.pair("com")
     pay.finish()
-    agents_raw = top.get("agents")
-    if not isinstance(agents_raw, list) or not agents_raw:
-        raise top.fail("agents", "must be a non-empty array of tables ([[agents]])")
+    # [[robots]]; files from before the rename say [[agents]], which still loads
+    key = "agents" if "agents" in top.table and "robots" not in top.table else "robots"
+    if "agents" in top.table and "robots" in top.table:
+        raise top.fail("agents", "and [[robots]] both given: use [[robots]] only")
+    robots_raw = top.get(key)
+    if not isinstance(robots_raw, list) or not robots_raw:
+        raise top.fail(key, f"must be a non-empty array of tables ([[{key}]])")
     top.finish()
-    pairs = [_agent(t, i, source, len(outline)) for i, t in enumerate(agents_raw)]
+    pairs = [_agent(t, i, source, len(outline), key) for i, t in enumerate(robots_raw)]
     payload = Payload(outline, com, tuple(att for _, att in pairs))
     try:
         return Scenario([a for a, _ in pairs], payload, (*ax, *ay), name)

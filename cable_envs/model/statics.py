@@ -22,11 +22,11 @@ __all__ = [
 ]
 
 
-def cable_end_frame(agent, q: ArrayLike) -> NDArray[np.float64]:
+def cable_end_frame(robot, q: ArrayLike) -> NDArray[np.float64]:
     """SE(2) frame ``g_{F e_i}`` of the cable's free end: at the tip, x-axis along the cable."""
     q = np.asarray(q, dtype=float)
-    x, y = agent.cable_end(q)
-    return planar_g(x, y, agent.cable_base_angle() + q[-2])
+    x, y = robot.cable_end(q)
+    return planar_g(x, y, robot.cable_base_angle() + q[-2])
 
 
 def _world_units(scenario: Scenario, pose, base):
@@ -63,8 +63,8 @@ def team_jacobian(scenario: Scenario, pose: ArrayLike, base: ArrayLike) -> NDArr
     qs = scenario.joints(pose, base)
     u_world, a = _world_units(scenario, pose, base)
     blocks = []
-    for agent, q, u, ai in zip(scenario.agents, qs, u_world, a):
-        Js = agent.spatial_jacobian(q)
+    for robot, q, u, ai in zip(scenario.robots, qs, u_world, a):
+        Js = robot.spatial_jacobian(q)
         blocks.append(np.array([u @ point_velocity(Js[:, j], ai) for j in range(Js.shape[1])]))
     out = np.zeros((len(blocks), sum(len(b) for b in blocks)))
     col = 0

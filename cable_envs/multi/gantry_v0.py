@@ -61,7 +61,7 @@ class GantryParallelEnv(ParallelEnv):
         self.config = EnvConfig.from_kwargs(config, "gantry_v0")
         self.core = GantryCore(self.config, 1, initial_positions)
         self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
-        self.possible_agents = list(self.core.scenario.agent_names)
+        self.possible_agents = list(self.core.scenario.robot_names)
         self.agents: list[str] = []
         m = self.core.m
         lo, hi = self.core.feature_bounds()

@@ -86,7 +86,7 @@ def test_pulling_constraint_holds_along_taut_motion(paper, which):
     assert np.abs(residual).max() < 1e-7
     # and it is not vacuous: paying out cable without moving anything violates it
     bad = qdot.copy()
-    bad[len(scen.agents[0].joint_names) - 1] += 0.1
+    bad[len(scen.robots[0].joint_names) - 1] += 0.1
     assert np.abs(A @ np.concatenate([bad, xdot])).max() > 0.09
 
 

@@ -1,6 +1,6 @@
-"""Agents: the robots that each pay out one cable (paper section III.A and IV.A.1).
+"""Robots: the machines that each pay out one cable (paper section III.A and IV.A.1).
 
-Every agent has *base coordinates* (what a planner chooses: a gantry's carriage travel,
+Every robot has *base coordinates* (what a planner chooses: a gantry's carriage travel,
 a mobile base's position, nothing for a fixed winch) and *joints* ``q`` whose last two
 entries are always the cable angle ``theta2`` and the cable length ``l3``. Those two
 follow from closing the loop with the payload (inverse kinematics), so only the base
@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Agent", "FixedWinch", "Gantry", "MobileBase"]
+__all__ = ["Robot", "FixedWinch", "Gantry", "MobileBase"]
 
 
 def _prismatic(angle: float) -> NDArray[np.float64]:
@@ -30,16 +30,16 @@ def _revolute(px: float, py: float) -> NDArray[np.float64]:
     return np.array([py, -px, 1.0])
 
 
-class Agent(ABC):
+class Robot(ABC):
     """A cable-paying robot. Subclasses fix the base coordinates and the joints."""
 
     name: str
-    kind: str = "agent"
+    kind: str = "robot"
 
     @property
     @abstractmethod
     def dof(self) -> int:
-        """Number of base coordinates (decision variables) of this agent."""
+        """Number of base coordinates (decision variables) of this robot."""
 
     @abstractmethod
     def base_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -77,7 +77,7 @@ class Agent(ABC):
 
     def rail(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         """``(origin, direction)`` when ``winch(s) = origin + s * direction`` for the
-        agent's single base coordinate ``s`` (or none, for a fixed winch with
+        robot's single base coordinate ``s`` (or none, for a fixed winch with
         ``direction = 0``); ``None`` otherwise. The fast batched kernels use this."""
         return None
 
@@ -103,7 +103,7 @@ class Agent(ABC):
 
 
 @dataclass
-class Gantry(Agent):
+class Gantry(Robot):
     """A winch on a carriage travelling ``l1 in [0, stroke]`` along a straight rail.
 
     The rail's start frame ``{0_i}`` is ``(x0, y0, phi0)``; joints ``q = (l1, theta2, l3)``
@@ -158,7 +158,7 @@ class Gantry(Agent):
 
 
 @dataclass
-class FixedWinch(Agent):
+class FixedWinch(Robot):
     """A winch fixed at ``(x, y)``: a conventional cable robot's anchor. ``q = (theta2, l3)``."""
 
     name: str
@@ -195,7 +195,7 @@ class FixedWinch(Agent):
 
 
 @dataclass
-class MobileBase(Agent):
+class MobileBase(Robot):
     """A winch on a planar vehicle with actuated ``x, y`` inside a box.
 
     ``q = (x, y, theta2, l3)``; ``theta2`` is the world cable angle (the vehicle's heading
