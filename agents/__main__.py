@@ -1,7 +1,11 @@
 """``python -m agents``: the same as ``cable-envs plan``."""
 
+import argparse
 import sys
 
-from cable_envs.cli import main
+from .cli import add_parser
 
-sys.exit(main(["plan", *sys.argv[1:]]))
+parser = argparse.ArgumentParser(prog="python -m agents")
+add_parser(parser.add_subparsers(dest="command", required=True))
+args = parser.parse_args(["plan", *sys.argv[1:]])
+sys.exit(args.func(args))

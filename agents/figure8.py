@@ -33,9 +33,9 @@ def fig8(scenario: Scenario, out: Path, trajectory: str | Path | ArrayLike = "pa
          dp_points: int = 41, instants: int = 4) -> list[Path]:
     """Path with gantries and cables at a few instants, gantry positions, cable lengths,
     tensions and TF over time, for the cascaded optimiser (top) and the DP optimum."""
-    from cable_envs.figures import _plt
+    from cable_envs.plotting import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     task = make_task(trajectory, scenario)
     results = [rollout(CascadedPlanner(), task), rollout(DPPlanner(points=dp_points), task)]
     names = scenario.robot_names

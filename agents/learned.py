@@ -1,11 +1,10 @@
-"""Trained policies as planners: loading a saved run and acting from observations.
+"""Trained policies as planners: acting from observations with a numpy actor.
 
-A saved policy is one zip file (written by ``training``) holding ``meta.json`` (algorithm,
-mode, agents, environment options, project version, the full training config), the SB3
-model(s) and the observation normalisation statistics. :class:`LearnedPlanner` drives
-the policy through its own environment (the Gymnasium env, or the PettingZoo env for the
-decentralised modes) so it sees exactly the observations it was trained on, and the
-environment enforces the velocity limit.
+:class:`LearnedPlanner` takes the actors and the env options a policy was trained with
+(``training.policy_file`` reads both from a policy file) and drives the policy through its
+own environment (the Gymnasium env, or the PettingZoo env for the decentralised modes), so
+it sees exactly the observations it was trained on and the environment enforces the
+velocity limit. Nothing here imports ``training``, SB3 or torch.
 
 Decisions run through :class:`NumpyPolicy`, the deterministic actor copied out of the
 torch network: the same actions as ``model.predict(obs, deterministic=True)`` without
@@ -16,11 +15,7 @@ microsecond per decision instead of hundreds through torch and tens through nump
 from __future__ import annotations
 
 import io
-import json
 import time
-import zipfile
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,18 +25,15 @@ from .actor_kernel import PackedMLP
 from .base import Plan, Planner
 from .task import Task
 
-__all__ = ["BUNDLE_FORMAT", "LearnedPlanner", "NumpyPolicy", "PolicyBundle", "PolicyFileError",
-           "load_bundle"]
+__all__ = ["POLICY_MODES", "LearnedPlanner", "NumpyPolicy"]
 
-BUNDLE_FORMAT = 1
-
-
-class PolicyFileError(ValueError):
-    """A missing, corrupt or incompatible policy file; the message names it."""
-
+#: how a policy's actors act: ``single`` (one actor, the Gymnasium env's observation),
+#: ``shared`` (one actor for every gantry's local observation), ``independent`` (one per gantry)
+POLICY_MODES = ("single", "shared", "independent")
 
 class NumpyPolicy:
-    """The deterministic action of an SB3 PPO, SAC or TD3 actor, without torch.
+    """The deterministic action of an actor network (an SB3 actor copied out of torch by
+    ``training.algos``), without torch.
 
     Calling it runs the compiled float32 kernel (:class:`agents.actor_kernel.PackedMLP`);
     :meth:`reference` is the same network in float64 numpy, to check the kernel against.
@@ -70,33 +62,6 @@ class NumpyPolicy:
             raise TypeError("NumpyPolicy: the actor has no linear layer")
         return PackedMLP(weights, biases, acts, self.squash, self.obs_mean, self.obs_var,
                          self.clip_obs, self.epsilon)
-
-    @classmethod
-    def from_model(cls, model, obs_norm: dict | None = None) -> NumpyPolicy:
-        import torch.nn as nn
-
-        pol = model.policy
-        name = type(model).__name__
-        if name == "PPO":
-            mods, squash = [*pol.mlp_extractor.policy_net, pol.action_net], False
-        elif name == "SAC":
-            mods, squash = [*pol.actor.latent_pi, pol.actor.mu], True
-        elif name == "TD3":
-            mods, squash = list(pol.actor.mu), False  # its last layer is a Tanh already
-        else:
-            raise TypeError(f"NumpyPolicy: unsupported model {name}")
-        layers: list[tuple[str, Any]] = []
-        for m in mods:
-            if isinstance(m, nn.Linear):
-                layers.append(("linear", (m.weight.detach().cpu().numpy().T.astype(np.float64),
-                                          m.bias.detach().cpu().numpy().astype(np.float64))))
-            elif isinstance(m, (nn.Tanh, nn.ReLU)):
-                layers.append((type(m).__name__.lower(), None))
-            elif not isinstance(m, (nn.Identity, nn.Flatten)):
-                raise TypeError(f"NumpyPolicy: unsupported layer {m}")
-        norm = obs_norm or {}
-        return cls(layers, squash, norm.get("mean"), norm.get("var"), norm.get("clip_obs", 10.0),
-                   norm.get("epsilon", 1e-8))
 
     def normalize(self, obs: NDArray) -> NDArray:
         if self.obs_mean is None:
@@ -147,83 +112,46 @@ class NumpyPolicy:
                        d["obs_var"] if norm else None, float(d["clip_obs"]), float(d["epsilon"]))
 
 
-@dataclass
-class PolicyBundle:
-    """What a policy file holds: ``meta`` and one numpy actor per model key (``"shared"``
-    for the single-agent and parameter-shared modes, else one per agent). The SB3 models
-    themselves (for fine-tuning, or to compare with) load on demand: :meth:`sb3_models`."""
-
-    path: Path
-    meta: dict
-    actors: dict[str, NumpyPolicy]
-
-    @property
-    def mode(self) -> str:
-        return self.meta["mode"]
-
-    def sb3_models(self) -> dict[str, Any]:
-        """The SB3 models in the file (needs stable-baselines3 and torch)."""
-        from training.algos import algo_class
-
-        cls = algo_class(self.meta["algo"])
-        try:
-            with zipfile.ZipFile(self.path) as z:
-                return {k: cls.load(io.BytesIO(z.read(f"model_{k}.zip")), device="cpu")
-                        for k in self.meta["models"]}
-        except (zipfile.BadZipFile, KeyError, ValueError, OSError) as exc:
-            raise PolicyFileError(f"policy file {self.path}: cannot load its SB3 models: "
-                                  f"{type(exc).__name__}: {exc}") from None
-
-
-def load_bundle(path: str | Path) -> PolicyBundle:
-    """Read a policy file; a missing, corrupt or foreign file is a :class:`PolicyFileError`.
-    Needs numpy only (no torch)."""
-    path = Path(path)
-    if not path.exists():
-        raise PolicyFileError(f"policy file {path} does not exist (train it with "
-                              "'cable-envs train' or 'cable-envs benchmark --retrain')")
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = set(z.namelist())
-            if "meta.json" not in names:
-                raise PolicyFileError(f"policy file {path} is not a cable-envs policy "
-                                      "(no meta.json inside)")
-            meta = json.loads(z.read("meta.json"))
-            if meta.get("format") != BUNDLE_FORMAT:
-                raise PolicyFileError(f"policy file {path} has format {meta.get('format')!r}; "
-                                      f"this version reads format {BUNDLE_FORMAT}")
-            actors = {k: NumpyPolicy.from_npz(z.read(f"actor_{k}.npz")) for k in meta["models"]}
-    except PolicyFileError:
-        raise
-    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as exc:
-        raise PolicyFileError(f"policy file {path} is corrupt or incomplete: "
-                              f"{type(exc).__name__}: {exc}") from None
-    return PolicyBundle(path, meta, actors)
-
-
 class LearnedPlanner(Planner):
     """A trained policy behind the :class:`Planner` interface.
 
-    ``source`` is a policy file path or a loaded :class:`PolicyBundle`. The policy acts
-    deterministically. Single-agent policies see the Gymnasium env's observation;
-    decentralised ones (``shared``, ``independent``) each see their own gantry's local
-    observation from the PettingZoo env.
+    Parameters
+    ----------
+    actors : dict of str to NumpyPolicy
+        ``{"shared": actor}`` for the ``single`` and ``shared`` modes, else one actor per
+        agent of the PettingZoo env.
+    mode : str
+        One of :data:`POLICY_MODES`.
+    env_options : dict
+        The env keyword arguments the policy was trained with (its observation); the
+        task's scenario, ``dt`` and ``v_max`` replace theirs.
+    name : str
+        Shown in tables.
+
+    The policy acts deterministically. Single-agent policies see the Gymnasium env's
+    observation; decentralised ones each see their own gantry's local observation.
     """
 
-    def __init__(self, source: str | Path | PolicyBundle, name: str | None = None) -> None:
-        self.bundle = source if isinstance(source, PolicyBundle) else load_bundle(source)
-        self.name = name or self.bundle.meta.get("name", self.bundle.path.stem)
-        self._policies = self.bundle.actors
+    def __init__(self, actors: dict[str, NumpyPolicy], mode: str, env_options: dict,
+                 name: str = "policy") -> None:
+        if mode not in POLICY_MODES:
+            raise ValueError(f"LearnedPlanner: mode must be one of {POLICY_MODES}, got {mode!r}")
+        if not actors or (mode != "independent" and set(actors) != {"shared"}):
+            raise ValueError(f"LearnedPlanner: a {mode!r} policy needs "
+                             f"{'one actor per agent' if mode == 'independent' else 'one actor, shared'}"
+                             f", got {sorted(actors)}")
+        self.mode, self.env_options, self.name = mode, dict(env_options), name
+        self._policies = dict(actors)
 
     def _env_kwargs(self, task: Task) -> dict:
-        kw = dict(self.bundle.meta.get("env", {}))
+        kw = dict(self.env_options)
         kw.update(scenario=task.scenario, dt=task.dt, v_max=task.v_max, trajectory=None)
         return kw
 
     def reset(self, task: Task) -> None:
         super().reset(task)
         options = {"trajectory": task.trajectory, "initial_positions": task.l1_start}
-        if self.bundle.mode == "single":
+        if self.mode == "single":
             from cable_envs.envs import GantryTransportEnv
 
             self.env = GantryTransportEnv(**self._env_kwargs(task))
@@ -250,7 +178,7 @@ class LearnedPlanner(Planner):
         if t != self._t or not np.allclose(core.l1[0], l1, atol=1e-9):
             raise RuntimeError(f"{self.name}: a learned policy must be driven step by step from "
                                "its own reset (it keeps its environment's state)")
-        if self.bundle.mode == "single":
+        if self.mode == "single":
             act = self._policies["shared"].packed  # the kernel itself: one call frame less
             t0 = time.perf_counter()
             a = act(self._obs[None])[0]
@@ -259,7 +187,7 @@ class LearnedPlanner(Planner):
         else:
             agents = self.env.possible_agents
             t0 = time.perf_counter()
-            if self.bundle.mode == "shared":
+            if self.mode == "shared":
                 acts = self._policies["shared"].packed(np.stack([self._obs[a] for a in agents]))
             else:
                 acts = np.stack([self._policies[a].packed(self._obs[a][None])[0] for a in agents])

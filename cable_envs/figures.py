@@ -1,6 +1,7 @@
-"""The paper's figures (4-8) as PNGs with a CSV of their numbers beside each.
+"""The model's figures (the paper's Figs. 4-7) as PNGs with a CSV of their numbers beside each.
 
-``cable-envs figures --out DIR`` runs :func:`make_figures`.
+Fig. 8 needs the planners and lives in :mod:`agents.figure8`; ``cable-envs figures --out DIR``
+draws them all through :func:`make_figures`.
 """
 
 from __future__ import annotations
@@ -19,18 +20,9 @@ from .model.analysis import (
     optimise_design,
     workspace_map,
 )
-from .plotting import draw_configuration
+from .plotting import draw_configuration, pyplot
 
 __all__ = ["FIGURES", "make_figures"]
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _tf_scatter(ax, X, Y, tf, size=60.0):
@@ -43,7 +35,7 @@ def _tf_scatter(ax, X, Y, tf, size=60.0):
 
 def fig4(scenario: Scenario, out: Path, n: int = 41) -> list[Path]:
     """Workspace TF at mid-stroke over positions, at four orientations."""
-    plt = _plt()
+    plt = pyplot()
     (xmin, xmax, ymin, ymax) = scenario.arena
     xs = np.linspace(xmin + 0.1, xmax - 0.1, n)
     ys = np.linspace(ymin + 0.1, ymax - 0.1, n)
@@ -71,7 +63,7 @@ def fig4(scenario: Scenario, out: Path, n: int = 41) -> list[Path]:
 
 def fig5(scenario: Scenario, out: Path) -> list[Path]:
     """Reconfiguration illustration: (a) no closure, (b) move attachments, (c) move bases."""
-    plt = _plt()
+    plt = pyplot()
     pose = PAPER_SWEEP_POSE
     mid = scenario.mid_base()
     by_att = optimise_design(scenario, pose, over="attachments", n_samples=2048, n_starts=4)
@@ -96,7 +88,7 @@ def fig5(scenario: Scenario, out: Path) -> list[Path]:
 
 
 def _sweep_figure(scenario, out, stem, title, grid, va, vb, labels, best_config):
-    plt = _plt()
+    plt = pyplot()
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4.8))
     j, i = np.unravel_index(np.argmax(grid), grid.shape)
     base, att = best_config(va[i], vb[j])
@@ -159,36 +151,32 @@ def fig7(scenario: Scenario, out: Path, n: int = 61) -> list[Path]:
                          grid, va, vb, ("l1_A [m]", "l1_B [m]"), best)
 
 
-def fig8(scenario: Scenario, out: Path, trajectory="paper") -> list[Path]:
-    """Reconfiguration along a trajectory: cascaded optimiser and DP optimum (the planners
-    live in ``agents``, which builds on this package, hence the late import)."""
-    from agents.figure8 import fig8 as draw
-
-    return draw(scenario, out, trajectory)
-
-
 FIGURES: dict[str, Callable[..., list[Path]]] = {
-    "4": fig4, "5": fig5, "6": fig6, "7": fig7, "8": fig8,
+    "4": fig4, "5": fig5, "6": fig6, "7": fig7,
 }
 
 
 def make_figures(out: str | Path = "results/figures", scenario: str | Scenario = "paper",
-                 which: list[str] | None = None, log=print, trajectory="paper") -> list[Path]:
+                 which: list[str] | None = None, log=print, trajectory="paper",
+                 figures: dict[str, Callable[..., list[Path]]] | None = None) -> list[Path]:
     """Write the selected figures (default all) into ``out``; returns the written paths.
 
+    ``figures`` maps figure names to drawing functions ``(scenario, out, **extra)``
+    (default :data:`FIGURES`; the command line adds Fig. 8 from :mod:`agents.figure8`).
     ``trajectory`` (Fig. 8): a named trajectory, a ``.npy``/``.csv`` file of poses or an array.
     """
+    available = FIGURES if figures is None else figures
     scen = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     out = Path(out)
-    names = which or list(FIGURES)
-    unknown = [w for w in names if w not in FIGURES]
+    names = which or list(available)
+    unknown = [w for w in names if w not in available]
     if unknown:
-        raise ValueError(f"unknown figure(s) {unknown}; available: {list(FIGURES)}")
+        raise ValueError(f"unknown figure(s) {unknown}; available: {list(available)}")
     paths: list[Path] = []
     for k, name in enumerate(names, 1):
         log(f"[{k}/{len(names)}] figure {name} ...")
         extra = {"trajectory": trajectory} if name == "8" else {}
-        paths += FIGURES[name](scen, out, **extra)
+        paths += available[name](scen, out, **extra)
     for p in paths:
         log(f"  wrote {p}")
     return paths

@@ -9,7 +9,18 @@ from .model import Gantry, MobileBase, Scenario
 from .model.closure import tension_factor
 from .model.scenario import pulling_map_from
 
-__all__ = ["draw_configuration"]
+__all__ = ["draw_configuration", "pyplot"]
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend unless one was chosen (imported on use, so
+    the envs import without matplotlib's start-up cost)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,

@@ -2,7 +2,7 @@ import csv
 
 import numpy as np
 
-from cable_envs.cli import main
+from cable_cli.main import main
 
 
 def test_figures_cli_writes_png_and_csv(tmp_path):
@@ -22,7 +22,7 @@ def test_figures_cli_unknown_figure(tmp_path, capsys):
 
 
 def test_bench_prints_a_table(capsys):
-    from cable_envs.bench import main as bench
+    from cable_cli.speed import main as bench
 
     assert bench(["--quick"]) == 0
     out = capsys.readouterr().out

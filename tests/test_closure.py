@@ -65,7 +65,7 @@ def test_fast_kernel_matches_numpy_reference(paper):
 
 
 def test_highs_agrees_with_simplex_on_six_cables():
-    from cable_envs.bench import random_configurations, ring_scenario
+    from cable_envs.model.reference import random_configurations, ring_scenario
 
     ring = ring_scenario(6)
     poses, base = random_configurations(ring, 400, seed=3)
@@ -79,7 +79,7 @@ def test_highs_agrees_with_simplex_on_six_cables():
 
 
 def test_exact_is_at_least_paper_lp_for_redundant_cables():
-    from cable_envs.bench import random_configurations, ring_scenario
+    from cable_envs.model.reference import random_configurations, ring_scenario
 
     ring = ring_scenario(6)
     poses, base = random_configurations(ring, 300, seed=4)

@@ -332,7 +332,7 @@ def test_bad_inputs_give_clear_errors(paper, tmp_path):
 
 
 def test_plan_cli_with_a_trajectory_file_and_scenario_toml(tmp_path, capsys):
-    from cable_envs.cli import main
+    from cable_cli.main import main
     from cable_envs.model.scenario_file import BUILTIN_DIR
 
     traj = tmp_path / "mine.csv"
@@ -350,7 +350,7 @@ def test_plan_cli_with_a_trajectory_file_and_scenario_toml(tmp_path, capsys):
 
 
 def test_plan_cli_bad_trajectory_file(tmp_path, capsys):
-    from cable_envs.cli import main
+    from cable_cli.main import main
 
     bad = tmp_path / "bad.csv"
     bad.write_text("x,y\n1,2\n3,4\n")

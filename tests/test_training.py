@@ -9,8 +9,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from agents import make_task, rollout  # noqa: E402
-from agents.learned import LearnedPlanner, PolicyFileError, load_bundle  # noqa: E402
 from training.config import ConfigError, dump_config, load_config  # noqa: E402
+from training.policy_file import PolicyFileError, load_bundle, planner_from_file  # noqa: E402
 from training.train import Trainer, train  # noqa: E402
 
 
@@ -58,7 +58,7 @@ def test_train_save_load_same_actions(tmp_path, name):
         np.testing.assert_allclose(final.actors[key](obs), want, atol=1e-5)
         np.testing.assert_allclose(reloaded[key].predict(x, deterministic=True)[0], want, atol=1e-6)
     # the saved policy drives a planner task and never breaks the velocity limit
-    res = rollout(LearnedPlanner(path), make_task("sprint_eight"))
+    res = rollout(planner_from_file(path), make_task("sprint_eight"))
     assert res.metrics.velocity_violations == 0 and res.tf.shape == (35,)
 
 
@@ -118,7 +118,7 @@ def test_bad_policy_files_name_the_file(tmp_path):
 
 
 def test_benchmark_cli_reports_a_corrupt_policy(tmp_path, capsys):
-    from cable_envs.cli import main
+    from cable_cli.main import main
 
     (tmp_path / "pols").mkdir()
     (tmp_path / "pols" / "broken.zip").write_bytes(b"\x00" * 10)
@@ -128,7 +128,7 @@ def test_benchmark_cli_reports_a_corrupt_policy(tmp_path, capsys):
 
 
 def test_benchmark_end_to_end(tmp_path, capsys):
-    from cable_envs.cli import main
+    from cable_cli.main import main
     from cable_envs.trajectories import make_trajectory
 
     pol = train(tiny("ppo"), tmp_path / "run", progress=False, log=lambda *a: None)
@@ -155,7 +155,7 @@ def test_benchmark_end_to_end(tmp_path, capsys):
 
 
 def test_benchmark_unknown_method(tmp_path, capsys):
-    from cable_envs.cli import main
+    from cable_cli.main import main
 
     rc = main(["benchmark", "--out", str(tmp_path), "--trajectories", "line", "--methods", "magic",
                "--policies", str(tmp_path)])
@@ -174,7 +174,7 @@ def test_config_round_trip(tmp_path):
 
 
 @pytest.mark.parametrize("text,match", [
-    ('algo = "a2c"', "algo must be one of"),
+    ('algo = "dqn"', "algo must be one of"),
     ('colour = "red"', r"unknown key\(s\) \['colour'\]"),
     ('seed = "zero"', "seed must be int"),
     ('[policy]\nwidth = 3', r"unknown key\(s\) \['policy.width'\]"),
@@ -183,7 +183,7 @@ def test_config_round_trip(tmp_path):
     ('[env]\nv_maxx = 1.0', r"\[env\]: GantryTransport: unknown option"),
     ('[env]\ntrajectory = "circle"', "env.trajectory must be unset"),
     ('[eval]\ntrajectories = ["spiral"]', "unknown evaluation trajectory 'spiral'"),
-    ('mode = "shared"\nalgo = "sac"', "the multi-agent modes train PPO only"),
+    ('mode = "shared"\nalgo = "sac"', r"the multi-agent modes train \[.ppo., .a2c.\] only"),
     ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ("seed = ", "not valid TOML"),
@@ -462,9 +462,9 @@ def test_actor_arch_sets_the_actor_only(tmp_path, name):
     model = Trainer(cfg, tmp_path, progress=False, log=lambda *a: None)
     model.setup(resume=False)
     sb3 = model.models["shared"]
-    from agents.learned import NumpyPolicy
+    from training.algos import actor_of
 
-    actor = NumpyPolicy.from_model(sb3)
+    actor = actor_of(sb3)
     assert actor.packed.dims[1:-1] == [8]  # the actor's one hidden layer
     critic = [m for n, m in sb3.policy.named_modules()
               if n.endswith(("value_net", "qf0")) or n == "critic.qf0"]
@@ -496,7 +496,7 @@ def test_benchmark_names_policies_by_file_stem(tmp_path):
 
 
 def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
-    from agents.learned import load_bundle
+    from training.policy_file import load_bundle
 
     first = tiny("ppo")
     path = train(first, tmp_path / "a", progress=False, log=lambda *a: None)
@@ -505,10 +505,10 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     second.pretrain.init_from = str(path)
     t = Trainer(second, tmp_path / "b", progress=False, log=lambda *a: None)
     t.setup(resume=False)
-    from agents.learned import NumpyPolicy
-    from training.bundle import obs_norm_stats
+    from training.algos import actor_of
+    from training.policy_file import obs_norm_stats
 
-    now = NumpyPolicy.from_model(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
+    now = actor_of(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
     obs = np.random.default_rng(0).normal(size=(20, src.packed.obs_dim)).astype(np.float32)
     np.testing.assert_array_equal(now(obs), src(obs))  # same weights, same normalisation
     # and the statistics weigh exactly as many observations as the run that wrote the file
@@ -523,7 +523,7 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     t2.setup(resume=False)
     np.testing.assert_allclose(t2.models["shared"].policy.log_std.detach().numpy(), -1.7)
     np.testing.assert_array_equal(
-        NumpyPolicy.from_model(t2.models["shared"], obs_norm_stats(t2.vecnorms["shared"]))(obs),
+        actor_of(t2.models["shared"], obs_norm_stats(t2.vecnorms["shared"]))(obs),
         src(obs))  # the mean action is still the file's
     # a policy of another observation is named
     third = tiny("ppo")
@@ -641,7 +641,7 @@ def test_slow_validation_paths_are_as_slow_as_the_named_ones_whatever_the_env_pa
 # ------------------------------------------------------------------ compare
 def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     from agents import make_planner
-    from cable_envs.cli import main
+    from cable_cli.main import main
     from training.compare import compare, expand_set, format_table
     from training.evaluation import make_eval_tasks
 
@@ -656,7 +656,7 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     want = np.mean([rollout(make_planner("cascaded"), t).metrics.mean_tf for t in tasks])
     assert res["cascaded"]["validation:0-1"]["mean_tf"] == pytest.approx(want, abs=1e-12)
     hard = make_eval_tasks(["validation_hard:0"], env)[0]
-    want = rollout(LearnedPlanner(policy), hard).metrics
+    want = rollout(planner_from_file(policy), hard).metrics
     assert res[policy]["validation_hard:0"]["mean_tf"] == pytest.approx(want.mean_tf, abs=1e-12)
     table = format_table(res)
     assert "| method | validation:0-1 | validation_hard:0 | mean over sets |" in table
@@ -947,14 +947,14 @@ def test_a_shared_decentralised_run_clones_hard_demos_and_soups(tmp_path):
         np.testing.assert_allclose(b, 0.5 * bc + 0.25 * b0 + 0.25 * b1, atol=1e-6)
     # the file acts as a decentralised team in the benchmark's loop
     from agents import make_task, rollout
-    from agents.learned import LearnedPlanner
+    from training.policy_file import planner_from_file
 
-    res = rollout(LearnedPlanner(tmp_path / "policy.zip"), make_task("line", T=T))
+    res = rollout(planner_from_file(tmp_path / "policy.zip"), make_task("line", T=T))
     assert np.isfinite(res.metrics.mean_tf) and -1.0 <= res.metrics.mean_tf <= 1.0
 
 
 def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, capsys):
-    from cable_envs.cli import main
+    from cable_cli.main import main
 
     a = train(tiny("ppo"), tmp_path / "a", progress=False, log=lambda *x: None)
     b = train(tiny("ppo", seed=1), tmp_path / "b", progress=False, log=lambda *x: None)
@@ -973,7 +973,7 @@ def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, ca
     for k in ("value_net.weight", "log_std"):
         np.testing.assert_allclose(sb3[k].numpy(), 0.25 * pa[k].numpy() + 0.75 * pb[k].numpy(),
                                    atol=1e-6)
-    assert rollout(LearnedPlanner(out), make_task("line")).metrics.velocity_violations == 0
+    assert rollout(planner_from_file(out), make_task("line")).metrics.velocity_violations == 0
     # what does not fit is named
     s = train(tiny("sac"), tmp_path / "s", progress=False, log=lambda *x: None)
     capsys.readouterr()

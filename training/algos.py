@@ -1,27 +1,110 @@
-"""The SB3 algorithms a config can name, and building one from a config."""
+"""The SB3 algorithms a config can name: one registry that config validation, model
+building, policy-file loading, the actor export and behaviour cloning all read.
+
+Adding an algorithm is one :class:`Algorithm` entry in :data:`ALGORITHMS`: where its
+class lives, which modules make its deterministic actor, and how to read its mean action.
+"""
 
 from __future__ import annotations
 
+import importlib
 import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ALGO_CLASSES", "algo_class", "build_model", "check_algo_kwargs"]
+import numpy as np
+
+__all__ = ["ALGORITHMS", "ALGO_NAMES", "Algorithm", "actor_of", "algo_class", "algorithm_of",
+           "build_model", "check_algo_kwargs", "get_algorithm", "mean_action"]
 
 #: keyword arguments the trainer sets itself (a config may not)
 _RESERVED = {"policy", "env", "seed", "verbose", "tensorboard_log", "policy_kwargs", "device",
              "_init_setup_model"}
 
 
-def algo_class(algo: str):
-    from stable_baselines3 import PPO, SAC, TD3
-
-    classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
-    if algo not in classes:
-        raise ValueError(f"unknown algorithm {algo!r}; known: {list(classes)}")
-    return classes[algo]
+def _gaussian_actor(pol) -> tuple[list, bool]:
+    """PPO and A2C: the mean of the Gaussian is the policy net, then the action net."""
+    return [*pol.mlp_extractor.policy_net, pol.action_net], False
 
 
-ALGO_CLASSES = ("ppo", "sac", "td3")
+def _gaussian_mean(model, obs):
+    return model.policy.get_distribution(obs).distribution.mean
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One SB3 algorithm as the project uses it.
+
+    Attributes
+    ----------
+    name : str
+        What a config's ``algo`` says.
+    class_path : str
+        ``"module:Class"`` of the SB3 class (imported on use: SB3 and torch stay optional).
+    actor_modules : callable
+        ``policy -> (torch modules in order, squash)``: the deterministic actor, what a
+        policy file's numpy actor copies (``squash``: a tanh on the output, as SAC's).
+    mean_action : callable
+        ``(model, obs tensor) -> action tensor``: the deterministic action with gradients,
+        what behaviour cloning fits.
+    critic_key : str
+        The critic's key in SB3's ``net_arch`` dict (``vf`` on-policy, ``qf`` off-policy),
+        used where the actor has its own ``actor_arch``.
+    gaussian : bool
+        Whether the policy has a state-independent ``log_std`` (``log_std_init`` applies).
+    multi_agent : bool
+        Whether the decentralised modes may train it (on-policy: no replay buffer per agent).
+    """
+
+    name: str
+    class_path: str
+    actor_modules: Callable[[Any], tuple[list, bool]]
+    mean_action: Callable[[Any, Any], Any]
+    critic_key: str
+    gaussian: bool
+    multi_agent: bool
+
+    def load_class(self) -> type:
+        module, cls = self.class_path.split(":")
+        try:
+            return getattr(importlib.import_module(module), cls)
+        except ImportError as exc:
+            raise ImportError(f"algorithm {self.name!r} needs {module.split('.')[0]} "
+                              f"(pip install -e '.[train]'): {exc}") from None
+
+
+ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in (
+    Algorithm("ppo", "stable_baselines3:PPO", _gaussian_actor, _gaussian_mean, "vf", True, True),
+    Algorithm("a2c", "stable_baselines3:A2C", _gaussian_actor, _gaussian_mean, "vf", True, True),
+    Algorithm("sac", "stable_baselines3:SAC",
+              lambda pol: ([*pol.actor.latent_pi, pol.actor.mu], True),
+              lambda model, obs: model.policy.actor(obs, deterministic=True), "qf", False, False),
+    Algorithm("td3", "stable_baselines3:TD3",
+              lambda pol: (list(pol.actor.mu), False),  # its last layer is a Tanh already
+              lambda model, obs: model.policy.actor(obs), "qf", False, False),
+)}
+ALGO_NAMES = tuple(ALGORITHMS)
+
+
+def get_algorithm(name: str) -> Algorithm:
+    """The registry entry for ``name``; an unknown one is a ValueError listing the known."""
+    if name not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {name!r}; known: {list(ALGORITHMS)}")
+    return ALGORITHMS[name]
+
+
+def algo_class(name: str) -> type:
+    """The SB3 class of an algorithm name."""
+    return get_algorithm(name).load_class()
+
+
+def algorithm_of(model) -> Algorithm:
+    """The registry entry of an SB3 model (by its class)."""
+    for a in ALGORITHMS.values():
+        if a.class_path.endswith(f":{type(model).__name__}"):
+            return a
+    raise TypeError(f"unsupported model {type(model).__name__}; known: {list(ALGORITHMS)}")
 
 
 def check_algo_kwargs(algo: str, kwargs: dict[str, Any], where: str = "config") -> None:
@@ -40,14 +123,41 @@ def build_model(cfg, env, tensorboard_log: str | None):
     """A fresh SB3 model for ``cfg`` on ``env``."""
     import torch.nn as nn
 
-    cls = algo_class(cfg.algo)
+    algo = get_algorithm(cfg.algo)
     act = {"tanh": nn.Tanh, "relu": nn.ReLU}[cfg.policy.activation]
     arch: Any = list(cfg.policy.net_arch)
     if cfg.policy.actor_arch:
-        critic = "vf" if cfg.algo == "ppo" else "qf"
-        arch = {"pi": list(cfg.policy.actor_arch), critic: arch}
+        arch = {"pi": list(cfg.policy.actor_arch), algo.critic_key: arch}
     policy_kwargs = {"net_arch": arch, "activation_fn": act}
-    if cfg.algo == "ppo":
+    if algo.gaussian:
         policy_kwargs["log_std_init"] = cfg.policy.log_std_init
-    return cls("MlpPolicy", env, seed=cfg.seed, verbose=0, tensorboard_log=tensorboard_log,
-               policy_kwargs=policy_kwargs, device="cpu", **cfg.algo_kwargs)
+    return algo.load_class()("MlpPolicy", env, seed=cfg.seed, verbose=0,
+                             tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs,
+                             device="cpu", **cfg.algo_kwargs)
+
+
+def actor_of(model, obs_norm: dict | None = None):
+    """The model's deterministic actor as a torch-free :class:`agents.learned.NumpyPolicy`
+    (``obs_norm``: the observation statistics it normalises with, or None)."""
+    import torch.nn as nn
+
+    from agents.learned import NumpyPolicy
+
+    mods, squash = algorithm_of(model).actor_modules(model.policy)
+    layers: list[tuple[str, Any]] = []
+    for m in mods:
+        if isinstance(m, nn.Linear):
+            layers.append(("linear", (m.weight.detach().cpu().numpy().T.astype(np.float64),
+                                      m.bias.detach().cpu().numpy().astype(np.float64))))
+        elif isinstance(m, (nn.Tanh, nn.ReLU)):
+            layers.append((type(m).__name__.lower(), None))
+        elif not isinstance(m, (nn.Identity, nn.Flatten)):
+            raise TypeError(f"NumpyPolicy: unsupported layer {m}")
+    norm = obs_norm or {}
+    return NumpyPolicy(layers, squash, norm.get("mean"), norm.get("var"),
+                       norm.get("clip_obs", 10.0), norm.get("epsilon", 1e-8))
+
+
+def mean_action(model, obs):
+    """The model's deterministic action on an observation tensor, with gradients."""
+    return algorithm_of(model).mean_action(model, obs)

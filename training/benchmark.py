@@ -1,4 +1,4 @@
-"""``cable-envs benchmark`` (or ``python -m training.benchmark``): every method on held-out
+"""``cable-envs benchmark``: every method on held-out
 trajectories, against the DP optimum.
 
 Methods: the planners (static, best static, greedy, cascaded optimiser, receding horizon,
@@ -17,7 +17,6 @@ of the overall fractions of the DP optimum) into ``--out``.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 import zlib
 from dataclasses import dataclass
@@ -26,16 +25,15 @@ from pathlib import Path
 import numpy as np
 
 from agents import Planner, Result, Task, make_planner_on_grid, rollout
-from agents.learned import LearnedPlanner, PolicyFileError, load_bundle
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
 
 from .evaluation import make_eval_tasks
+from .policy_file import POLICY_DIR, PolicyFileError, load_bundle, planner_from_file
 
-__all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR", "SHIPPED_CONFIGS", "main",
+__all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR", "SHIPPED_CONFIGS",
            "run_benchmark"]
 
-POLICY_DIR = Path(__file__).parent / "policies"
 #: configs whose policies ship in POLICY_DIR (``--retrain`` trains these)
 SHIPPED_CONFIGS = ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_shared_bc", "ma_independent")
 DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", "test:0",
@@ -89,7 +87,7 @@ def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, P
     out: dict[str, Planner] = {}
     for m in methods:
         if m in policies:
-            out[m] = LearnedPlanner(policies[m], m)
+            out[m] = planner_from_file(policies[m], m)
         else:
             out[m] = make_planner_on_grid(m, dp_points)
     return out
@@ -121,9 +119,9 @@ def _md_table(rows: list[list]) -> str:
 
 
 def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]) -> list[Path]:
-    from cable_envs.figures import _plt
+    from cable_envs.plotting import pyplot
 
-    plt = _plt()
+    plt = pyplot()
     paths = []
     for traj, by_method in results.items():
         fig, ax = plt.subplots(figsize=(9, 4.5))
@@ -287,13 +285,3 @@ def _run(args: argparse.Namespace) -> int:
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    from cable_envs.cli import main as cli_main
-
-    return cli_main(["benchmark", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

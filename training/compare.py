@@ -1,4 +1,4 @@
-"""``cable-envs compare`` (or ``python -m training.compare``): planners and policy files side
+"""``cable-envs compare``: planners and policy files side
 by side on evaluation sets, one row per method and one column per set.
 
 For choosing between recipes without looking at the benchmark: the sets are validation
@@ -19,7 +19,7 @@ from agents import PLANNERS, Planner, make_planner_on_grid
 
 from .evaluation import evaluate, make_eval_tasks, parse_eval_trajectory
 
-__all__ = ["add_parser", "compare", "expand_set", "format_table", "main"]
+__all__ = ["add_parser", "compare", "expand_set", "format_table"]
 
 
 def expand_set(spec: str) -> list[str]:
@@ -41,9 +41,9 @@ def expand_set(spec: str) -> list[str]:
 
 def _method(name: str, dp_points: int) -> Planner:
     if name.endswith(".zip"):
-        from agents.learned import LearnedPlanner
+        from .policy_file import planner_from_file
 
-        return LearnedPlanner(name, Path(name).stem)
+        return planner_from_file(name, Path(name).stem)
     if name not in PLANNERS:
         raise ValueError(f"compare: {name!r} is neither a policy file (.zip) nor a planner "
                          f"{sorted(PLANNERS)}")
@@ -90,9 +90,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from agents.learned import PolicyFileError
-
     from .config import load_config
+    from .policy_file import PolicyFileError
 
     env = dict(load_config(args.config).env)
     try:
@@ -102,13 +101,3 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(str(exc)) from None
     print(format_table(results))
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    from cable_envs.cli import main as cli_main
-
-    return cli_main(["compare", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -21,11 +21,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["ALGOS", "CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config",
+__all__ = ["CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config",
            "load_config"]
 
 CONFIG_DIR = Path(__file__).parent / "configs"
-ALGOS = ("ppo", "sac", "td3")
 MODES = ("single", "shared", "independent")  #: centralised; parameter-shared; one policy each
 
 
@@ -192,12 +191,15 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     def bad(key: str, msg: str) -> ConfigError:
         return ConfigError(f"{where}: {key} {msg}")
 
-    if cfg.algo not in ALGOS:
-        raise bad("algo", f"must be one of {ALGOS}, got {cfg.algo!r}")
+    from .algos import ALGORITHMS
+
+    if cfg.algo not in ALGORITHMS:
+        raise bad("algo", f"must be one of {tuple(ALGORITHMS)}, got {cfg.algo!r}")
     if cfg.mode not in MODES:
         raise bad("mode", f"must be one of {MODES}, got {cfg.mode!r}")
-    if cfg.mode != "single" and cfg.algo != "ppo":
-        raise bad("algo", f"the multi-agent modes train PPO only, got {cfg.algo!r}")
+    if cfg.mode != "single" and not ALGORITHMS[cfg.algo].multi_agent:
+        multi = [a.name for a in ALGORITHMS.values() if a.multi_agent]
+        raise bad("algo", f"the multi-agent modes train {multi} only, got {cfg.algo!r}")
     for key in ("total_timesteps", "n_envs", "rounds", "torch_threads"):
         if getattr(cfg, key) < 1:
             raise bad(key, f"must be >= 1, got {getattr(cfg, key)}")

@@ -30,6 +30,7 @@ from cable_envs.trajectories import (
     validate_trajectory,
 )
 
+from .algos import mean_action
 from .plan_cache import PlanCache
 
 __all__ = ["DEMO_SEED_BASE", "HARD_DEMO_MIN_RMS", "HARD_DEMO_SEED_BASE", "MAX_DEMOS",
@@ -203,15 +204,15 @@ def dagger_round(cfg, model, vecnorm, plans: list
     ``plans`` holds a planner instead, that planner's move from the policy's state.
 
     Single-agent runs only (the config check says so)."""
-    from agents.learned import NumpyPolicy
     from cable_envs.envs import GantryTransportEnv
 
-    from .bundle import obs_norm_stats
+    from .algos import actor_of
+    from .policy_file import obs_norm_stats
 
     env = GantryTransportEnv(**dict(cfg.env))
     core = env.core
     # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
-    actor = NumpyPolicy.from_model(model, obs_norm_stats(vecnorm)).packed
+    actor = actor_of(model, obs_norm_stats(vecnorm)).packed
     obs_all, act_all, own_all = [], [], []
     for traj, track, planner in plans:
         obs, _ = env.reset(seed=0, options={"trajectory": traj})
@@ -226,15 +227,6 @@ def dagger_round(cfg, model, vecnorm, plans: list
             obs, *_ = env.step(a)
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
             np.asarray(own_all, dtype=np.float32))
-
-
-def _mean_action(model, obs_t):
-    name = type(model).__name__
-    if name == "PPO":
-        return model.policy.get_distribution(obs_t).distribution.mean
-    if name == "SAC":
-        return model.policy.actor(obs_t, deterministic=True)
-    return model.policy.actor(obs_t)
 
 
 def _actor_parameters(model) -> list[Any]:
@@ -280,7 +272,7 @@ def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
         total = 0.0
         for s in range(0, len(X), p.batch_size):
             idx = perm[s: s + p.batch_size]
-            out = _mean_action(model, X[idx])
+            out = mean_action(model, X[idx])
             batch_loss = torch.mean((out - Y[idx]) ** 2)
             opt.zero_grad()
             batch_loss.backward()
@@ -326,7 +318,7 @@ class KeptCloning:
         for _ in range(self.steps):
             idx = self.rng.integers(0, len(self.obs), self.batch)
             x = self.obs[idx] if self.vecnorm is None else self.vecnorm.normalize_obs(self.obs[idx])
-            out = _mean_action(self.model, torch.as_tensor(x, dtype=torch.float32))
+            out = mean_action(self.model, torch.as_tensor(x, dtype=torch.float32))
             loss = torch.mean((out - torch.as_tensor(self.actions[idx])) ** 2)
             self.opt.zero_grad()
             loss.backward()

@@ -17,7 +17,6 @@ made with ``init_from``), to try weights without training again.
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from types import SimpleNamespace
@@ -25,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["add_parser", "average_obs_stats", "average_state_dicts", "main", "soup_files",
+__all__ = ["add_parser", "average_obs_stats", "average_state_dicts", "soup_files",
            "soup_weights"]
 
 #: what a policy reads and writes: files that differ here cannot be averaged
@@ -80,11 +79,10 @@ def soup_files(out: str | Path, sources: Sequence[str | Path],
     The files must share algorithm, mode, observation and architecture; ``weights``
     (default equal) are normalised to sum to 1.
     """
-    from agents.learned import load_bundle
     from cable_envs.envs.core import EnvConfig
 
-    from .bundle import save_bundle
     from .config import load_config, tomllib
+    from .policy_file import load_bundle, save_bundle
 
     if len(sources) < 2:
         raise ValueError(f"soup: needs at least two policy files, got {len(sources)}")
@@ -141,7 +139,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from agents.learned import PolicyFileError
+    from .policy_file import PolicyFileError
 
     try:
         path = soup_files(args.out, args.sources, args.weights)
@@ -149,13 +147,3 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(str(exc)) from None
     print(f"wrote {path}: the average of {len(args.sources)} policy files")
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    from cable_envs.cli import main as cli_main
-
-    return cli_main(["soup", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,4 @@
-"""``cable-envs train --config training/configs/<name>.toml`` (or ``python -m training.train``).
+"""``cable-envs train --config training/configs/<name>.toml``.
 
 Trains an SB3 policy in one of three modes (see :mod:`training.config`): ``single`` (a
 centralised policy on the batched Gymnasium env), ``shared`` (one parameter-shared policy
@@ -23,7 +23,6 @@ import csv
 import importlib.util
 import io
 import math
-import sys
 import time
 import zipfile
 from pathlib import Path
@@ -31,15 +30,21 @@ from typing import Any
 
 import numpy as np
 
-from agents.learned import LearnedPlanner, load_bundle
 from cable_envs.io import atomic_write_text, write_csv
 
 from .algos import algo_class, build_model
-from .bundle import in_memory_bundle, load_checkpoint, save_bundle, save_checkpoint
 from .config import TrainConfig, dump_config, load_config
 from .evaluation import evaluate, make_eval_tasks
+from .policy_file import (
+    in_memory_bundle,
+    load_bundle,
+    load_checkpoint,
+    planner_from_file,
+    save_bundle,
+    save_checkpoint,
+)
 
-__all__ = ["Trainer", "main", "train"]
+__all__ = ["Trainer", "train"]
 
 EVAL_COLUMNS = ["timesteps", "wall_s", "mean_tf", "closure_fraction", "min_tf"]
 
@@ -347,7 +352,7 @@ class Trainer:
     def evaluate(self) -> dict[str, float]:
         t = self.timesteps()
         bundle = in_memory_bundle(self.cfg, self.models, self.vecnorms, t)
-        res = evaluate(LearnedPlanner(bundle, self.cfg.name), self.tasks)
+        res = evaluate(planner_from_file(bundle, self.cfg.name), self.tasks)
         self.eval_rows.append([t, round(time.perf_counter() - self.t0, 2), res["mean_tf"],
                                res["closure_fraction"], res["min_tf"]])
         write_csv(self.run / "eval.csv", EVAL_COLUMNS, self.eval_rows)
@@ -528,13 +533,3 @@ def _run(args: argparse.Namespace) -> int:
     train(args.config, args.out, args.resume, not args.no_progress,
           total_timesteps=args.total_timesteps, seed=args.seed)
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    from cable_envs.cli import main as cli_main
-
-    return cli_main(["train", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,5 @@
 """The physics and analysis layer: numpy, scipy and numba only (never gymnasium)."""
 
-from .robots import Robot, FixedWinch, Gantry, MobileBase
 from .closure import (
     TF_METHODS,
     Closure,
@@ -10,6 +9,7 @@ from .closure import (
     wrench_closure,
 )
 from .payload import Attachment, Payload
+from .robots import FixedWinch, Gantry, MobileBase, Robot
 from .scenario import Evaluation, Scenario
 from .scenario_file import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_from_dict
 from .statics import (

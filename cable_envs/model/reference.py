@@ -9,7 +9,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["numpy_pulling_maps", "numpy_tf_closed_form"]
+from .payload import Attachment, Payload
+from .robots import Gantry
+from .scenario import Scenario
+
+__all__ = ["numpy_pulling_maps", "numpy_tf_closed_form", "random_configurations", "ring_scenario"]
 
 
 def numpy_pulling_maps(poses: NDArray, winches: NDArray, attachments: NDArray) -> NDArray:
@@ -34,3 +38,24 @@ def numpy_tf_closed_form(P: NDArray) -> NDArray:
     same = np.all(h > 0, -1) | np.all(h < 0, -1)
     ok = same & (a.min(-1) > 1e-12 * amax) & (amax > 1e-12)
     return np.where(ok, a.min(-1) / np.where(amax > 0, amax, 1.0), -1.0)
+
+
+def ring_scenario(m: int) -> Scenario:
+    """``m`` gantries on tangents of a circle around a regular ``m``-gon payload."""
+    ang = 2 * np.pi * np.arange(m) / m
+    outline = 0.2 * np.column_stack([np.cos(ang), np.sin(ang)])
+    robots = [Gantry(f"G{i}", 1.2 * np.cos(a) + 0.5 * np.sin(a), 1.2 * np.sin(a) - 0.5 * np.cos(a),
+                     a + np.pi / 2, 1.0) for i, a in enumerate(ang)]
+    payload = Payload(outline, (0.0, 0.0), tuple(Attachment.vertex(i) for i in range(m)))
+    return Scenario(robots, payload, (-1.0, 1.0, -1.0, 1.0), f"ring{m}")
+
+
+def random_configurations(scenario: Scenario, n: int, seed: int = 0):
+    """``n`` random poses inside the arena's middle and random base coordinates."""
+    rng = np.random.default_rng(seed)
+    xmin, xmax, ymin, ymax = scenario.arena
+    poses = np.column_stack([
+        rng.uniform(0.5 * xmin, 0.5 * xmax, n), rng.uniform(0.5 * ymin, 0.5 * ymax, n),
+        rng.uniform(-np.pi, np.pi, n)])
+    lo, hi = scenario.base_bounds
+    return poses, lo + (hi - lo) * rng.random((n, scenario.base_dim))

@@ -13,9 +13,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kernels
-from .robots import Gantry, Robot
 from .closure import Closure
 from .payload import Payload
+from .robots import Gantry, Robot
 from .validation import as_finite_array
 
 __all__ = ["Evaluation", "Scenario", "pulling_map_from"]

@@ -34,8 +34,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from .robots import Robot, FixedWinch, Gantry, MobileBase
 from .payload import Attachment, Payload
+from .robots import FixedWinch, Gantry, MobileBase, Robot
 from .scenario import Scenario
 
 __all__ = ["BUILTIN_SCENARIOS", "ScenarioError", "load_scenario", "scenario_from_dict"]

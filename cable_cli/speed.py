@@ -1,4 +1,7 @@
-"""Speed benchmarks: ``python -m cable_envs.bench`` prints a table.
+"""The speed benchmark: ``cable-envs speed`` (or ``python -m cable_cli.speed``) prints a table.
+
+It times every layer (the model's TF kernels, the envs, the planners, the shipped policies'
+decisions), so it lives on the top layer. The quality benchmark is ``cable-envs benchmark``.
 
 Each figure is the best of several repeats (the machines are shared and noisy), and
 where a reference is named it is timed in the same process and printed as a ratio.
@@ -15,11 +18,15 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import Gantry, Payload, Scenario, load_scenario, tension_factor
-from .model.payload import Attachment
-from .model.reference import numpy_pulling_maps, numpy_tf_closed_form
+from cable_envs.model import load_scenario, tension_factor
+from cable_envs.model.reference import (
+    numpy_pulling_maps,
+    numpy_tf_closed_form,
+    random_configurations,
+    ring_scenario,
+)
 
-__all__ = ["main", "ring_scenario"]
+__all__ = ["SECTIONS", "main"]
 
 
 def _best(fn: Callable[[], object], repeats: int = 5) -> float:
@@ -29,27 +36,6 @@ def _best(fn: Callable[[], object], repeats: int = 5) -> float:
         fn()
         times.append(time.perf_counter() - t)
     return min(times)
-
-
-def ring_scenario(m: int) -> Scenario:
-    """``m`` gantries on tangents of a circle around a regular ``m``-gon payload."""
-    ang = 2 * np.pi * np.arange(m) / m
-    outline = 0.2 * np.column_stack([np.cos(ang), np.sin(ang)])
-    agents = [Gantry(f"G{i}", 1.2 * np.cos(a) + 0.5 * np.sin(a), 1.2 * np.sin(a) - 0.5 * np.cos(a),
-                     a + np.pi / 2, 1.0) for i, a in enumerate(ang)]
-    payload = Payload(outline, (0.0, 0.0), tuple(Attachment.vertex(i) for i in range(m)))
-    return Scenario(agents, payload, (-1.0, 1.0, -1.0, 1.0), f"ring{m}")
-
-
-def random_configurations(scenario: Scenario, n: int, seed: int = 0):
-    """``n`` random poses inside the arena's middle and random base coordinates."""
-    rng = np.random.default_rng(seed)
-    xmin, xmax, ymin, ymax = scenario.arena
-    poses = np.column_stack([
-        rng.uniform(0.5 * xmin, 0.5 * xmax, n), rng.uniform(0.5 * ymin, 0.5 * ymax, n),
-        rng.uniform(-np.pi, np.pi, n)])
-    lo, hi = scenario.base_bounds
-    return poses, lo + (hi - lo) * rng.random((n, scenario.base_dim))
 
 
 def bench_model(n: int) -> list[tuple[str, str, str]]:
@@ -118,8 +104,8 @@ def _steps_per_second(step, reset, n: int) -> float:
 def bench_envs(n: int) -> list[tuple[str, str, str]]:
     import gymnasium as gym
 
-    from .envs import GantryTransportEnv, GantryTransportVectorEnv
-    from .multi import gantry_v0
+    from cable_envs.envs import GantryTransportEnv, GantryTransportVectorEnv
+    from cable_envs.multi import gantry_v0
 
     steps = 20_000 if n >= 1_000_000 else 5_000
     rows = []
@@ -185,7 +171,7 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
     and for 1024 at once; a cascaded decision is one call of its ``act`` on 'paper'.
     """
     from agents import make_task
-    from training.benchmark import POLICY_DIR
+    from training.policy_file import POLICY_DIR
 
     ms = _decision_ms("cascaded", make_task("paper"))
     casc = float(ms.mean()) * 1e-3
@@ -198,7 +184,7 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
 
 
 def _policy_decision_rows(path, casc: float) -> list[tuple[str, str, str]]:
-    from agents.learned import PolicyFileError, load_bundle
+    from training.policy_file import PolicyFileError, load_bundle
 
     try:
         bundle = load_bundle(path)
@@ -240,13 +226,13 @@ SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m cable_envs.bench", description=__doc__)
+    p = argparse.ArgumentParser(prog="cable-envs speed", description=__doc__)
     p.add_argument("--quick", action="store_true", help="1e5 instead of 1e6 configurations")
     p.add_argument("--only", nargs="*", choices=list(SECTIONS), help="sections to run")
     args = p.parse_args(argv)
     n = 100_000 if args.quick else 1_000_000
     for name in args.only or list(SECTIONS):
-        print_table(SECTIONS[name](n), f"cable-envs benchmark: {name} (best of repeats; one core, "
+        print_table(SECTIONS[name](n), f"cable-envs speed: {name} (best of repeats; one core, "
                                        "except numba threads in the DP's running maximum)")
     return 0
 

@@ -1,4 +1,11 @@
-"""Writing policy files and checkpoints, atomically (a crash never leaves half a file)."""
+"""The policy-file format: reading policy files, writing them and checkpoints atomically
+(a crash never leaves half a file).
+
+A policy file is one zip holding ``meta.json`` (algorithm, mode, agents, environment
+options, project version, the full training config), the SB3 model(s) (``model_<key>.zip``),
+a torch-free copy of each actor (``actor_<key>.npz``, what the benchmark runs) and the
+observation normalisation statistics. :func:`load_bundle` needs numpy only.
+"""
 
 from __future__ import annotations
 
@@ -8,16 +15,91 @@ import json
 import pickle
 import time
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import cable_envs
-from agents.learned import BUNDLE_FORMAT, NumpyPolicy, PolicyBundle, PolicyFileError, load_bundle
+from agents.learned import LearnedPlanner, NumpyPolicy
 from cable_envs.io import atomic_write_bytes
 
+from .algos import actor_of
 from .config import TrainConfig, dump_config
 
-__all__ = ["effective_algo_kwargs", "in_memory_bundle", "load_checkpoint", "save_bundle", "save_checkpoint"]
+__all__ = ["BUNDLE_FORMAT", "POLICY_DIR", "PolicyBundle", "PolicyFileError", "effective_algo_kwargs",
+           "in_memory_bundle", "load_bundle", "load_checkpoint", "planner_from_file", "save_bundle",
+           "save_checkpoint"]
+
+BUNDLE_FORMAT = 1
+#: the shipped policies (what ``cable-envs benchmark`` runs by default)
+POLICY_DIR = Path(__file__).parent / "policies"
+
+
+class PolicyFileError(ValueError):
+    """A missing, corrupt or incompatible policy file; the message names it."""
+
+
+@dataclass
+class PolicyBundle:
+    """What a policy file holds: ``meta`` and one numpy actor per model key (``"shared"``
+    for the single-agent and parameter-shared modes, else one per agent). The SB3 models
+    themselves (for fine-tuning, or to compare with) load on demand: :meth:`sb3_models`."""
+
+    path: Path
+    meta: dict
+    actors: dict[str, NumpyPolicy]
+
+    @property
+    def mode(self) -> str:
+        return self.meta["mode"]
+
+    def sb3_models(self) -> dict[str, Any]:
+        """The SB3 models in the file (needs stable-baselines3 and torch)."""
+        from .algos import algo_class
+
+        cls = algo_class(self.meta["algo"])
+        try:
+            with zipfile.ZipFile(self.path) as z:
+                return {k: cls.load(io.BytesIO(z.read(f"model_{k}.zip")), device="cpu")
+                        for k in self.meta["models"]}
+        except (zipfile.BadZipFile, KeyError, ValueError, OSError) as exc:
+            raise PolicyFileError(f"policy file {self.path}: cannot load its SB3 models: "
+                                  f"{type(exc).__name__}: {exc}") from None
+
+
+def load_bundle(path: str | Path) -> PolicyBundle:
+    """Read a policy file; a missing, corrupt or foreign file is a :class:`PolicyFileError`.
+    Needs numpy only (no torch)."""
+    path = Path(path)
+    if not path.exists():
+        raise PolicyFileError(f"policy file {path} does not exist (train it with "
+                              "'cable-envs train' or 'cable-envs benchmark --retrain')")
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+            if "meta.json" not in names:
+                raise PolicyFileError(f"policy file {path} is not a cable-envs policy "
+                                      "(no meta.json inside)")
+            meta = json.loads(z.read("meta.json"))
+            if meta.get("format") != BUNDLE_FORMAT:
+                raise PolicyFileError(f"policy file {path} has format {meta.get('format')!r}; "
+                                      f"this version reads format {BUNDLE_FORMAT}")
+            actors = {k: NumpyPolicy.from_npz(z.read(f"actor_{k}.npz")) for k in meta["models"]}
+    except PolicyFileError:
+        raise
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as exc:
+        raise PolicyFileError(f"policy file {path} is corrupt or incomplete: "
+                              f"{type(exc).__name__}: {exc}") from None
+    return PolicyBundle(path, meta, actors)
+
+
+
+def planner_from_file(source: str | Path | PolicyBundle, name: str | None = None) -> LearnedPlanner:
+    """The policy in a file (or a loaded bundle) as an :class:`agents.learned.LearnedPlanner`."""
+    bundle = source if isinstance(source, PolicyBundle) else load_bundle(source)
+    return LearnedPlanner(bundle.actors, bundle.mode, bundle.meta.get("env", {}),
+                          name or bundle.meta.get("name", bundle.path.stem))
+
 
 
 def effective_algo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
@@ -55,7 +137,7 @@ def _model_bytes(model) -> bytes:
 def _write_models(z: zipfile.ZipFile, models: dict, vecnorms: dict) -> None:
     for key, model in models.items():
         z.writestr(f"model_{key}.zip", _model_bytes(model))
-        z.writestr(f"actor_{key}.npz", NumpyPolicy.from_model(model, obs_norm_stats(vecnorms.get(key)))
+        z.writestr(f"actor_{key}.npz", actor_of(model, obs_norm_stats(vecnorms.get(key)))
                    .to_npz())
 
 
@@ -81,7 +163,7 @@ def save_bundle(path: str | Path, cfg: TrainConfig, models: dict, vecnorms: dict
 
 def in_memory_bundle(cfg: TrainConfig, models: dict, vecnorms: dict, timesteps: int) -> PolicyBundle:
     """The bundle the current models would be saved as, without touching the disk."""
-    actors = {k: NumpyPolicy.from_model(m, obs_norm_stats(vecnorms.get(k))) for k, m in models.items()}
+    actors = {k: actor_of(m, obs_norm_stats(vecnorms.get(k))) for k, m in models.items()}
     return PolicyBundle(Path(f"<{cfg.name}>"), _meta(cfg, models, timesteps), actors)
 
 

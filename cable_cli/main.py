@@ -1,0 +1,82 @@
+"""``cable-envs``: the sub-commands of every layer under one command.
+
+==============  ===============================================================
+``figures``     the paper's Figs. 4-8 (PNG + CSV)
+``plan``        planners along a trajectory, their metrics
+``train``       an SB3 policy from a config file
+``benchmark``   the quality benchmark: every method and shipped policy, held-out paths
+``compare``     planners and policy files on validation sets
+``soup``        average policy files offline
+``speed``       the speed benchmark, a table (``bench`` is its old name)
+==============  ===============================================================
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["build_parser", "main"]
+
+
+def _figures(args: argparse.Namespace) -> int:
+    from agents.figure8 import fig8
+    from cable_envs.figures import FIGURES, make_figures
+
+    make_figures(args.out, args.scenario, args.only, trajectory=args.trajectory,
+                 figures={**FIGURES, "8": fig8})
+    return 0
+
+
+def _speed(args: argparse.Namespace) -> int:
+    from .speed import main as speed_main
+
+    return speed_main((["--quick"] if args.quick else []) + (["--only", *args.only] if args.only else []))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``cable-envs`` parser with every sub-command (SB3 is imported only when a
+    training sub-command runs)."""
+    from agents.cli import add_parser as add_plan
+    from training.benchmark import add_parser as add_benchmark
+    from training.compare import add_parser as add_compare
+    from training.soup import add_parser as add_soup
+    from training.train import add_parser as add_train
+
+    from .speed import SECTIONS
+
+    p = argparse.ArgumentParser(prog="cable-envs", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    f = sub.add_parser("figures", help="write the paper's figures (PNG + CSV)")
+    f.add_argument("--out", default="results/figures", help="output folder")
+    f.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
+    f.add_argument("--only", nargs="*", help="figure numbers to make (default: all)")
+    f.add_argument("--trajectory", default="paper",
+                   help="Fig. 8: named trajectory or a .npy/.csv file of poses")
+    f.set_defaults(func=_figures)
+    b = sub.add_parser("speed", aliases=["bench"], help="the speed benchmark (a table)")
+    b.add_argument("--quick", action="store_true", help="smaller problem sizes")
+    b.add_argument("--only", nargs="*", choices=list(SECTIONS), help="sections to run")
+    b.set_defaults(func=_speed)
+    add_plan(sub)
+    add_train(sub)
+    add_benchmark(sub)
+    add_compare(sub)
+    add_soup(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one sub-command; a ValueError is printed as ``cable-envs <cmd>: error: ...``
+    (exit 2) instead of a traceback."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        print(f"cable-envs {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
