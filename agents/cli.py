@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from cable_envs.io import atomic_write_text, write_csv
+from cable_envs.problem import DEFAULTS
 
 from . import PLANNERS, make_planner, make_task, rollout
 from .metrics import Metrics
@@ -40,8 +41,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="named trajectory or a .npy/.csv file of poses (x, y, phi)")
     p.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
     p.add_argument("--T", type=int, default=None, help="poses (named trajectories only)")
-    p.add_argument("--dt", type=float, default=0.1)
-    p.add_argument("--v-max", type=float, default=0.5, help="maximum gantry velocity, m/s")
+    p.add_argument("--dt", type=float, default=DEFAULTS["dt"], help="time step, s")
+    p.add_argument("--v-max", type=float, default=DEFAULTS["v_max"], help="maximum gantry velocity, m/s")
     p.add_argument("--dp-points", type=int, default=41, help="DP and greedy grid points")
     p.add_argument("--horizon", type=int, default=5, help="receding-horizon steps")
     p.add_argument("--out", default=None, help="folder for metrics.json and positions.csv")

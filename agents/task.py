@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cable_envs.model import Scenario, load_scenario
+from cable_envs.problem import DEFAULTS, Problem, move_toward
 from cable_envs.trajectories import make_trajectory, resolve_trajectory
 
 __all__ = ["VELOCITY_TOL", "Task", "make_task"]
@@ -31,27 +32,26 @@ class Task:
 
     scenario: Scenario
     trajectory: NDArray[np.float64]  #: ``(T, 3)`` payload poses
-    dt: float = 0.1
-    v_max: float = 0.5
+    dt: float = DEFAULTS["dt"]
+    v_max: float = DEFAULTS["v_max"]
     initial_positions: NDArray[np.float64] | None = None  #: default mid-stroke
     name: str = "custom"
     l1_start: NDArray[np.float64] = field(init=False, repr=False)
+    problem: Problem = field(init=False, repr=False)  #: the problem this task is one case of
 
     def __post_init__(self) -> None:
         s = self.scenario
         if not s.is_gantry_only:
-            raise ValueError("planners need a scenario whose agents are all gantries, got "
+            raise ValueError("planners need a scenario whose robots are all gantries, got "
                              f"{[a.kind for a in s.robots]}")
-        for what in ("dt", "v_max"):
-            v = getattr(self, what)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"Task: {what} must be a positive number, got {v!r}")
+        try:
+            problem = Problem(s, self.dt, self.v_max, initial_positions=self.initial_positions)
+        except ValueError as exc:
+            raise ValueError(str(exc).replace("Problem:", "Task:", 1)) from None
+        object.__setattr__(self, "problem", problem)
         traj = resolve_trajectory(self.trajectory, s.arena)
         object.__setattr__(self, "trajectory", traj)
-        start = (s.mid_base() if self.initial_positions is None
-                 else s.check_base(np.asarray(self.initial_positions, dtype=float).reshape(-1),
-                                   "initial_positions"))
-        object.__setattr__(self, "l1_start", start)
+        object.__setattr__(self, "l1_start", problem.start())
 
     @property
     def T(self) -> int:
@@ -65,7 +65,7 @@ class Task:
     @property
     def vstep(self) -> NDArray[np.float64]:
         """Largest carriage move per step, ``v_max * dt`` for every gantry."""
-        return np.full(self.m, self.v_max * self.dt)
+        return self.problem.step_limits()
 
     @property
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -79,10 +79,11 @@ class Task:
 
     def toward(self, l1: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
         """One step from ``l1`` toward ``target`` at the velocity limit (per axis)."""
-        l1 = np.asarray(l1, dtype=float)
+        q = np.array(l1, dtype=float).reshape(1, self.m)
         lo, hi = self.bounds
-        d = np.clip(np.asarray(target, dtype=float) - l1, -self.vstep, self.vstep)
-        return np.clip(l1 + d, lo, hi)
+        target = np.ascontiguousarray(np.asarray(target, dtype=float).reshape(1, self.m))
+        move_toward(q, target, self.vstep, lo, hi, np.empty_like(q))  # the envs' move
+        return q[0]
 
     def tf(self, t: int, l1: ArrayLike) -> NDArray[np.float64]:
         """TF of candidate positions ``l1 (N, m)`` at pose ``t`` (-1 outside closure)."""
@@ -90,8 +91,9 @@ class Task:
         return self.scenario.tension_factor(self.trajectory[t][None], cand)
 
 
-def make_task(trajectory: str | Path | ArrayLike = "paper", scenario: str | Path | Scenario = "paper",
-              T: int | None = None, dt: float = 0.1, v_max: float = 0.5,
+def make_task(trajectory: str | Path | ArrayLike = "paper",
+              scenario: str | Path | Scenario = DEFAULTS["scenario"],
+              T: int | None = None, dt: float = DEFAULTS["dt"], v_max: float = DEFAULTS["v_max"],
               initial_positions: ArrayLike | None = None, name: str | None = None) -> Task:
     """A :class:`Task` from a named trajectory (with ``T`` poses if given), a ``.npy``/``.csv``
     file of poses or an array, and a built-in scenario name or a scenario TOML path."""

@@ -12,7 +12,7 @@ from cable_envs.trajectories import NAMED, make_trajectory
 CONFIGS = [
     {},
     {"trajectory": "paper"},
-    {"action_mode": "velocity", "horizon": 2, "motion_penalty": 0.1, "accel_penalty": 0.05},
+    {"action_mode": "velocity", "horizon": 2, "reward_weights": {"tf": 1.0, "motion": -0.1, "accel": -0.05}},
     {"obs_include": ("pose", "gantries", "tf"), "trajectory": "fast_circle", "trajectory_length": 30},
     {"obs_include": ("pose", "path", "tf", "probe"), "payload_max_speed": [0.3, 1.2],
      "payload_tempo": (1.0, 2.5)},
@@ -120,8 +120,12 @@ def test_bad_actions_and_options():
         env.step(np.zeros(3, np.float32))
     with pytest.raises(ValueError, match="unknown option"):
         env.reset(options={"speed": 3})
-    with pytest.raises(ValueError, match="unknown option"):
-        GantryTransportEnv(speed=3)
+    # Python's wording, as a TypeError (TorchRL's GymEnv falls back on exactly that) that
+    # is a ValueError too, naming the known options
+    for exc in (TypeError, ValueError):
+        with pytest.raises(exc, match=r"__init__\(\) got an unexpected keyword argument 'speed'; "
+                                      r"known options: \['scenario'"):
+            GantryTransportEnv(speed=3)
     with pytest.raises(ValueError, match="action_mode"):
         GantryTransportEnv(action_mode="torque")
     with pytest.raises(ValueError, match="obs_include"):

@@ -180,7 +180,7 @@ def test_config_round_trip(tmp_path):
     ('[policy]\nwidth = 3', r"unknown key\(s\) \['policy.width'\]"),
     ('[algo_kwargs]\nlearning_rat = 0.1', r"\['learning_rat'\] not accepted by PPO"),
     ('[algo_kwargs]\nseed = 3', r"\['seed'\] not accepted by PPO \(set by the trainer"),
-    ('[env]\nv_maxx = 1.0', r"\[env\]: GantryTransport: unknown option"),
+    ('[env]\nv_maxx = 1.0', r"\[env\]: GantryTransport.__init__\(\) got an unexpected keyword argument 'v_maxx'"),
     ('[env]\ntrajectory = "circle"', "env.trajectory must be unset"),
     ('[eval]\ntrajectories = ["spiral"]', "unknown evaluation trajectory 'spiral'"),
     ('mode = "shared"\nalgo = "sac"', r"the multi-agent modes train \[.ppo., .a2c.\] only"),

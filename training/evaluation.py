@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from agents import Planner, Task, rollout
-from cable_envs.model import Scenario, load_scenario
+from cable_envs.envs.config import EnvConfig
+from cable_envs.model import Scenario
 from cable_envs.trajectories import NAMED, random_hard, random_smooth, resolve_trajectory, validate_trajectory
 
 __all__ = ["SEED_BASES", "SLOW_LENGTH", "SLOW_PACE", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
@@ -51,9 +52,10 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
 
 def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = None) -> list[Task]:
     """Tasks for trajectory specs with the limits of environment options ``env``."""
-    scen = scenario or load_scenario(env.get("scenario", "paper"))
-    dt, v_max = float(env.get("dt", 0.1)), float(env.get("v_max", 0.5))
-    T = int(env.get("trajectory_length", 100))
+    # the env options' problem: their limits and pace, the defaults where they name none
+    problem = EnvConfig.from_kwargs(dict(env)).problem
+    scen = scenario or problem.load_scenario()
+    dt, v_max, T = problem.dt, problem.v_max, problem.trajectory_length
     tasks = []
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
@@ -63,8 +65,7 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
             traj = random_smooth(SEED_BASES[kind] + k, SLOW_LENGTH, dt, scen.arena, SLOW_PACE[0],
                                  SLOW_PACE[1], tempo=SLOW_PACE[2])
         elif k is not None:
-            pace = [env.get("payload_max_speed", 0.2), env.get("payload_max_turn_rate", 0.5),
-                    env.get("payload_tempo", 1.0)]
+            pace = [problem.payload_max_speed, problem.payload_max_turn_rate, problem.payload_tempo]
             if kind == "validation_fast":
                 pace = [_fastest(p) for p in pace]
             traj = random_smooth(SEED_BASES[kind] + k, T, dt, scen.arena, pace[0], pace[1],

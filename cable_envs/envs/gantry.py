@@ -53,8 +53,10 @@ an episode is slow or fast in all three together (train on slow and fast paths a
 
 Info
 ----
-``tf``, ``closed``, ``tensions`` (m, max 1), ``cable_lengths``, ``cable_angles``,
-``gantry_positions`` (l1 in metres), ``motion`` (sum |dl1| this step), ``step``.
+``tf``, ``closed``, ``q`` (the team's configuration after the step; for gantries ``l1``
+in metres, also as ``gantry_positions``), ``pose`` (the payload pose it was scored at),
+``tensions`` (m, max 1), ``cable_lengths``, ``cable_angles``, ``motion`` (sum |dl1| this
+step), ``step``.
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ from gymnasium import spaces
 
 from ..model.kernels import CLOSED
 from .core import EnvConfig, GantryCore
+from .parts import copy_finite, observation
 
 __all__ = ["GantryTransportEnv", "check_action"]
 
@@ -96,12 +99,12 @@ class GantryTransportEnv(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
 
-    def __init__(self, render_mode: str | None = None, initial_positions=None, **config: Any):
+    def __init__(self, render_mode: str | None = None, **config: Any):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
         self.config = EnvConfig.from_kwargs(config)
-        self.core = GantryCore(self.config, 1, initial_positions)
+        self.core = GantryCore(self.config, 1)
         self.render_mode = render_mode
         m = self.core.m
         self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
@@ -110,6 +113,7 @@ class GantryTransportEnv(gym.Env):
         self.observation_names = self.core.observation_names()
         self._renderer = None
         self._has_reset = False
+        self._action = np.zeros((1, m))
 
     @property
     def scenario(self):
@@ -121,8 +125,7 @@ class GantryTransportEnv(gym.Env):
         return self.core.traj[0, : self.core.t_len[0]].copy()
 
     def _obs(self) -> np.ndarray:
-        o = self.core.features[0, self.core.obs_select].astype(np.float32)
-        return np.clip(o, self._obs_lo, self._obs_hi, out=o)
+        return observation(self.core.features, 0, self.core.obs_index, self._obs_lo, self._obs_hi)
 
     def _info(self) -> dict[str, Any]:
         c = self.core
@@ -132,6 +135,8 @@ class GantryTransportEnv(gym.Env):
             "tensions": c.tensions[0].copy(),
             "cable_lengths": c.lengths[0].copy(),
             "cable_angles": c.angles[0].copy(),
+            "q": c.l1[0].copy(),
+            "pose": c.traj[0, c.k[0]].copy(),
             "gantry_positions": c.l1[0].copy(),
             "motion": float(c.motion[0]),
             "step": int(c.k[0]),
@@ -146,7 +151,11 @@ class GantryTransportEnv(gym.Env):
     def step(self, action):
         if not self._has_reset:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a = check_action(action, (1, self.core.m))
+        a = self._action
+        # the common case (a float array of the space's shape) copies in one compiled call
+        if not (type(action) is np.ndarray and action.shape == self.action_space.shape
+                and action.dtype.kind == "f" and copy_finite(action, a[0])):
+            a = check_action(action, (1, self.core.m))
         terminated = bool(self.core.step(a)[0])
         if self.render_mode == "human":
             self.render()

@@ -56,7 +56,7 @@ class SB3VecEnv(VecEnv):
             infos[i]["terminal_observation"] = obs[i].copy()
             infos[i]["TimeLimit.truncated"] = False
         if len(done):
-            core.reset(done, self.venv._trajectories(done, self.venv._fixed))
+            core.reset(done, self.venv._trajectories(done))
             obs[done] = self.venv._obs()[done]
         return obs, rewards, terminated.copy(), infos
 

@@ -21,6 +21,7 @@ from gymnasium.vector.utils import batch_space
 from ..model.kernels import CLOSED
 from .core import EnvConfig, GantryCore
 from .gantry import check_action
+from .parts import copy_finite, observations
 
 __all__ = ["GantryTransportVectorEnv"]
 
@@ -38,12 +39,12 @@ class GantryTransportVectorEnv(VectorEnv):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, **_AUTORESET}
 
     def __init__(self, num_envs: int = 16, render_mode: str | None = None,
-                 initial_positions=None, **config: Any) -> None:
+                 **config: Any) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         self.config = EnvConfig.from_kwargs(config)
         self.num_envs = int(num_envs)
-        self.core = GantryCore(self.config, self.num_envs, initial_positions)
+        self.core = GantryCore(self.config, self.num_envs)
         self.render_mode = render_mode
         self.single_action_space = spaces.Box(-1.0, 1.0, (self.core.m,), np.float32)
         self.single_observation_space = self.core.observation_box()
@@ -56,18 +57,20 @@ class GantryTransportVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._zero = np.zeros(self.num_envs, dtype=bool)
         self._renderer = None
+        self._action = np.zeros((self.num_envs, self.core.m))
 
     def _obs(self) -> np.ndarray:
-        o = self.core.features[:, self.core.obs_select].astype(np.float32)
-        return np.clip(o, self._lo, self._hi, out=o)
+        return observations(self.core.features, self.core.obs_index, self._lo, self._hi)
 
     def _info(self) -> dict[str, Any]:
         c = self.core
         return {"tf": c.tf.copy(), "closed": c.status == CLOSED, "tensions": c.tensions.copy(),
                 "cable_lengths": c.lengths.copy(), "cable_angles": c.angles.copy(),
-                "gantry_positions": c.l1.copy(), "motion": c.motion.copy(), "step": c.k.copy()}
+                "q": c.l1.copy(), "pose": c.poses(), "gantry_positions": c.l1.copy(), "motion": c.motion.copy(), "step": c.k.copy()}
 
-    def _trajectories(self, idx: np.ndarray, fixed: np.ndarray | None):
+    def _trajectories(self, idx: np.ndarray, fixed: np.ndarray | None = None):
+        """Trajectories for sub-envs ``idx``: ``fixed`` (a reset option), else the configured
+        named one, else one random draw per sub-env from its own generator."""
         if fixed is not None:
             return np.broadcast_to(fixed, (len(idx), *fixed.shape))
         if self.core.named is not None:
@@ -80,19 +83,23 @@ class GantryTransportVectorEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset: {len(seeds)} seeds for {self.num_envs} envs")
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        self._fixed = self.core.apply_options(options)
+        # options apply to this reset only: autoresets start from the defaults
+        fixed, start = self.core.parse_options(options)
         idx = np.arange(self.num_envs)
-        self.core.reset(idx, self._trajectories(idx, self._fixed))
+        self.core.reset(idx, self._trajectories(idx, fixed), start)
         self._autoreset[:] = False
         return self._obs(), self._info()
 
     def step(self, actions):
-        a = check_action(actions, (self.num_envs, self.core.m), "actions")
+        a = self._action
+        if not (type(actions) is np.ndarray and actions.shape == self.action_space.shape
+                and actions.dtype.kind == "f" and copy_finite(actions, a)):
+            a = check_action(actions, (self.num_envs, self.core.m), "actions")
         terminated = self.core.step(a)
         reward = self.core.reward.copy()
         done_before = np.flatnonzero(self._autoreset)
         if len(done_before):  # NEXT_STEP autoreset: these envs start over now
-            self.core.reset(done_before, self._trajectories(done_before, self._fixed))
+            self.core.reset(done_before, self._trajectories(done_before))
             reward[done_before] = 0.0
             terminated[done_before] = False
         self._autoreset = terminated.copy()

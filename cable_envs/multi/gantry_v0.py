@@ -49,7 +49,7 @@ class GantryParallelEnv(ParallelEnv):
                 "is_parallelizable": True}
 
     def __init__(self, obs_mode: str = "local", max_cycles: int | None = None,
-                 render_mode: str | None = None, initial_positions=None, **config: Any) -> None:
+                 render_mode: str | None = None, **config: Any) -> None:
         if obs_mode not in OBS_MODES:
             raise ValueError(f"gantry_v0: obs_mode must be one of {OBS_MODES}, got {obs_mode!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -59,7 +59,7 @@ class GantryParallelEnv(ParallelEnv):
                 max_cycles, (int, np.integer)) or max_cycles < 1):
             raise ValueError(f"gantry_v0: max_cycles must be a positive integer, got {max_cycles!r}")
         self.config = EnvConfig.from_kwargs(config, "gantry_v0")
-        self.core = GantryCore(self.config, 1, initial_positions)
+        self.core = GantryCore(self.config, 1)
         self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
         self.possible_agents = list(self.core.scenario.robot_names)
         self.agents: list[str] = []

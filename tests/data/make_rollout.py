@@ -19,7 +19,9 @@ CASES = {
     "velocity": {"action_mode": "velocity"},
     "probe_ahead": {"obs_include": ["pose", "path", "gantries", "cables", "tf", "probe", "ahead"],
                     "horizon": 10},
-    "penalties": {"motion_penalty": 0.1, "accel_penalty": 0.05, "closure_reward": -2.0},
+    # written before the change as motion_penalty=0.1, accel_penalty=0.05
+    "penalties": {"reward_weights": {"tf": 1.0, "motion": -0.1, "accel": -0.05},
+                  "closure_reward": -2.0},
     "hard": {"hard_paths": 0.5, "payload_max_speed": [0.2, 1.2]},
 }
 STEPS = 150

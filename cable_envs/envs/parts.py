@@ -1,0 +1,212 @@
+"""The env step's parts, compiled: the team's move, the evaluation, the observation parts.
+
+:class:`cable_envs.envs.core.GantryCore` calls them in this order each step; each works on
+all ``N`` envs at once (arrays), so the single, vector and PettingZoo envs share them.
+
+=================  ==========================================================
+:func:`team_move`  each robot toward its target (or at its commanded velocity),
+                   by :func:`cable_envs.problem.move_toward` / ``move_velocity``
+:func:`advance`    the payload to its next pose
+:func:`evaluate`   closure, TF, tensions, cable geometry; the "tf" reward term
+:func:`features`   the parts pose, path, gantries, cables and tf
+:func:`probe`      the optional part "probe": the TF landscape at the next pose
+:func:`ahead`      the optional part "ahead": the TF of staying put further on
+=================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..model.kernels import CLOSED, DEGENERATE, closure4_of_columns, closure_core, rail_map
+from ..problem import move_toward, move_velocity
+
+__all__ = ["advance", "ahead", "copy_finite", "evaluate", "features", "observation",
+           "observations", "probe",
+           "team_move"]
+
+
+@nb.njit(cache=True)
+def team_move(action, velocity_mode, vstep, lo, hi, q, target, dq, dq_prev, motion, accel):
+    """Every env's robots by their actions in [-1, 1] (clipped): targets (-1 and 1 the
+    ends of each stroke; ``target`` is scratch space), or velocities as fractions of
+    ``v_max``. ``dq`` gets the move, ``motion`` its size ``sum |dq|``, ``accel`` the
+    change ``sum |dq - dq_prev|``; then ``dq_prev`` becomes ``dq``."""
+    N, m = q.shape
+    if velocity_mode:
+        move_velocity(q, action, vstep, lo, hi, dq)
+    else:
+        for i in range(N):
+            for j in range(m):
+                a = min(max(action[i, j], -1.0), 1.0)
+                target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
+        move_toward(q, target, vstep, lo, hi, dq)
+    for i in range(N):
+        mo = 0.0
+        ac = 0.0
+        for j in range(m):
+            mo += abs(dq[i, j])
+            ac += abs(dq[i, j] - dq_prev[i, j])
+            dq_prev[i, j] = dq[i, j]
+        motion[i] = mo
+        accel[i] = ac
+
+
+@nb.njit(cache=True)
+def advance(k, t_len, done):
+    """Each env's pose index one on (it stays at the last pose); ``done``: at the last."""
+    for i in range(k.shape[0]):
+        k[i] = min(k[i] + 1, t_len[i] - 1)
+        done[i] = k[i] >= t_len[i] - 1
+
+
+@nb.njit(cache=True)
+def _wrap(a):
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+@nb.njit(cache=True)
+def _closure(P, f):
+    """``(TF, status)`` of pulling map columns ``P`` (3, m), tensions into ``f``: the
+    4-cable closed form where it applies, the general solver otherwise."""
+    if P.shape[1] == 4:
+        return closure4_of_columns(P, f)
+    return closure_core(P, False, f)
+
+
+@nb.njit(cache=True)
+def evaluate(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, tensions,
+             lengths, angles, closure_reward, tf_reward):
+    """Closure, TF, tensions and cable geometry of envs ``idx`` at their current poses;
+    ``tf_reward`` gets the "tf" reward term (``closure_reward`` outside closure)."""
+    m = l1.shape[1]
+    P = np.empty((3, m))
+    for i in idx:
+        pose = traj[i, k[i]]
+        if rail_map(pose, l1[i], origin, direction, attach, inv_lc, P, lengths[i], angles[i]):
+            tf[i] = -1.0
+            status[i] = DEGENERATE
+            tensions[i, :] = 0.0
+        else:
+            tf[i], status[i] = _closure(P, tensions[i])
+        tf_reward[i] = tf[i] if status[i] == CLOSED else closure_reward
+
+
+@nb.njit(cache=True)
+def features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
+    """Full observation features per env (see GantryCore.feature_names)."""
+    N, m = l1.shape
+    for i in range(N):
+        c = 0
+        ki = k[i]
+        x, y, phi = traj[i, ki, 0], traj[i, ki, 1], traj[i, ki, 2]
+        out[i, 0] = x
+        out[i, 1] = y
+        out[i, 2] = _wrap(phi)
+        c = 3
+        for h in range(1, K + 1):
+            kk = min(ki + h, t_len[i] - 1)
+            out[i, c] = traj[i, kk, 0] - x
+            out[i, c + 1] = traj[i, kk, 1] - y
+            out[i, c + 2] = _wrap(traj[i, kk, 2] - phi)
+            c += 3
+        for j in range(m):
+            out[i, c + j] = 2.0 * (l1[i, j] - lo[j]) / (hi[j] - lo[j]) - 1.0
+            out[i, c + m + j] = angles[i, j]
+            out[i, c + 2 * m + j] = lengths[i, j]
+        out[i, c + 3 * m] = tf[i]
+
+
+@nb.njit(cache=True)
+def _tf_at(pose, l1, origin, direction, attach, inv_lc, P, f, lengths, angles):
+    """TF of one configuration (-1 outside closure or degenerate); scratch arrays given."""
+    if rail_map(pose, l1, origin, direction, attach, inv_lc, P, lengths, angles):
+        return -1.0
+    t, st = _closure(P, f)
+    return t if st == CLOSED else -1.0
+
+
+@nb.njit(cache=True)
+def probe(traj, t_len, k, l1, lo, hi, vstep, radii, origin, direction, attach, inv_lc, col,
+           out):
+    """The "probe" observation part into ``out[:, col:]``: TF at the next pose for the
+    current configuration, then for each radius and each carriage ``j`` the change of that
+    TF when ``j`` moves by ``+r`` and by ``-r`` (within its stroke).
+
+    It shows the policy the local shape of the TF landscape it is about to move on, which
+    positions and cable angles describe only implicitly (the optimum is a sharp ridge)."""
+    N, m = l1.shape
+    P = np.empty((3, m))
+    f = np.empty(m)
+    lengths = np.empty(m)
+    angles = np.empty(m)
+    q = np.empty(m)
+    for i in range(N):
+        pose = traj[i, min(k[i] + 1, t_len[i] - 1)]
+        base = _tf_at(pose, l1[i], origin, direction, attach, inv_lc, P, f, lengths, angles)
+        out[i, col] = base
+        c = col + 1
+        for r in radii:
+            for j in range(m):
+                for sgn in (1.0, -1.0):
+                    q[:] = l1[i]
+                    q[j] = min(max(l1[i, j] + sgn * r * vstep[j], lo[j]), hi[j])
+                    out[i, c] = _tf_at(pose, q, origin, direction, attach, inv_lc, P, f,
+                                       lengths, angles) - base
+                    c += 1
+
+
+@nb.njit(cache=True)
+def ahead(traj, t_len, k, l1, steps, origin, direction, attach, inv_lc, col, out):
+    """The "ahead" observation part into ``out[:, col:]``: TF of the current carriages at
+    the poses ``steps`` ahead (the last pose past the end).
+
+    A full-stroke move takes 1 / (v_max dt) steps (20 at the defaults), so a closure loss
+    that only an early move avoids shows up here while there is still time to move."""
+    N, m = l1.shape
+    P = np.empty((3, m))
+    f = np.empty(m)
+    lengths = np.empty(m)
+    angles = np.empty(m)
+    for i in range(N):
+        for c in range(steps.shape[0]):
+            pose = traj[i, min(k[i] + steps[c], t_len[i] - 1)]
+            out[i, col + c] = _tf_at(pose, l1[i], origin, direction, attach, inv_lc, P, f,
+                                     lengths, angles)
+
+
+@nb.njit(cache=True)
+def copy_finite(src, dst):
+    """Copy an action array into the float64 buffer of the same shape; False where a
+    value is NaN or inf (the caller then raises, naming it)."""
+    flat_s, flat_d = src.reshape(-1), dst.reshape(-1)
+    for j in range(flat_s.shape[0]):
+        v = flat_s[j]
+        if not np.isfinite(v):
+            return False
+        flat_d[j] = v
+    return True
+
+
+@nb.njit(cache=True)
+def observations(features, select, lo, hi):
+    """Fresh float32 observations of every env, ``(N, len(select))``: see :func:`observation`."""
+    N = features.shape[0]
+    out = np.empty((N, select.shape[0]), np.float32)
+    for i in range(N):
+        for j in range(select.shape[0]):
+            v = np.float32(features[i, select[j]])
+            out[i, j] = min(max(v, lo[j]), hi[j])
+    return out
+
+
+@nb.njit(cache=True)
+def observation(features, row, select, lo, hi):
+    """A fresh float32 observation: ``features[row, select]`` clipped to ``[lo, hi]``
+    (the observation space's bounds; the same numbers as numpy's astype then clip)."""
+    out = np.empty(select.shape[0], np.float32)
+    for j in range(select.shape[0]):
+        v = np.float32(features[row, select[j]])
+        out[j] = min(max(v, lo[j]), hi[j])
+    return out

@@ -1,0 +1,154 @@
+"""The decision problem every env, planner and training run poses, defined once.
+
+A :class:`Problem` is the scenario, the time step ``dt``, the robots' speed limit
+``v_max``, where the payload's trajectory comes from (a named one, or random ones of a
+pace range) and where the robots start. The Gymnasium, vector and PettingZoo envs build
+their config from it (:class:`cable_envs.envs.core.EnvConfig`), the planners their
+``agents.Task``; its defaults (:data:`DEFAULTS`) are the only copy in the project.
+
+The robots' move (DESIGN.md) is written once too, :func:`move_toward` (compiled): each
+decision variable moves toward its target by at most ``v_max * dt`` and stays within its
+bounds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numba as nb
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .model import Scenario, load_scenario
+from .trajectories import Pace, check_pace
+
+__all__ = ["DEFAULTS", "Problem", "move_toward", "move_velocity"]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """The decision problem (see the module docstring). Every field is validated.
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        A built-in scenario name, a scenario TOML path, or a loaded scenario.
+    dt : float
+        Time between two poses of the trajectory, s.
+    v_max : float
+        Maximum speed of every robot's decision variables (a gantry's carriage), m/s.
+    trajectory : str or None
+        A named trajectory; None draws a random one per episode (envs only).
+    trajectory_length : int
+        Poses of a random (or named) trajectory.
+    payload_max_speed, payload_max_turn_rate, payload_tempo : float or (lo, hi)
+        The random trajectories' pace: m/s, rad/s and a frequency multiplier; a range is
+        drawn once per episode (:func:`cable_envs.trajectories.draw_pace`).
+    hard_paths : float
+        The share of random episodes on a path of the hard kind
+        (:func:`cable_envs.trajectories.draw_hard`) instead.
+    initial_positions : array or None
+        The team's configuration at the first pose; None: the middle of every stroke.
+    """
+
+    scenario: str | Path | Scenario = "paper"
+    dt: float = 0.1
+    v_max: float = 0.5
+    trajectory: str | None = None
+    trajectory_length: int = 100
+    payload_max_speed: Pace = 0.2
+    payload_max_turn_rate: Pace = 0.5
+    payload_tempo: Pace = 1.0
+    hard_paths: float = 0.0
+    initial_positions: Any = None
+
+    def __post_init__(self) -> None:
+        def bad(field: str, msg: str) -> ValueError:
+            return ValueError(f"Problem: {field} {msg}")
+
+        for name in ("dt", "v_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise bad(name, f"must be a positive number, got {v!r}")
+        n = self.trajectory_length
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise bad("trajectory_length", f"must be an integer >= 2, got {n!r}")
+        if self.trajectory is not None and not isinstance(self.trajectory, str):
+            raise bad("trajectory", f"must be a trajectory name or None, got {self.trajectory!r} "
+                      "(give poses per episode with reset(options={'trajectory': ...}))")
+        for name in ("payload_max_speed", "payload_max_turn_rate", "payload_tempo"):
+            try:
+                object.__setattr__(self, name, check_pace(getattr(self, name), name))
+            except ValueError as exc:
+                raise ValueError(f"Problem: {exc}") from None
+        h = self.hard_paths
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h <= 1.0:
+            raise bad("hard_paths", f"must be a number in [0, 1], got {h!r}")
+        if self.initial_positions is not None:
+            try:
+                start = self.check_start(self.initial_positions)
+            except ValueError as exc:
+                raise ValueError(f"Problem: {exc}") from None
+            object.__setattr__(self, "initial_positions", start)
+
+    # ------------------------------------------------------------ derived
+    def load_scenario(self) -> Scenario:
+        """The scenario object (loaded once per problem)."""
+        s = self.__dict__.get("_scenario")
+        if s is None:
+            s = self.scenario if isinstance(self.scenario, Scenario) else load_scenario(self.scenario)
+            object.__setattr__(self, "_scenario", s)
+        return s
+
+    def step_limits(self) -> NDArray[np.float64]:
+        """The largest move of each decision variable per step, ``v_max * dt``."""
+        return np.full(self.load_scenario().dof, self.v_max * self.dt)
+
+    def check_start(self, q: ArrayLike, what: str = "initial_positions") -> NDArray[np.float64]:
+        """A start configuration, validated against the scenario's bounds."""
+        return self.load_scenario().check_base(np.asarray(q, dtype=float).reshape(-1), what)
+
+    def start(self) -> NDArray[np.float64]:
+        """The configuration at the first pose: ``initial_positions``, or mid-stroke."""
+        if self.initial_positions is None:
+            return self.load_scenario().q_mid
+        return np.array(self.initial_positions, dtype=float)
+
+    def replace(self, **changes: Any) -> Problem:
+        """A copy with some fields changed (validated again)."""
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        kw.update(changes)
+        return Problem(**kw)
+
+
+#: every default of the decision problem, by field name
+DEFAULTS: dict[str, Any] = {f.name: f.default for f in fields(Problem)}
+
+
+@nb.njit(cache=True)
+def move_toward(q, target, vstep, lo, hi, dq):
+    """Move every row of ``q`` (``(N, d)``, in place) toward the same row of ``target`` by
+    at most ``vstep`` per variable, within ``[lo, hi]``; the move goes into ``dq``."""
+    N, d = q.shape
+    for i in range(N):
+        for j in range(d):
+            step = min(max(target[i, j] - q[i, j], -vstep[j]), vstep[j])
+            new = min(max(q[i, j] + step, lo[j]), hi[j])
+            dq[i, j] = new - q[i, j]
+            q[i, j] = new
+
+
+@nb.njit(cache=True)
+def move_velocity(q, fraction, vstep, lo, hi, dq):
+    """Move every row of ``q`` (``(N, d)``, in place) by ``fraction * vstep`` (a velocity
+    command as a fraction of the limit, clipped to [-1, 1]), within ``[lo, hi]``; the move
+    goes into ``dq``."""
+    N, d = q.shape
+    for i in range(N):
+        for j in range(d):
+            a = min(max(fraction[i, j], -1.0), 1.0)
+            new = min(max(q[i, j] + a * vstep[j], lo[j]), hi[j])
+            dq[i, j] = new - q[i, j]
+            q[i, j] = new
