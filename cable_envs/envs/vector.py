@@ -64,9 +64,11 @@ class GantryTransportVectorEnv(VectorEnv):
 
     def _info(self) -> dict[str, Any]:
         c = self.core
+        q = c.l1.copy()  # one copy under both names
         return {"tf": c.tf.copy(), "closed": c.status == CLOSED, "tensions": c.tensions.copy(),
                 "cable_lengths": c.lengths.copy(), "cable_angles": c.angles.copy(),
-                "q": c.l1.copy(), "pose": c.poses(), "gantry_positions": c.l1.copy(), "motion": c.motion.copy(), "step": c.k.copy()}
+                "q": q, "pose": c.poses(), "gantry_positions": q, "motion": c.motion.copy(),
+                "step": c.k.copy()}
 
     def _trajectories(self, idx: np.ndarray, fixed: np.ndarray | None = None):
         """Trajectories for sub-envs ``idx``: ``fixed`` (a reset option), else the configured
