@@ -26,12 +26,6 @@ class DPPlanner(Planner):
     optimum keeps the DP an upper bound for them in practice (not a proof: a better path
     could lie outside the tube).
 
-    ``move_cost`` > 0 (TF per metre of carriage travel, summed over the carriages) makes
-    it the optimum of ``sum TF - move_cost * travel`` instead: not the benchmark's upper
-    bound, but an expert for cloning. TF is flat near 1 over wide regions, where the plain
-    optimum wanders between equal values and its moves cannot be predicted from the state;
-    a small price on travel keeps it still there (``value`` is then net of it).
-
     ``info`` after :meth:`reset`: ``value`` (the optimal sum), ``evaluations``,
     ``configs_per_s`` (through the model's batched TF) and ``seconds``.
     """
@@ -39,14 +33,10 @@ class DPPlanner(Planner):
     name = "dp"
     plans_ahead = True
 
-    def __init__(self, points: int = 41, refine: int = 2, memory_mb: float = 1024.0,
-                 move_cost: float = 0.0) -> None:
+    def __init__(self, points: int = 41, refine: int = 2, memory_mb: float = 1024.0) -> None:
         if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or refine < 0:
             raise ValueError(f"DPPlanner: refine must be an integer >= 0, got {refine!r}")
-        if not (isinstance(move_cost, (int, float)) and np.isfinite(move_cost) and move_cost >= 0):
-            raise ValueError(f"DPPlanner: move_cost must be a finite number >= 0, got {move_cost!r}")
         self.points, self.refine, self.memory_mb = points, int(refine), memory_mb
-        self.move_cost = float(move_cost)
         self.info: dict = {}
 
     def reset(self, task: Task) -> None:
@@ -54,11 +44,9 @@ class DPPlanner(Planner):
         t0 = time.perf_counter()
         grid = StrokeGrid.for_task(task, self.points)
         sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
-                               self.memory_mb, self.move_cost * grid.spacing
-                               if self.move_cost else None)
+                               self.memory_mb)
         l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
-                                             task.vstep, *task.bounds, self.refine,
-                                             move_cost=self.move_cost)
+                                             task.vstep, *task.bounds, self.refine)
         self._l1 = l1
         self.grid = grid
         self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,

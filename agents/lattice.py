@@ -37,10 +37,9 @@ def cells_per_step(vstep: NDArray, spacing: NDArray) -> NDArray[np.int64]:
 
 
 @nb.njit(cache=True, parallel=True)
-def _running_max_axis(src, dst, r, shift, cost):
-    """``dst[o, i, c] = max_k(src[o, k, c] - cost |k - i - shift|)`` over
-    ``|k - i - shift| <= r``, the window clipped to the axis (``-inf`` where nothing is
-    left of it). ``cost`` is a move's price per cell (0: a plain running maximum)."""
+def _running_max_axis(src, dst, r, shift):
+    """``dst[o, i, c] = max_k src[o, k, c]`` over ``|k - i - shift| <= r``, the window
+    clipped to the axis (``-inf`` where nothing is left of it)."""
     n_out, n, n_in = src.shape
     for o in nb.prange(n_out):
         for i in range(n):
@@ -50,39 +49,34 @@ def _running_max_axis(src, dst, r, shift, cost):
                 for c in range(n_in):
                     dst[o, i, c] = -np.inf
             elif n_in == 1:  # the last axis: a scalar window per element
-                v = src[o, a, 0] - cost * abs(a - i - shift)
+                v = src[o, a, 0]
                 for k in range(a + 1, b + 1):
-                    v = max(v, src[o, k, 0] - cost * abs(k - i - shift))
+                    v = max(v, src[o, k, 0])
                 dst[o, i, 0] = v
             else:  # whole contiguous rows at a time: the inner loop vectorises
-                pen = cost * abs(a - i - shift)
                 for c in range(n_in):
-                    dst[o, i, c] = src[o, a, c] - pen
+                    dst[o, i, c] = src[o, a, c]
                 for k in range(a + 1, b + 1):
-                    pen = cost * abs(k - i - shift)
                     for c in range(n_in):
-                        v = src[o, k, c] - pen
+                        v = src[o, k, c]
                         if v > dst[o, i, c]:
                             dst[o, i, c] = v
 
 
-def running_box_max(V: NDArray, radius: NDArray, shift: NDArray | None = None,
-                    cost: NDArray | None = None) -> NDArray:
-    """``M(s) = max (V(s') - sum_j cost_j |s' - s - shift|_j)`` over
-    ``|s' - s - shift|_j <= radius_j`` (per axis ``j``), the box clipped to the array;
-    ``-inf`` where it misses the array. ``cost`` (per axis, per cell; default 0) prices a
-    move: separable, so one 1-D pass per axis still gives the exact maximum."""
+def running_box_max(V: NDArray, radius: NDArray, shift: NDArray | None = None) -> NDArray:
+    """``M(s) = max V(s')`` over ``|s' - s - shift|_j <= radius_j`` (per axis ``j``), the
+    box clipped to the array; ``-inf`` where it misses the array. The box is separable, so
+    one 1-D pass per axis gives the exact maximum."""
     cur = np.ascontiguousarray(V, dtype=float)
     shape = cur.shape
     for j, r in enumerate(radius):
         sh = 0 if shift is None else int(shift[j])
-        cj = 0.0 if cost is None else float(cost[j])
         if sh == 0 and (r == 0 or shape[j] == 1):
             continue
         outer, inner = int(np.prod(shape[:j])), int(np.prod(shape[j + 1:]))
         out = np.empty_like(cur)
         _running_max_axis(cur.reshape(outer, shape[j], inner), out.reshape(outer, shape[j], inner),
-                          int(r), sh, cj)
+                          int(r), sh)
         cur = out
     return cur
 
@@ -108,15 +102,12 @@ class LatticeSolution:
 
 def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDArray],
                      start: NDArray, radius: NDArray, n_steps: int,
-                     memory_mb: float = 1024.0,
-                     cell_cost: NDArray | None = None) -> LatticeSolution:
+                     memory_mb: float = 1024.0) -> LatticeSolution:
     """Maximise ``sum_{t=1..n_steps} stage_tf(t, l1_t)`` over lattice paths from ``start``.
 
     ``stage_tf(t, bases (N, m))`` returns the TF of candidate positions at stage ``t``;
     ``axes[j]`` are the lattice values of axis ``j``; ``start`` its start indices;
-    ``radius`` the largest index move per step per axis. ``cell_cost`` (per axis) is
-    subtracted for each cell a step moves: where TF is flat, the path then stays put
-    instead of wandering between equal values (the value returned is net of it).
+    ``radius`` the largest index move per step per axis.
     """
     t_begin = time.perf_counter()
     shape = tuple(len(a) for a in axes)
@@ -135,10 +126,8 @@ def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDA
             return full_bases
         return _product([a[sl] for a, sl in zip(axes, box)])
 
-    cost = None if cell_cost is None else np.asarray(cell_cost, dtype=float)
-
     def step(V_prev: NDArray, t: int) -> NDArray:
-        M = running_box_max(V_prev, radius, None, cost)
+        M = running_box_max(V_prev, radius, None)
         box = tuple(slice(max(0, s - t * r), min(n, s + t * r + 1))
                     for s, r, n in zip(start, radius, shape))
         bases = bases_of(box)
@@ -170,7 +159,6 @@ def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDA
     path = np.empty((n_steps + 1, m), dtype=np.int64)
     path[n_steps] = np.unravel_index(best, shape)
     offsets = neighbour_offsets(radius)
-    move_cost = 0.0 if cost is None else np.abs(offsets) @ cost
     segment: dict[int, NDArray] = {}
 
     def values_at(t: int) -> NDArray:
@@ -189,7 +177,7 @@ def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDA
         Vp = values_at(t - 1)
         cand = path[t] + offsets
         ok = np.all((cand >= 0) & (cand < np.array(shape)), axis=1)
-        vals = Vp[tuple(cand[ok].T)] - (move_cost[ok] if cost is not None else 0.0)
+        vals = Vp[tuple(cand[ok].T)]
         path[t - 1] = cand[ok][int(np.argmax(vals))]
     return LatticeSolution(path, value, counters["evals"], counters["tf_s"],
                            time.perf_counter() - t_begin)
@@ -224,8 +212,7 @@ def _product(axes: list[NDArray]) -> NDArray[np.float64]:
 
 def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray,
                    spacing: NDArray, radius: NDArray, lo: NDArray, hi: NDArray,
-                   half_cells: int = 4, move_cost: float = 0.0
-                   ) -> tuple[NDArray[np.float64], float, int]:
+                   half_cells: int = 4) -> tuple[NDArray[np.float64], float, int]:
     """The best path on a finer lattice within a tube around a coarse one.
 
     ``centres (n + 1, m)`` is a lattice path (its start first) whose points lie on the
@@ -242,7 +229,6 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
     if not np.allclose(steps * spacing, np.diff(centres, axis=0), atol=1e-9):
         raise ValueError("refine_in_tube: centres are not on the fine lattice")
     radius = np.asarray(radius, dtype=np.int64)
-    cost = float(move_cost) * np.asarray(spacing, dtype=float) * np.ones(m)  # per cell
     k_axis = np.arange(-K, K + 1)
     offsets = _product([k_axis.astype(float)] * m).astype(np.int64)  # (width^m, m), C order
     shape = (width,) * m
@@ -252,7 +238,7 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
     evals = 0
     for t in range(1, n + 1):
         # index k at step t is index k + steps[t-1] relative to centre t-1
-        M = running_box_max(V, radius, steps[t - 1], cost if move_cost else None)
+        M = running_box_max(V, radius, steps[t - 1])
         pos = centres[t] + offsets * spacing
         inside = np.all((pos >= lo - 1e-12) & (pos <= hi + 1e-12), axis=1)
         tf = np.full(len(pos), -np.inf)
@@ -269,15 +255,14 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
         # predecessor k' (relative to centre t-1) with |k' - (k + d)| <= radius
         target = path_k[t] + steps[t - 1]
         cand = by_move[np.all(np.abs(by_move - target) <= radius, axis=1)]
-        vals = values[t - 1][tuple((cand + K).T)] - np.abs(cand - target) @ cost
+        vals = values[t - 1][tuple((cand + K).T)]
         path_k[t - 1] = cand[int(np.argmax(vals))]
     return np.clip(centres + path_k * spacing, lo, hi), value, evals
 
 
 def refine_repeatedly(stage_tf: Callable[[int, NDArray], NDArray], path: NDArray,
                       spacing: NDArray, vstep: NDArray, lo: NDArray, hi: NDArray, levels: int,
-                      half_cells: int = 4, move_cost: float = 0.0
-                      ) -> tuple[NDArray[np.float64], float | None, int]:
+                      half_cells: int = 4) -> tuple[NDArray[np.float64], float | None, int]:
     """:func:`refine_in_tube` ``levels`` times, halving the lattice spacing each time.
 
     Returns ``(positions, value of the last refinement or None if levels == 0, evaluations)``.
@@ -286,6 +271,6 @@ def refine_repeatedly(stage_tf: Callable[[int, NDArray], NDArray], path: NDArray
     for _ in range(levels):
         spacing = spacing / 2
         path, value, n = refine_in_tube(stage_tf, path, spacing, cells_per_step(vstep, spacing),
-                                        lo, hi, half_cells, move_cost)
+                                        lo, hi, half_cells)
         evals += n
     return path, value, evals

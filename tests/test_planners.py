@@ -32,31 +32,13 @@ def test_running_box_max_matches_brute_force(shift):
     np.testing.assert_array_equal(got, want)
 
 
-@pytest.mark.parametrize("shift", [None, (1, -2, 3)])
-def test_running_box_max_with_a_move_cost_matches_brute_force(shift):
-    rng = np.random.default_rng(2)
-    V = rng.random((6, 5, 7))
-    r, cost = np.array([1, 2, 1]), np.array([0.3, 0.05, 0.2])
-    sh = np.zeros(3, int) if shift is None else np.array(shift)
-    got = running_box_max(V, r, None if shift is None else sh, cost)
-    want = np.full(V.shape, -np.inf)
-    for s in itertools.product(*[range(n) for n in V.shape]):
-        for q in itertools.product(*[range(n) for n in V.shape]):
-            d = np.abs(np.array(q) - np.array(s) - sh)
-            if np.all(d <= r):
-                want[s] = max(want[s], V[q] - d @ cost)
-    np.testing.assert_allclose(got, want, atol=1e-12)
-
-
-def _brute_force(task, grid, cell_cost=None):
-    """Enumerate every feasible lattice path from the start: the best TF sum (less
-    ``cell_cost`` per cell moved)."""
+def _brute_force(task, grid):
+    """Enumerate every feasible lattice path from the start: the best TF sum."""
     states = np.array(list(itertools.product(*[range(n) for n in grid.shape])))
     pos = grid.positions(states)
     tf = np.array([task.tf(t, pos) for t in range(1, task.T)])  # (T-1, S)
     moves = np.abs(states[:, None] - states[None])
     feasible = np.all(moves <= grid.radius, axis=2)  # (S, S)
-    price = np.zeros(feasible.shape) if cell_cost is None else moves @ cell_cost
     start = int(np.flatnonzero(np.all(states == grid.start, axis=1))[0])
     best = -np.inf
     for seq in itertools.product(range(len(states)), repeat=task.T - 1):
@@ -64,7 +46,7 @@ def _brute_force(task, grid, cell_cost=None):
         for t, s in enumerate(seq):
             if not feasible[prev, s]:
                 break
-            total += tf[t, s] - price[prev, s]
+            total += tf[t, s]
             prev = s
         else:
             best = max(best, total)
@@ -83,42 +65,6 @@ def test_dp_matches_brute_force(paper, points, v_max, T):
     # the plan realises the value it claims
     assert res.tf[1:].sum() == pytest.approx(want, abs=1e-12)
     assert res.metrics.velocity_violations == 0
-
-
-def test_dp_with_a_move_cost_matches_brute_force_and_travels_less(paper):
-    task = Task(paper, make_trajectory("paper")[:4], v_max=5.0)
-    grid = StrokeGrid.for_task(task, 3)
-    cost = 0.2  # TF per metre of travel
-    dp = make_planner("dp", points=3, refine=0, move_cost=cost)
-    res = rollout(dp, task)
-    want = _brute_force(task, grid, cost * grid.spacing)
-    assert dp.info["grid_value"] == pytest.approx(want, abs=1e-12)
-    travel = np.abs(np.diff(res.plan.l1, axis=0)).sum()
-    # the plan realises the net value it claims
-    assert res.tf[1:].sum() - cost * travel == pytest.approx(want, abs=1e-12)
-    plain = rollout(make_planner("dp", points=3, refine=0), task)
-    assert plain.tf[1:].sum() >= res.tf[1:].sum() - 1e-12
-    assert np.abs(np.diff(plain.plan.l1, axis=0)).sum() >= travel - 1e-12
-
-
-def test_tube_refinement_with_a_move_cost_equals_the_priced_dp_when_it_covers_it(paper):
-    task = Task(paper, make_trajectory("paper")[:5], v_max=2.5)
-    fine = StrokeGrid.for_task(task, 5)
-    cost = 0.3
-    sol = solve_lattice_dp(task.tf, list(fine.axes), fine.start, fine.radius, task.T - 1,
-                           cell_cost=cost * fine.spacing)
-    centre = np.tile(task.l1_start, (task.T, 1))
-    path, value, _ = refine_in_tube(task.tf, centre, fine.spacing, fine.radius, *task.bounds,
-                                    half_cells=2, move_cost=cost)
-    assert value == pytest.approx(sol.value, abs=1e-12)
-    tf = sum(task.tf(t, path[t][None])[0] for t in range(1, task.T))
-    assert tf - cost * np.abs(np.diff(path, axis=0)).sum() == pytest.approx(value, abs=1e-12)
-
-
-def test_dp_move_cost_must_be_a_non_negative_number():
-    for bad in (-0.1, float("nan"), "0.1"):
-        with pytest.raises(ValueError, match="move_cost must be a finite number >= 0"):
-            make_planner("dp", move_cost=bad)
 
 
 def test_dp_checkpointing_gives_the_same_plan(paper):

@@ -188,22 +188,14 @@ def test_config_round_trip(tmp_path):
     ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ("seed = ", "not valid TOML"),
-    # slow demonstrations, the kept cloning loss and the soup
-    ('mode = "shared"\n[pretrain]\ndemos = 2\nslow_demos = 2', r"slow_demos.*needs mode = 'single'"),
-    ("[pretrain]\nslow_demos = 2", r"slow_demos.*pretrain.demos > 0"),
-    ('[pretrain]\ndemos = 2\nslow_demos = 2\nslow_expert = "oracle"', r"slow_expert must be a planner"),
-    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, 0.2]", r"slow_pace must be \[max speed"),
-    ("[pretrain]\ndemos = 2\nslow_pace = [0.1, -0.2, 1.0]", r"slow_pace must be"),
+    # hard demonstrations and the soup
     ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),
     ("[pretrain]\nhard_demos = 2", r"hard_demos.*needs pretrain.demos > 0"),
     ("[pretrain]\ndemos = 2\nhard_demos = -1", r"hard_demos must be >= 0"),
     ("[pretrain]\ndemos = 2\nhard_demos = 5001", r"pretrain.hard_demos must be <= 5000"),
-    ("[pretrain]\nbc_steps = 5", r"bc_steps.*needs pretrain.demos > 0"),
-    ('mode = "independent"\n[pretrain]\ndemos = 2\nbc_steps = 5', r"bc_steps.*'single' or 'shared'"),
     ("[soup]\nruns = 0", "needs runs >= 1"),
     ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nclone_weight = 1.0", "clone_weight < 1"),
     ("[soup]\nruns = 3", "needs pretrain.demos > 0 or pretrain.init_from"),
-    ("[pretrain]\ndemos = 2\nbc_steps = 2\n[soup]\nruns = 2", "no pretrain.bc_steps"),
 ])
 def test_config_errors_name_the_file_and_key(tmp_path, text, match):
     p = tmp_path / "bad.toml"
@@ -253,7 +245,7 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
 
     from training.algos import build_model
 
-    venv = t._vec_env(None)
+    venv = t.vec_env("shared")
     model = build_model(cfg, venv, None)
     x = torch.as_tensor(venv.normalize_obs(obs), dtype=torch.float32)
 
@@ -268,33 +260,6 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
     # velocity labels saturate at +-1 often, which a 16x16 net fits less closely
     assert after < (0.3 if mode == "position" else 0.7) * before
     assert mse() == pytest.approx(after, rel=0.5)
-
-
-def test_cloning_lr_schedule_cosine_falls_to_zero_and_bad_names_are_named():
-    import torch
-
-    from training.config import PretrainConfig
-    from training.imitation import lr_scheduler
-
-    p = PretrainConfig(learning_rate=1e-3, lr_schedule="cosine")
-    opt = torch.optim.Adam([torch.zeros(1, requires_grad=True)], lr=p.learning_rate)
-    sched = lr_scheduler(opt, p, 10)
-    lrs = []
-    for _ in range(10):
-        lrs.append(opt.param_groups[0]["lr"])
-        opt.step()
-        sched.step()
-    # cos(pi k / 10): 1e-3 at the start, half way at step 5, 0 after the last
-    np.testing.assert_allclose(lrs, 0.5e-3 * (1 + np.cos(np.pi * np.arange(10) / 10)), rtol=1e-6)
-    assert opt.param_groups[0]["lr"] == pytest.approx(0.0, abs=1e-12)
-    assert lr_scheduler(opt, PretrainConfig(), 10) is None
-
-
-def test_a_bad_lr_schedule_is_named(tmp_path):
-    p = tmp_path / "c.toml"
-    p.write_text('algo = "ppo"\n[pretrain]\nlr_schedule = "linear"\n')
-    with pytest.raises(ConfigError, match=r"pretrain.lr_schedule.*'cosine'.*'linear'"):
-        load_config(p)
 
 
 def test_pretrained_run_logs_the_cloned_policy_first(tmp_path):
@@ -322,7 +287,7 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
     t = Trainer(cfg, "/nonexistent-unused", progress=False)
     from training.algos import build_model
 
-    venv = t._vec_env(None)
+    venv = t.vec_env("shared")
     model = build_model(cfg, venv, None)  # untrained: it strays from the expert's plan
     got_obs, got_act, got_own = dagger_round(cfg, model, venv, plans)
     assert got_obs.shape == obs.shape and got_act.shape == act.shape == got_own.shape
@@ -392,7 +357,7 @@ def test_parallel_env_vec_env_matches_the_pettingzoo_env():
 def test_without_tensorboard_or_tqdm_it_logs_csv_and_prints_progress(tmp_path, monkeypatch, capsys):
     import importlib.util
 
-    import training.train as tt
+    import training.run as tt
 
     real = importlib.util.find_spec
     monkeypatch.setattr(tt.importlib.util, "find_spec",
@@ -548,39 +513,6 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
         Trainer(fourth, tmp_path / "d", progress=False, log=lambda *a: None).setup(resume=False)
 
 
-def test_critic_warmup_trains_the_critic_only_until_it_ends(tmp_path):
-    import torch
-
-    from training.train import ACTOR_PARAMETERS
-
-    def split(model):
-        sd = {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
-        return ({k: v for k, v in sd.items() if k.startswith(ACTOR_PARAMETERS)},
-                {k: v for k, v in sd.items() if not k.startswith(ACTOR_PARAMETERS)})
-
-    def run(warmup, total, sub):
-        cfg = tiny("ppo", total_timesteps=total)
-        cfg.pretrain.critic_warmup = warmup
-        t = Trainer(cfg, tmp_path / sub, progress=False, log=lambda *a: None)
-        t.setup(resume=False)
-        before = split(t.models["shared"])
-        t.train()
-        return before, split(t.models["shared"])
-
-    (actor0, critic0), (actor1, critic1) = run(10_000, 256, "frozen")  # all within warm-up
-    assert all(torch.equal(actor0[k], actor1[k]) for k in actor0)
-    assert any(not torch.equal(critic0[k], critic1[k]) for k in critic0)
-    (actor0, _), (actor1, _) = run(128, 512, "thawed")  # the actor learns after it
-    assert any(not torch.equal(actor0[k], actor1[k]) for k in actor0)
-
-
-def test_a_bad_critic_warmup_is_named(tmp_path):
-    p = tmp_path / "c.toml"
-    p.write_text('algo = "sac"\n[pretrain]\ncritic_warmup = 1000\n')
-    with pytest.raises(ConfigError, match=r"pretrain.critic_warmup.*needs algo = 'ppo'"):
-        load_config(p)
-
-
 def test_fast_validation_trajectories_take_the_top_of_the_pace_ranges():
     from cable_envs.trajectories import random_smooth
     from training.evaluation import SEED_BASES, make_eval_tasks, parse_eval_trajectory
@@ -673,55 +605,6 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
 
 
-# ------------------------------------------------------------------ slow demonstrations
-def test_slow_demos_are_labelled_by_the_slow_expert_replanning_from_each_state():
-    import gymnasium as gym
-
-    from agents import make_planner
-    from agents.drive import action_for, task_of_core
-    from cable_envs.trajectories import random_smooth
-    from training import imitation as im
-    from training.algos import build_model
-    from training.evaluation import SEED_BASES
-
-    cfg = tiny("ppo")
-    cfg.pretrain.demos, cfg.pretrain.expert = 1, "cascaded"
-    cfg.pretrain.slow_demos, cfg.pretrain.slow_pace = 2, [0.1, 0.2, 1.0]
-    T = cfg.env["trajectory_length"]
-    plans: list = []
-    obs, act = im.collect_demos(cfg, log=lambda *a: None, plans=plans)["shared"]
-    assert len(obs) == len(act) == 3 * (T - 1) and len(plans) == 3
-    assert plans[0][2] is None and plans[1][1] is None and plans[1][2].name == "cascaded"
-    env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
-    core = env.unwrapped.core
-    for j in (1, 2):
-        want_traj = random_smooth(im.SLOW_DEMO_SEED_BASE + j - 1, T, 0.1, core.scenario.arena,
-                                  0.1, 0.2, tempo=1.0)
-        np.testing.assert_array_equal(plans[j][0], want_traj)
-        speed = np.hypot(*np.diff(want_traj[:, :2], axis=0).T) / 0.1
-        assert speed.max() <= 0.1 + 1e-9  # the slow pace, not the env's
-    # the policy drives; every label is a fresh cascaded planner's move from its state
-    t = Trainer(cfg, "/nonexistent-unused", progress=False)
-    venv = t._vec_env(None)
-    model = build_model(cfg, venv, None)
-    got_obs, got_act, got_own = im.dagger_round(cfg, model, venv, plans)
-    k = T - 1  # past the DP-style demonstration
-    for traj, _, _ in plans[1:]:
-        o, _ = env.reset(options={"trajectory": traj})
-        expert = make_planner("cascaded")
-        expert.reset(task_of_core(core))
-        for t_ in range(T - 1):
-            np.testing.assert_allclose(got_obs[k], o, atol=1e-6)
-            want = action_for(core, expert.act(t_, core.l1[0].copy()))
-            np.testing.assert_allclose(got_act[k], want, atol=1e-9)
-            o, *_ = env.step(got_own[k])
-            k += 1
-    # the streams stay apart: demonstrations, slow ones, evaluation
-    assert im.SLOW_DEMO_SEED_BASE >= im.DEMO_SEED_BASE + im.MAX_DEMOS
-    assert im.SLOW_DEMO_SEED_BASE + im.MAX_DEMOS <= im.DEMO_SEED_BASE + 10_000
-    assert max(SEED_BASES.values()) + 100_000 < im.DEMO_SEED_BASE
-
-
 def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_lengths(
         tmp_path, monkeypatch):
     from agents import make_planner
@@ -795,69 +678,6 @@ def test_hard_demos_skip_paths_near_the_benchmarks():
     assert seeds[-1] - seeds[0] + 1 > 60  # the stream does hold near copies: some skipped
     with pytest.raises(ValueError, match="hard_demos: only .* clear of the benchmark"):
         im.hard_demo_seeds(0, im.MAX_DEMOS)
-
-
-def test_kept_cloning_moves_the_actor_toward_the_demonstrations_only(tmp_path):
-    import torch
-
-    from training.imitation import KeptCloning, collect_demos
-
-    cfg = tiny("ppo")
-    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.bc_steps = 2, "cascaded", 20
-    cfg.pretrain.bc_learning_rate = 1e-3
-    obs, act = collect_demos(cfg, log=lambda *a: None)["shared"]
-    t = Trainer(cfg, tmp_path, progress=False)
-    venv = t._vec_env(None)
-    venv.obs_rms.update(obs)
-    from training.algos import build_model
-
-    model = build_model(cfg, venv, None)
-    before = {n: q.detach().clone() for n, q in model.policy.named_parameters()}
-
-    def mse() -> float:
-        with torch.no_grad():
-            x = torch.as_tensor(venv.normalize_obs(obs), dtype=torch.float32)
-            mean = model.policy.get_distribution(x).distribution.mean
-            return float(torch.mean((mean - torch.as_tensor(act)) ** 2))
-
-    kept = KeptCloning(model, venv, obs, act, cfg)
-    first = mse()
-    for _ in range(5):
-        kept.step()
-    assert mse() < 0.5 * first
-    for n, q in model.policy.named_parameters():
-        moved = not torch.equal(q, before[n])
-        assert moved == n.startswith(("mlp_extractor.policy_net", "action_net")), n
-    # in a run: after every rollout, logged
-    cfg.total_timesteps = 64
-    t.setup(resume=False)
-    assert len(t.kept_cloning) == 1
-    t.train()
-    logs = list((tmp_path / "logs").glob("shared_*/progress.csv"))
-    assert "train/kept_cloning_mse" in logs[0].read_text().splitlines()[0]
-
-
-def test_resume_gathers_the_kept_cloning_demonstrations_again(tmp_path):
-    cfg = tiny("ppo", total_timesteps=64)
-    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.bc_steps = 2, "cascaded", 2
-    cfg.pretrain.epochs = 1
-    cfg.checkpoint.every = 32
-    t = Trainer(cfg, tmp_path, progress=False)
-    t.setup(resume=False)
-    t.train()
-    first = next(iter(t.kept_cloning.values()))
-    cfg.total_timesteps = 128
-    lines: list[str] = []
-    again = Trainer(cfg, tmp_path, progress=False, log=lines.append)
-    again.setup(resume=True)
-    kept = next(iter(again.kept_cloning.values()))
-    assert kept.model is again.models["shared"]
-    # the expert's demonstrations (not the DAgger states, of which this run has none)
-    np.testing.assert_array_equal(kept.obs, first.obs)
-    np.testing.assert_array_equal(kept.actions, first.actions)
-    assert any("gathering the demonstrations again" in m for m in lines)
-    again.train()
-    assert again.timesteps() >= 128
 
 
 # ------------------------------------------------------------------ soup
@@ -986,3 +806,42 @@ def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, ca
         assert main(["soup", *args]) == 2
         err = capsys.readouterr().err
         assert err.startswith("cable-envs soup: error:") and match in err, err
+
+
+def test_a_new_algorithm_is_one_registry_entry_a2c(tmp_path, capsys):
+    """A2C is one entry of training.algos.ALGORITHMS: config validation, training, the
+    policy file, the numpy actor, loading and the benchmark all take it from there."""
+    from cable_cli.main import main
+    from training.algos import ALGORITHMS
+
+    assert "a2c" in ALGORITHMS and ALGORITHMS["a2c"].multi_agent
+    toml = (tmp_path / "a2c.toml")
+    toml.write_text(dump_config(tiny("ppo")).replace('algo = "ppo"', 'algo = "a2c"')
+                    .replace('name = "ppo"', 'name = "a2c"'))
+    text = toml.read_text()
+    start = text.index("[algo_kwargs]")
+    end = text.index("\n[", start + 1)
+    toml.write_text(text[:start] + "[algo_kwargs]\nlearning_rate = 0.0007\nn_steps = 8\ngamma = 0.9\n"
+                    + text[end:])
+    cfg = load_config(toml)
+    assert cfg.algo == "a2c"
+    path = train(cfg, tmp_path / "run", progress=False, log=lambda *a: None)
+    bundle = load_bundle(path)
+    assert bundle.meta["algo"] == "a2c"
+    sb3 = bundle.sb3_models()["shared"]
+    assert type(sb3).__name__ == "A2C"
+    obs = np.random.default_rng(1).normal(size=(5, bundle.actors["shared"].packed.obs_dim))
+    vn = load_bundle(path).actors["shared"]
+    x = np.clip((obs - vn.obs_mean) / np.sqrt(vn.obs_var + vn.epsilon), -vn.clip_obs, vn.clip_obs)
+    np.testing.assert_allclose(bundle.actors["shared"](obs.astype(np.float32)),
+                               sb3.predict(x, deterministic=True)[0], atol=1e-5)
+    (tmp_path / "pols").mkdir()
+    (tmp_path / "pols" / "a2c.zip").write_bytes(path.read_bytes())
+    rc = main(["benchmark", "--out", str(tmp_path / "res"), "--trajectories", "line",
+               "--seeds", "1", "--policies", str(tmp_path / "pols"), "--methods", "static", "a2c",
+               "--dp-points", "21"])
+    assert rc == 0, capsys.readouterr().err
+    assert "| a2c |" in (tmp_path / "res" / "benchmark.md").read_text()
+    with pytest.raises(ConfigError, match=r"\['n_epochs'\] not accepted by A2C"):
+        toml.write_text(toml.read_text().replace("n_steps = 8", "n_steps = 8\nn_epochs = 3"))
+        load_config(toml)

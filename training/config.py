@@ -55,10 +55,6 @@ class EvalConfig:
                                                              "validation:2"])
 
 
-#: behaviour cloning's learning-rate schedules ([pretrain] lr_schedule)
-LR_SCHEDULES = ("constant", "cosine")
-
-
 @dataclass
 class PretrainConfig:
     demos: int = 0  #: expert trajectories for a behaviour-cloning warm start; 0: none
@@ -67,35 +63,16 @@ class PretrainConfig:
     epochs: int = 30
     batch_size: int = 256
     learning_rate: float = 1e-3
-    #: "constant", or "cosine": each fit's learning rate falls to 0 along a cosine over its
-    #: epochs (a finer fit of the last epochs)
-    lr_schedule: str = "constant"
     #: DAgger rounds after cloning: the policy drives the demo trajectories, every state it
     #: visits is labelled with the move toward the expert's positions, and it is refit
     dagger_rounds: int = 0
     #: a folder for the expert's plans, shared between runs (training/plan_cache.py);
     #: "": plan afresh every run
     plan_cache: str = ""
-    #: PPO: timesteps at the start of RL in which the actor is frozen and only the critic
-    #: learns (a cloned actor would otherwise follow a fresh critic's noise); 0: none
-    critic_warmup: int = 0
     #: a policy file to start from (its weights and observation statistics) instead of a
     #: fresh network: fine-tune a cloned or shipped policy under another RL setting (PPO's
     #: action std restarts at [policy] log_std_init)
     init_from: str = ""
-    #: the cloning loss kept during RL (as DAPG, Rajeswaran et al. 2018, keeps its
-    #: demonstrations): after each rollout, this many batches (of batch_size) of the MSE to
-    #: the expert's actions on the demonstrations and DAgger states; 0: none
-    bc_steps: int = 0
-    #: extra demonstration trajectories at ``slow_pace`` (max speed m/s, max turn rate
-    #: rad/s, tempo), labelled by ``slow_expert`` re-planning from every state met, the
-    #: policy's own ones in the DAgger rounds too (single mode). On slow paths TF = 1 holds
-    #: on a wide plateau: the DP's plan wanders across it for later needs, which no state
-    #: shows, while a one-step optimiser's move is a function of the state; 0: none
-    slow_demos: int = 0
-    slow_expert: str = "cascaded"
-    slow_pace: list[float] = field(default_factory=lambda: [0.15, 0.3, 1.0])
-    bc_learning_rate: float = 1e-4  #: Adam's learning rate of those steps (actor only)
     #: extra demonstrations by the same expert on random paths of the hard kind
     #: (:func:`cable_envs.trajectories.random_hard`, their own seed stream): random smooth
     #: paths, even the fastest, never lose closure, so without these a cloned policy never
@@ -220,12 +197,6 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.expert", f"must be a planner {list(PLANNERS)}, got {cfg.pretrain.expert!r}")
     if cfg.pretrain.demos < 0 or cfg.pretrain.epochs < 1 or cfg.pretrain.batch_size < 1:
         raise bad("pretrain", "needs demos >= 0, epochs >= 1 and batch_size >= 1")
-    if cfg.pretrain.lr_schedule not in LR_SCHEDULES:
-        raise bad("pretrain.lr_schedule", f"must be one of {list(LR_SCHEDULES)}, "
-                  f"got {cfg.pretrain.lr_schedule!r}")
-    if cfg.pretrain.critic_warmup < 0 or (cfg.pretrain.critic_warmup and cfg.algo != "ppo"):
-        raise bad("pretrain.critic_warmup", f"must be >= 0 timesteps and needs algo = 'ppo', "
-                  f"got {cfg.pretrain.critic_warmup} with algo {cfg.algo!r}")
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):
@@ -233,38 +204,20 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     sp = cfg.pretrain
     from .imitation import MAX_DEMOS
 
-    for key in ("demos", "slow_demos", "hard_demos"):
+    for key in ("demos", "hard_demos"):
         if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories
             raise bad(f"pretrain.{key}", f"must be <= {MAX_DEMOS}, got {getattr(sp, key)}")
-    if sp.slow_demos < 0 or (sp.slow_demos and (cfg.mode != "single" or sp.demos == 0)):
-        raise bad("pretrain.slow_demos", f"must be >= 0 and needs mode = 'single' and "
-                  f"pretrain.demos > 0, got {sp.slow_demos} with mode {cfg.mode!r}, demos "
-                  f"{sp.demos}")
     if sp.hard_demos < 0 or (sp.hard_demos and sp.demos == 0):
         raise bad("pretrain.hard_demos", f"must be >= 0 and needs pretrain.demos > 0, got "
                   f"{sp.hard_demos} with demos {sp.demos}")
-    if sp.slow_expert not in PLANNERS:
-        raise bad("pretrain.slow_expert", f"must be a planner {list(PLANNERS)}, "
-                  f"got {sp.slow_expert!r}")
-    if not (isinstance(sp.slow_pace, list) and len(sp.slow_pace) == 3 and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-            for v in sp.slow_pace)):
-        raise bad("pretrain.slow_pace", f"must be [max speed, max turn rate, tempo], three "
-                  f"positive numbers, got {sp.slow_pace!r}")
-    if cfg.pretrain.bc_steps < 0 or (cfg.pretrain.bc_steps and (
-            cfg.pretrain.demos == 0 or cfg.mode == "independent")):
-        raise bad("pretrain.bc_steps", f"must be >= 0 and needs pretrain.demos > 0 and mode "
-                  f"'single' or 'shared', got {cfg.pretrain.bc_steps} with demos "
-                  f"{cfg.pretrain.demos}, mode {cfg.mode!r}")
     so = cfg.soup
     if so.runs < 1 or not 0.0 <= so.clone_weight < 1.0:
         raise bad("soup", f"needs runs >= 1 and 0 <= clone_weight < 1, got runs {so.runs}, "
                   f"clone_weight {so.clone_weight}")
     if so.runs > 1 or so.clone_weight > 0:
-        if not (sp.demos or sp.init_from) or cfg.mode == "independent" or sp.bc_steps:
+        if not (sp.demos or sp.init_from) or cfg.mode == "independent":
             raise bad("soup", "averages fine-tunes of one warm start: it needs pretrain.demos "
-                      "> 0 or pretrain.init_from, mode 'single' or 'shared', and no "
-                      "pretrain.bc_steps")
+                      "> 0 or pretrain.init_from, and mode 'single' or 'shared'")
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")

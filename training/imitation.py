@@ -34,15 +34,13 @@ from .algos import mean_action
 from .plan_cache import PlanCache
 
 __all__ = ["DEMO_SEED_BASE", "HARD_DEMO_MIN_RMS", "HARD_DEMO_SEED_BASE", "MAX_DEMOS",
-           "SLOW_DEMO_SEED_BASE", "KeptCloning", "collect_demos", "dagger_round",
+           "collect_demos", "dagger_round",
            "hard_demo_seeds", "pretrain_policy", "rms_distance"]
 
 #: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
-#: away from the validation and test seeds; the slow ones ([pretrain] slow_demos) from
-#: SLOW_DEMO_SEED_BASE + 10_000 * run seed + k, the hard ones ([pretrain] hard_demos) from
+#: away from the validation and test seeds; the hard ones ([pretrain] hard_demos) from
 #: HARD_DEMO_SEED_BASE + 10_000 * run seed + k. k < MAX_DEMOS keeps the streams apart.
 DEMO_SEED_BASE = 3_000_000
-SLOW_DEMO_SEED_BASE = DEMO_SEED_BASE + 5_000
 HARD_DEMO_SEED_BASE = 4_000_000
 MAX_DEMOS = 5_000
 #: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
@@ -59,8 +57,7 @@ def collect_demos(cfg, log=print, plans: list | None = None
     """``{model key: (observations, expert actions)}`` over ``cfg.pretrain.demos`` trajectories.
 
     With a list ``plans``, each demonstration's ``(trajectory, expert positions (T, m),
-    None)`` is appended to it (what :func:`dagger_round` tracks); a slow demonstration's
-    is ``(trajectory, None, its re-planning expert)``.
+    None)`` is appended to it (what :func:`dagger_round` tracks).
     """
     from cable_envs.envs import GantryTransportEnv
     from cable_envs.multi import gantry_v0
@@ -98,8 +95,6 @@ def collect_demos(cfg, log=print, plans: list | None = None
                 log(f"  {label}demonstrations: {k + 1}/{n} trajectories ({p.expert})")
     if cache is not None:
         cache.save()
-    if p.slow_demos:
-        _slow_demos(cfg, env, data["shared"], plans, log)
     return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))
             for key, (o, a) in data.items()}
 
@@ -172,36 +167,11 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
         plans.append((traj, np.array(track), None))
 
 
-def _slow_demos(cfg, env, data: tuple[list, list], plans: list | None, log) -> None:
-    """``[pretrain] slow_demos``: trajectories at ``slow_pace``, the slow expert re-planning
-    from each state (cheap: a one-step optimiser), appended to ``data`` and ``plans``."""
-    p, core = cfg.pretrain, env.core
-    T = int(dict(cfg.env).get("trajectory_length", 100))
-    planner = make_planner_on_grid(p.slow_expert, p.dp_points)
-    speed, turn, tempo = (float(v) for v in p.slow_pace)
-    for k in range(p.slow_demos):
-        seed = SLOW_DEMO_SEED_BASE + 10_000 * cfg.seed + k
-        traj = random_smooth(seed, T, core.config.dt, core.scenario.arena, speed, turn,
-                             tempo=tempo)
-        obs, _ = env.reset(seed=seed, options={"trajectory": traj})
-        planner.reset(task_of_core(core))
-        for t in range(T - 1):
-            a = action_for(core, planner.act(t, core.l1[0].copy()))
-            data[0].append(obs)
-            data[1].append(a)
-            obs, *_ = env.step(a)
-        if plans is not None:
-            plans.append((traj, None, planner))
-    log(f"  slow demonstrations: {p.slow_demos} trajectories ({p.slow_expert}, pace "
-        f"{speed:g} m/s, {turn:g} rad/s, tempo {tempo:g})")
-
-
 def dagger_round(cfg, model, vecnorm, plans: list
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The policy drives each ``(trajectory, expert positions, planner)`` of ``plans``;
-    returns the raw observations it met, for each the expert's move, and the policy's
-    own action there. The expert's move is toward its next planned positions, or, where
-    ``plans`` holds a planner instead, that planner's move from the policy's state.
+    """The policy drives each ``(trajectory, expert positions, _)`` of ``plans``; returns
+    the raw observations it met, for each the expert's move (toward its next planned
+    positions), and the policy's own action there.
 
     Single-agent runs only (the config check says so)."""
     from cable_envs.envs import GantryTransportEnv
@@ -214,14 +184,11 @@ def dagger_round(cfg, model, vecnorm, plans: list
     # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
     actor = actor_of(model, obs_norm_stats(vecnorm)).packed
     obs_all, act_all, own_all = [], [], []
-    for traj, track, planner in plans:
+    for traj, track, _ in plans:
         obs, _ = env.reset(seed=0, options={"trajectory": traj})
-        if planner is not None:
-            planner.reset(task_of_core(core))
         for t in range(len(traj) - 1):
             obs_all.append(obs)
-            target = track[t + 1] if planner is None else planner.act(t, core.l1[0].copy())
-            act_all.append(action_for(core, target))
+            act_all.append(action_for(core, track[t + 1]))
             a = actor(obs[None])[0]
             own_all.append(a)
             obs, *_ = env.step(a)
@@ -233,16 +200,6 @@ def _actor_parameters(model) -> list[Any]:
     """What the cloning loss moves: the actor's weights (not the critic, nor PPO's std)."""
     return [q for n, q in model.policy.named_parameters()
             if not n.startswith(("value_net", "critic", "mlp_extractor.value_net", "log_std"))]
-
-
-def lr_scheduler(opt, p, steps: int):
-    """The scheduler of ``[pretrain] lr_schedule`` over a fit of ``steps`` batches (None:
-    constant)."""
-    import torch
-
-    if p.lr_schedule == "cosine":
-        return torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
-    return None
 
 
 def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
@@ -264,7 +221,6 @@ def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
     X = torch.as_tensor(x, dtype=torch.float32)
     Y = torch.as_tensor(actions, dtype=torch.float32)
     opt = torch.optim.Adam(_actor_parameters(model), lr=p.learning_rate)
-    sched = lr_scheduler(opt, p, p.epochs * -(-len(X) // p.batch_size))
     gen = torch.Generator().manual_seed(cfg.seed)
     loss = float("nan")
     for epoch in range(p.epochs):
@@ -277,8 +233,6 @@ def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
             opt.zero_grad()
             batch_loss.backward()
             opt.step()
-            if sched is not None:
-                sched.step()
             total += float(batch_loss.detach()) * len(idx)
         loss = total / len(X)
         if (epoch + 1) % max(1, p.epochs // 5) == 0:
@@ -286,42 +240,3 @@ def pretrain_policy(model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg,
     if getattr(model, "actor_target", None) is not None:  # TD3: targets start from the clone
         model.actor_target.load_state_dict(model.actor.state_dict())
     return loss
-
-
-class KeptCloning:
-    """``[pretrain] bc_steps``: the cloning loss kept during RL.
-
-    Cloned policies are the most precise on the slow paths, where TF = 1 holds on a narrow
-    ridge, and RL fine-tuning trades that precision for the hard paths. As DAPG (Rajeswaran
-    et al., 2018) keeps its demonstrations in the policy gradient, :meth:`step` takes
-    ``bc_steps`` Adam steps of the MSE to the expert's actions after each rollout, on
-    batches drawn (seeded) from the demonstrations and DAgger states. Observations are kept
-    raw and normalised with the current statistics, which RL keeps updating.
-    """
-
-    def __init__(self, model, vecnorm, obs: np.ndarray, actions: np.ndarray, cfg) -> None:
-        import torch
-
-        if len(obs) == 0 or len(obs) != len(actions):
-            raise ValueError(f"pretrain.bc_steps: needs matching demonstrations, got "
-                             f"{len(obs)} observations and {len(actions)} actions")
-        self.model, self.vecnorm, self.obs, self.actions = model, vecnorm, obs, actions
-        self.steps, self.batch = cfg.pretrain.bc_steps, cfg.pretrain.batch_size
-        self.opt = torch.optim.Adam(_actor_parameters(model), lr=cfg.pretrain.bc_learning_rate)
-        self.rng = np.random.default_rng(cfg.seed)
-
-    def step(self) -> float:
-        """``bc_steps`` batches of the cloning loss; returns their mean MSE."""
-        import torch
-
-        total = 0.0
-        for _ in range(self.steps):
-            idx = self.rng.integers(0, len(self.obs), self.batch)
-            x = self.obs[idx] if self.vecnorm is None else self.vecnorm.normalize_obs(self.obs[idx])
-            out = mean_action(self.model, torch.as_tensor(x, dtype=torch.float32))
-            loss = torch.mean((out - torch.as_tensor(self.actions[idx])) ** 2)
-            self.opt.zero_grad()
-            loss.backward()
-            self.opt.step()
-            total += float(loss.detach())
-        return total / max(1, self.steps)

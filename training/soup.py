@@ -17,6 +17,8 @@ made with ``init_from``), to try weights without training again.
 from __future__ import annotations
 
 import argparse
+import io
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from types import SimpleNamespace
@@ -24,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["add_parser", "average_obs_stats", "average_state_dicts", "soup_files",
-           "soup_weights"]
+__all__ = ["SoupRun", "add_parser", "average_obs_stats", "average_state_dicts", "soup_files",
+           "soup_key", "soup_weights"]
 
 #: what a policy reads and writes: files that differ here cannot be averaged
 _OBS_KEYS = ("obs_include", "horizon", "action_mode", "ahead_steps")
@@ -147,3 +149,143 @@ def _run(args: argparse.Namespace) -> int:
         raise ValueError(str(exc)) from None
     print(f"wrote {path}: the average of {len(args.sources)} policy files")
     return 0
+
+
+# ------------------------------------------------------------ a soup run
+def soup_key(cfg) -> str:
+    """What a fine-tune depends on: the config but its ``[soup]`` table (more runs or
+    another clone weight reuse the finished fine-tunes)."""
+    from .config import SoupConfig, TrainConfig, dump_config
+
+    return dump_config(TrainConfig(**{**cfg.__dict__, "soup": SoupConfig()}))
+
+
+class SoupRun:
+    """``[soup]`` composed around a :class:`training.run.Run`: the warm start is kept as
+    ``clone.zip``, each RL fine-tune of it (seeds ``seed + i``) as ``soup_<i>.zip``, and
+    ``policy.zip`` / ``final.zip`` hold their weight average with the clone at
+    ``clone_weight``. ``--resume`` keeps the finished fine-tunes."""
+
+    def __init__(self, run) -> None:
+        self.run = run
+        run.save_best = False  # the soup's policy is the average, written at the end
+        run.checkpoints = False
+        self._clone: tuple | None = None  #: clone.zip's statistics and model bytes, read once
+
+    def setup(self, resume: bool) -> None:
+        from .policy_file import save_checkpoint
+        from .warm_start import warm_start
+
+        run = self.run
+        clone = run.run / "clone.zip"
+        if resume:
+            if not clone.exists():
+                raise ValueError(f"--resume: no checkpoint at {clone}")
+            run.load_eval_rows()
+            done = sum((run.run / f"soup_{i}.zip").exists() for i in range(run.cfg.soup.runs))
+            run.log(f"resumed {run.cfg.name}: {done} of {run.cfg.soup.runs} fine-tunes done")
+            return
+        run.build_models()
+        warm_start(run)
+        # every fine-tune starts from this, exactly (counts included)
+        save_checkpoint(clone, run.cfg, run.models, run.vecnorms, 0, dict(run.state))
+        run.set_loggers()
+
+    def _start_from_clone(self, i: int) -> None:
+        """Fresh models seeded ``seed + i`` holding ``clone.zip``'s weights and its exact
+        observation statistics."""
+        import copy
+
+        from .algos import build_model
+        from .config import TrainConfig
+        from .policy_file import load_checkpoint
+
+        run = self.run
+        if self._clone is None:  # read once: each fine-tune starts here
+            clone = run.run / "clone.zip"
+            _, vns, _, _ = load_checkpoint(clone)
+            with zipfile.ZipFile(clone) as z:
+                self._clone = (vns, {key: z.read(f"model_{key}.zip") for key in run.keys()})
+        vns, model_bytes = self._clone
+        seed_cfg = TrainConfig(**{**run.cfg.__dict__, "seed": run.cfg.seed + i})
+        for key in run.keys():
+            venv = run.vec_env(key)
+            model = build_model(seed_cfg, venv, None)
+            model.set_parameters(io.BytesIO(model_bytes[key]), exact_match=True, device="cpu")
+            if key in vns:
+                venv.obs_rms = copy.deepcopy(vns[key].obs_rms)
+            model.set_logger(run.logger(key))
+            run.models[key] = model
+            run.vecnorms[key] = venv if run.cfg.normalize.obs else None
+
+    def _ingredient(self) -> tuple[dict, dict]:
+        """The current models' ``(state dicts, observation statistics)`` by key."""
+        import copy
+
+        run = self.run
+        return ({k: copy.deepcopy(m.policy.state_dict()) for k, m in run.models.items()},
+                {k: copy.deepcopy(v.obs_rms) for k, v in run.vecnorms.items() if v is not None})
+
+    def train(self) -> Path:
+        import time
+
+        from .policy_file import load_checkpoint, save_bundle, save_checkpoint
+        from .run import make_callback
+
+        run = self.run
+        c, so = run.cfg, run.cfg.soup
+        run.t0 = time.perf_counter()
+        total = so.runs * c.total_timesteps
+        run.t_offset = 0
+        run.start_progress(total, f"{c.name} ({c.algo}, soup of {so.runs})")
+        cb = make_callback(run)
+        self._start_from_clone(0)
+        parts = [self._ingredient()]
+        if run.evaluate_first:
+            run.evaluate()
+        key = soup_key(c)
+        try:
+            for i in range(so.runs):
+                path = run.run / f"soup_{i}.zip"
+                run.t_offset = i * c.total_timesteps
+                if path.exists():  # finished before a --resume
+                    b, vns, _, _ = load_checkpoint(path)
+                    if b.meta.get("state", {}).get("soup_key") != key:
+                        raise ValueError(f"--resume: {path} is a fine-tune of another config "
+                                         "(only [soup] may change between resumes); delete it "
+                                         "to train it again")
+                    run.models = b.sb3_models()
+                    parts.append(({k: m.policy.state_dict() for k, m in run.models.items()},
+                                  {k: v.obs_rms for k, v in vns.items()}))
+                    run.bar.set(run.t_offset + c.total_timesteps)
+                    continue
+                self._start_from_clone(i)
+                run.state["next_eval"] = run.t_offset + c.eval.every
+                run.log(f"{c.name}: fine-tune {i + 1}/{so.runs} (seed {c.seed + i})")
+                model = run.models["shared"]
+                model.learn(c.total_timesteps, callback=cb, reset_num_timesteps=True,
+                            progress_bar=False)
+                parts.append(self._ingredient())
+                run.t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
+                save_checkpoint(path, c, run.models, run.vecnorms, run.timesteps(),
+                                {"soup_part": i, "soup_key": key})
+        finally:
+            run.bar.close()
+        weights = soup_weights(so.runs, so.clone_weight)
+        self._start_from_clone(0)  # the soup goes into fresh models of the same shape
+        for k, model in run.models.items():
+            model.policy.load_state_dict(average_state_dicts([p[0][k] for p in parts], weights))
+            vn = run.vecnorms[k]
+            if vn is not None:
+                vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = average_obs_stats(
+                    [p[1][k] for p in parts], weights)
+        run.t_offset = total
+        final = run.evaluate()
+        info = {"validation": final, "soup": {"runs": so.runs, "weights": weights}}
+        for name in ("policy.zip", "final.zip"):
+            save_bundle(run.run / name, c, run.models, run.vecnorms, total, info)
+        run.checkpoint()
+        run.log(f"{c.name}: a soup of {so.runs} fine-tunes of {c.total_timesteps:,} timesteps "
+                f"(clone weight {so.clone_weight:g}) in {time.perf_counter() - run.t0:.0f} s; "
+                f"validation mean TF {final['mean_tf']:.4f}; wrote {run.run / 'policy.zip'}")
+        return run.run / "policy.zip"

@@ -1,0 +1,102 @@
+"""Warm starts composed before RL: a policy file's weights (``[pretrain] init_from``) or
+behaviour cloning of an expert planner with DAgger rounds (``[pretrain] demos``).
+
+Both act on a :class:`training.run.Run` whose fresh models exist, and mark it to log the
+warm-started policy as ``eval.csv``'s first row.
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["clone_expert", "init_from", "warm_start"]
+
+
+def init_from(run, path: Path) -> None:
+    """Load a policy file's SB3 weights and observation statistics into the run's fresh
+    models; a file of another algorithm, mode or observation is an error naming it."""
+    from cable_envs.envs.config import EnvConfig
+
+    from .policy_file import load_bundle
+
+    cfg = run.cfg
+    bundle = load_bundle(path)
+    meta = bundle.meta
+    if (meta["algo"], meta["mode"]) != (cfg.algo, cfg.mode):
+        raise ValueError(f"pretrain.init_from: {path} is a {meta['algo']}/{meta['mode']} "
+                         f"policy, the config trains {cfg.algo}/{cfg.mode}")
+    if sorted(meta["models"]) != sorted(run.models):
+        raise ValueError(f"pretrain.init_from: {path} holds models {meta['models']}, "
+                         f"the config trains {sorted(run.models)}")
+    theirs, ours = EnvConfig.from_kwargs(dict(meta["env"])), EnvConfig.from_kwargs(dict(cfg.env))
+    # what the network reads and writes (ahead_steps only where the "ahead" part is seen)
+    keys = ("obs_include", "horizon", "action_mode") + (
+        ("ahead_steps",) if "ahead" in ours.obs_include else ())
+    for k in keys:
+        if getattr(theirs, k) != getattr(ours, k):
+            raise ValueError(f"pretrain.init_from: {path} was trained with env {k} = "
+                             f"{getattr(theirs, k)!r}, the config has {getattr(ours, k)!r}")
+    with zipfile.ZipFile(path) as z:
+        for key, model in run.models.items():
+            want = model.observation_space.shape
+            got = (bundle.actors[key].packed.obs_dim,)
+            if got != want:
+                raise ValueError(f"pretrain.init_from: {path} observes {got}, this env "
+                                 f"{want} (a different [env] observation)")
+            model.set_parameters(io.BytesIO(z.read(f"model_{key}.zip")), exact_match=True,
+                                 device="cpu")
+            if hasattr(model.policy, "log_std"):  # Gaussian: exploration is this run's setting
+                import torch
+
+                with torch.no_grad():
+                    model.policy.log_std.fill_(cfg.policy.log_std_init)
+            vn, actor = run.vecnorms[key], bundle.actors[key]
+            if vn is not None and actor.obs_mean is not None:
+                vn.obs_rms.mean = np.asarray(actor.obs_mean, np.float64).copy()
+                vn.obs_rms.var = np.asarray(actor.obs_var, np.float64).copy()
+                # files from before obs_count: a count that lets the stats move slowly
+                vn.obs_rms.count = float(meta.get("obs_count", {}).get(
+                    key, max(meta.get("timesteps", 0), 10_000)))
+    run.log(f"{cfg.name}: starting from {path} ({meta.get('name')}, "
+            f"{meta.get('timesteps', 0):,} timesteps)")
+    run.evaluate_first = True
+
+
+def clone_expert(run) -> None:
+    """Behaviour cloning of ``[pretrain] expert`` on ``demos`` (+ ``hard_demos``)
+    demonstrations, then ``dagger_rounds`` DAgger rounds (single mode)."""
+    from .imitation import collect_demos, dagger_round, pretrain_policy
+
+    cfg, p = run.cfg, run.cfg.pretrain
+    run.log(f"{cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
+    plans: list = []
+    demos = collect_demos(cfg, run.log, plans)
+    for key, (obs, act) in demos.items():
+        loss = pretrain_policy(run.models[key], run.vecnorms[key], obs, act, cfg, run.log)
+        run.state.setdefault("pretrain_mse", {})[key] = loss
+    if p.dagger_rounds:
+        model, vecnorm = run.models["shared"], run.vecnorms["shared"]
+        obs, act = demos["shared"]
+        for r in range(p.dagger_rounds):
+            new_obs, new_act, own = dagger_round(cfg, model, vecnorm, plans)
+            gap = float(np.mean((new_act - own) ** 2))
+            obs, act = np.concatenate([obs, new_obs]), np.concatenate([act, new_act])
+            run.log(f"  DAgger round {r + 1}/{p.dagger_rounds}: {len(new_obs)} states "
+                    f"of its own (action MSE there before refitting {gap:.5f}), "
+                    f"{len(obs)} in all")
+            loss = pretrain_policy(model, vecnorm, obs, act, cfg, run.log, new_obs)
+        run.state["pretrain_mse"]["shared"] = loss
+    run.evaluate_first = True
+
+
+def warm_start(run) -> None:
+    """The config's warm start on the run's fresh models (none, a file, or cloning)."""
+    p = run.cfg.pretrain
+    if p.init_from:
+        init_from(run, Path(p.init_from))
+    if p.demos > 0:
+        clone_expert(run)
