@@ -21,13 +21,18 @@ def test_figures_cli_unknown_figure(tmp_path, capsys):
     assert "unknown figure" in capsys.readouterr().err
 
 
-def test_bench_prints_a_table(capsys):
-    from cable_cli.speed import main as bench
-
-    assert bench(["--quick"]) == 0
+def test_speed_prints_a_table(capsys):
+    assert main(["speed", "--quick"]) == 0
     out = capsys.readouterr().out
+    assert "cable-envs speed: model" in out and "cable-envs speed: decisions" in out
     assert "configs -> TF" in out and "solves/s" in out and "x plain numpy" in out
     assert "x faster than cascaded" in out  # every shipped policy against the optimiser
+
+
+def test_bench_is_the_speed_benchmarks_old_name(capsys):
+    assert main(["bench", "--quick", "--only", "envs"]) == 0
+    out = capsys.readouterr().out
+    assert "cable-envs speed: envs" in out and "CartPole-v1" in out and "model" not in out
 
 
 def test_fig8_on_a_user_trajectory_file(tmp_path):

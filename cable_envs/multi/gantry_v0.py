@@ -1,5 +1,20 @@
 """``gantry_v0``: one PettingZoo agent per gantry, a shared team reward (the TF).
 
+====================  ====================================================================
+Import                ``from cable_envs.multi import gantry_v0``
+Actions               Continuous
+Parallel API          Yes
+Manual Control        No
+Agents                ``agents = ['A', 'B', 'C', 'D']`` (the scenario's robot names)
+Agents                4 (one per gantry of the scenario)
+Action Shape          ``(1,)``
+Action Values         ``[-1, 1]`` (the target carriage position; 0 is mid-stroke)
+Observation Shape     ``(25,)`` local (default options), ``(31,)`` global
+Observation Values    finite bounds per element (``observation_space(agent)``)
+State Shape           ``(31,)`` (the single-agent env's observation)
+State Values          finite bounds per element
+====================  ====================================================================
+
 The dynamics, trajectories and seeding are those of ``cable_envs/GantryTransport-v0``
 (the same compiled core), so for the same seed and actions both give identical rewards.
 
