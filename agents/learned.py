@@ -161,6 +161,9 @@ class LearnedPlanner(Planner):
 
             self.env = gantry_v0.parallel_env(obs_mode="local", **self._env_kwargs(task))
             self._obs, _ = self.env.reset(seed=0, options=options)
+            n = len(self.env.possible_agents)
+            if self.mode == "independent" and len(self._policies) != n:
+                raise ValueError(f"{self.name}: {len(self._policies)} actors for {n} agents")
         self._t = 0
         self._decisions: list[float] = []
         for actor in self._policies.values():  # compile the kernel now, not in a timed decision
@@ -189,8 +192,9 @@ class LearnedPlanner(Planner):
             t0 = time.perf_counter()
             if self.mode == "shared":
                 acts = self._policies["shared"].packed(np.stack([self._obs[a] for a in agents]))
-            else:
-                acts = np.stack([self._policies[a].packed(self._obs[a][None])[0] for a in agents])
+            else:  # one actor per agent, in the agents' order (files name them as trained)
+                acts = np.stack([actor.packed(self._obs[a][None])[0]
+                                 for actor, a in zip(self._policies.values(), agents)])
             self._decisions.append(time.perf_counter() - t0)
             self._obs, *_ = self.env.step({a: acts[i] for i, a in enumerate(agents)})
         self._t += 1

@@ -216,7 +216,7 @@ def test_multi_agent_matches_single_agent():
     par = gantry_v0.parallel_env(obs_mode="global")
     o_s, _ = env.reset(seed=3)
     o_p, _ = par.reset(seed=3)
-    assert np.array_equal(o_p["A"], o_s)
+    assert np.array_equal(o_p["gantry_0"], o_s)
     rng = np.random.default_rng(1)
     for _ in range(99):
         a = rng.uniform(-1, 1, 4).astype(np.float32)
@@ -249,21 +249,21 @@ def test_parallel_env_multi_step_determinism():
 def test_local_observations_are_local():
     p = gantry_v0.parallel_env(obs_mode="local", horizon=2)
     obs, _ = p.reset(seed=0)
-    names = p.observation_names["B"]
+    names = p.observation_names["gantry_1"]
     assert "l1_B" in names and "l1_A" not in names and "tf" not in names
-    assert obs["B"][-4:].tolist() == [0, 1, 0, 0]
-    assert obs["A"].shape == p.observation_space("A").shape
+    assert obs["gantry_1"][-4:].tolist() == [0, 1, 0, 0]
+    assert obs["gantry_0"].shape == p.observation_space("gantry_0").shape
 
 
 def test_multi_agent_bad_input():
     p = gantry_v0.parallel_env()
     p.reset(seed=0)
     with pytest.raises(ValueError, match="unknown agent"):
-        p.step({"A": [0], "B": [0], "C": [0], "D": [0], "Z": [0]})
+        p.step({"gantry_0": [0], "gantry_1": [0], "gantry_2": [0], "gantry_3": [0], "gantry_9": [0]})
     with pytest.raises(ValueError, match="no action for agent"):
-        p.step({"A": [0]})
+        p.step({"gantry_0": [0]})
     with pytest.raises(ValueError, match="NaN"):
-        p.step({"A": [np.nan], "B": [0], "C": [0], "D": [0]})
+        p.step({"gantry_0": [np.nan], "gantry_1": [0], "gantry_2": [0], "gantry_3": [0]})
     with pytest.raises(ValueError, match="obs_mode"):
         gantry_v0.parallel_env(obs_mode="telepathic")
 
@@ -431,20 +431,20 @@ def test_local_observations_add_this_gantrys_probe_and_the_teams_tf_ahead():
     g = gantry_v0.parallel_env(obs_mode="global", **kw)
     obs, _ = p.reset(seed=3)
     full, _ = g.reset(seed=3)
-    names_g = g.observation_names["A"]
-    for a in p.possible_agents:
+    names_g = g.observation_names["gantry_0"]
+    for a, robot in zip(p.possible_agents, p.scenario.robot_names):
         names = p.observation_names[a]
-        want = ["probe_tf_next"] + [f"probe_d{s}{r:g}_{a}" for r in (1.0, 0.25) for s in "+-"]
+        want = ["probe_tf_next"] + [f"probe_d{s}{r:g}_{robot}" for r in (1.0, 0.25) for s in "+-"]
         want += [n for n in names_g if n.startswith("ahead_tf")]
         assert [n for n in names if n.startswith(("probe", "ahead"))] == want
-        assert not any(n.startswith("probe") and not n.endswith(a) and n != "probe_tf_next"
+        assert not any(n.startswith("probe") and not n.endswith(robot) and n != "probe_tf_next"
                        for n in names)
         # the same values as the global observation's entries of those names
         for n in want:
             np.testing.assert_allclose(obs[a][names.index(n)], full[a][names_g.index(n)])
         assert obs[a].shape == p.observation_space(a).shape
     # the default local observation is unchanged (what the shipped multi-agent policies read)
-    assert gantry_v0.parallel_env(obs_mode="local", horizon=2).observation_space("A").shape == (
+    assert gantry_v0.parallel_env(obs_mode="local", horizon=2).observation_space("gantry_0").shape == (
         3 + 3 * 2 + 3 + 4,)
     with pytest.raises(ValueError, match=r"obs_include can only add .* leaves out \['path'"):
         gantry_v0.parallel_env(obs_mode="local", obs_include=["pose", "gantries", "cables", "tf"])

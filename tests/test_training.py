@@ -341,16 +341,16 @@ def test_parallel_env_vec_env_matches_the_pettingzoo_env():
     for _ in range(5):
         obs, rew, done, infos = venv.step(acts)
         ref_obs, r, *_ = ref.step({a: acts[4 + i] for i, a in enumerate(ref.possible_agents)})
-        assert np.all(rew[4:8] == r["A"])
+        assert np.all(rew[4:8] == r["gantry_0"])
     assert done.all() and all("terminal_observation" in i for i in infos)
-    np.testing.assert_array_equal(infos[5]["terminal_observation"], ref_obs["B"])
+    np.testing.assert_array_equal(infos[5]["terminal_observation"], ref_obs["gantry_1"])
     # one agent's view: the others act through the callback
     seen = []
-    view = AgentViewVecEnv(make_parallel_envs(2, kw), "C",
+    view = AgentViewVecEnv(make_parallel_envs(2, kw), "gantry_2",
                            lambda a, o: seen.append(a) or np.zeros((len(o), 1)))
     view.reset()
     view.step(np.ones((2, 1)))
-    assert seen == ["A", "B", "D"]
+    assert seen == ["gantry_0", "gantry_1", "gantry_3"]
     assert np.all(view.team.envs[0].core.l1[0, 2] > 0.5) and view.team.envs[0].core.l1[0, 0] == 0.5
 
 

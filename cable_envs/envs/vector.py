@@ -1,9 +1,19 @@
 """A natively batched ``VectorEnv`` of :class:`GantryTransportEnv` (one compiled step).
 
 ``gymnasium.make_vec("cable_envs/GantryTransport-v0", num_envs=1024,
-vectorization_mode="vector_entry_point")`` builds it. Autoreset follows Gymnasium 1.x's
-default ``NEXT_STEP`` mode: the step after an episode ends resets that sub-env and
-returns its first observation with reward 0 and ``terminated = truncated = False``.
+vectorization_mode="vector_entry_point")`` builds it. It follows Gymnasium's own vector envs:
+
+* ``autoreset_mode`` (an attribute and in ``metadata``; pass it to ``make_vec`` as a keyword
+  argument) is one of :class:`gymnasium.vector.AutoresetMode`: ``NEXT_STEP`` (the default:
+  the step after an episode ends resets that sub-env and returns its first observation with
+  reward 0 and ``terminated = truncated = False``), ``SAME_STEP`` (the sub-env resets in the
+  step that ends its episode; the last observation and info are in ``info["final_obs"]``
+  and ``info["final_info"]``, masked by ``info["_final_obs"]``) or ``DISABLED`` (no
+  autoreset: ``reset(options={"reset_mask": mask})`` resets the sub-envs of ``mask``).
+* ``max_episode_steps`` truncates an episode after that many steps, as ``TimeLimit`` does
+  (``make_vec`` passes the registered default, 99: the default trajectory's 100 poses).
+* ``render()`` returns one frame per sub-env.
+
 Sub-env ``i`` seeded with ``seed + i`` gives exactly the episode a single env seeded
 with ``seed + i`` gives (same trajectory draws, same compiled dynamics).
 """
@@ -25,23 +35,38 @@ from .parts import copy_finite, observations
 
 __all__ = ["GantryTransportVectorEnv"]
 
-try:  # Gymnasium >= 1.1
-    from gymnasium.vector import AutoresetMode
+from gymnasium.vector import AutoresetMode
 
-    _AUTORESET = {"autoreset_mode": AutoresetMode.NEXT_STEP}
-except ImportError:  # pragma: no cover
-    _AUTORESET = {}
+
+def _autoreset_mode(mode: Any) -> AutoresetMode:
+    try:
+        return AutoresetMode(mode.value if isinstance(mode, AutoresetMode) else mode)
+    except ValueError:
+        raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
+                         f"got {mode!r}") from None
 
 
 class GantryTransportVectorEnv(VectorEnv):
     """``num_envs`` gantry-transport environments stepped as arrays."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, **_AUTORESET}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10,
+                "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 16, render_mode: str | None = None,
-                 **config: Any) -> None:
-        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 max_episode_steps: int | None = None, **config: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                             f"got {render_mode!r}")
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
+                max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
+            raise ValueError(f"max_episode_steps must be a positive integer or None, "
+                             f"got {max_episode_steps!r}")
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.config = EnvConfig.from_kwargs(config)
         self.num_envs = int(num_envs)
         self.core = GantryCore(self.config, self.num_envs)
@@ -55,7 +80,7 @@ class GantryTransportVectorEnv(VectorEnv):
         self._hi = self.single_observation_space.high
         self._rngs = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._zero = np.zeros(self.num_envs, dtype=bool)
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._renderer = None
         self._action = np.zeros((self.num_envs, self.core.m))
 
@@ -80,16 +105,30 @@ class GantryTransportVectorEnv(VectorEnv):
         return self.core.draw_trajectories([self._rngs[i] for i in idx])
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+        """Reset every sub-env (seeds ``seed + i``, or a list of ``num_envs`` seeds), or
+        with ``options={"reset_mask": mask}`` only those of ``mask``. The other options
+        (:data:`cable_envs.envs.config.RESET_OPTIONS`) apply to this reset only."""
+        options = dict(options or {})
+        mask = options.pop("reset_mask", None)
+        if mask is None:
+            idx = np.arange(self.num_envs)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (self.num_envs,) or mask.dtype != bool:
+                raise ValueError(f"reset: reset_mask must be a bool array of shape "
+                                 f"({self.num_envs},), got {mask.dtype} {mask.shape}")
+            idx = np.flatnonzero(mask)
         if seed is not None:
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset: {len(seeds)} seeds for {self.num_envs} envs")
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+            for i in idx:
+                self._rngs[i] = seeding.np_random(seeds[i])[0]
         # options apply to this reset only: autoresets start from the defaults
         fixed, start = self.core.parse_options(options)
-        idx = np.arange(self.num_envs)
         self.core.reset(idx, self._trajectories(idx, fixed), start)
-        self._autoreset[:] = False
+        self._autoreset[idx] = False
+        self._elapsed[idx] = 0
         return self._obs(), self._info()
 
     def step(self, actions):
@@ -97,24 +136,51 @@ class GantryTransportVectorEnv(VectorEnv):
         if not (type(actions) is np.ndarray and actions.shape == self.action_space.shape
                 and actions.dtype.kind == "f" and copy_finite(actions, a)):
             a = check_action(actions, (self.num_envs, self.core.m), "actions")
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._autoreset.any():
+            raise ValueError(f"step: sub-env(s) {np.flatnonzero(self._autoreset).tolist()} ended "
+                             "and autoreset_mode is DISABLED: reset them first with "
+                             "reset(options={'reset_mask': mask})")
         terminated = self.core.step(a)
         reward = self.core.reward.copy()
-        done_before = np.flatnonzero(self._autoreset)
-        if len(done_before):  # NEXT_STEP autoreset: these envs start over now
-            self.core.reset(done_before, self._trajectories(done_before))
-            reward[done_before] = 0.0
-            terminated[done_before] = False
-        self._autoreset = terminated.copy()
-        return self._obs(), reward, terminated, self._zero.copy(), self._info()
+        self._elapsed += 1
+        truncated = (self._elapsed >= self.max_episode_steps if self.max_episode_steps is not None
+                     else np.zeros(self.num_envs, dtype=bool))
+        infos: dict[str, Any] = {}
+        if mode == AutoresetMode.NEXT_STEP:
+            done_before = np.flatnonzero(self._autoreset)
+            if len(done_before):  # these envs start over now
+                self._restart(done_before)
+                reward[done_before] = 0.0
+                terminated[done_before] = False
+                truncated[done_before] = False
+            self._autoreset = terminated | truncated
+            return self._obs(), reward, terminated, truncated, self._info()
+        ended = terminated | truncated
+        if mode == AutoresetMode.SAME_STEP and ended.any():
+            done = np.flatnonzero(ended)
+            final_obs, final_info = self._obs(), self._info()
+            for i in done:
+                infos = self._add_info(infos, {"final_obs": final_obs[i], "final_info": {
+                    k: v[i] for k, v in final_info.items()}}, i)
+            self._restart(done)
+        else:
+            self._autoreset = ended
+        return self._obs(), reward, terminated, truncated, {**self._info(), **infos}
 
-    def render(self):
+    def _restart(self, idx: np.ndarray) -> None:
+        self.core.reset(idx, self._trajectories(idx))
+        self._elapsed[idx] = 0
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One ``rgb_array`` frame per sub-env (as Gymnasium's vector envs render)."""
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
             from .rendering import Renderer
 
             self._renderer = Renderer(self.core.scenario, "rgb_array")
-        return (self._renderer.draw_env(self.core),)
+        return tuple(self._renderer.draw_env(self.core, i) for i in range(self.num_envs))
 
     def close_extras(self, **kwargs: Any) -> None:
         self._renderer = None

@@ -5,7 +5,7 @@ Import                ``from cable_envs.multi import gantry_v0``
 Actions               Continuous
 Parallel API          Yes
 Manual Control        No
-Agents                ``agents = ['A', 'B', 'C', 'D']`` (the scenario's robot names)
+Agents                ``agents = ['gantry_0', 'gantry_1', 'gantry_2', 'gantry_3']``
 Agents                4 (one per gantry of the scenario)
 Action Shape          ``(1,)``
 Action Values         ``[-1, 1]`` (the target carriage position; 0 is mid-stroke)
@@ -18,8 +18,9 @@ State Values          finite bounds per element
 The dynamics, trajectories and seeding are those of ``cable_envs/GantryTransport-v0``
 (the same compiled core), so for the same seed and actions both give identical rewards.
 
-Agents are named after the scenario's agents (``"A"``, ``"B"``, ...). Each acts with its
-own target position, ``Box(-1, 1, (1,), float32)`` (0 is mid-stroke).
+Agents are named ``<kind>_<n>`` in the scenario's robot order (``gantry_0`` ... ``gantry_3``
+for ``paper``). Each acts with its own target position, ``Box(-1, 1, (1,), float32)`` (0 is
+mid-stroke). ``observation_spaces``, ``action_spaces`` and ``state_space`` are PettingZoo's.
 
 Observation modes:
 
@@ -50,6 +51,7 @@ from pettingzoo.utils import parallel_to_aec, wrappers
 
 from ..envs.core import OBS_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII, EnvConfig, GantryCore
 from ..envs.gantry import check_action
+from ..envs.parts import observation
 from ..model.kernels import CLOSED
 
 __all__ = ["env", "parallel_env", "raw_env"]
@@ -76,7 +78,9 @@ class GantryParallelEnv(ParallelEnv):
         self.config = EnvConfig.from_kwargs(config, "gantry_v0")
         self.core = GantryCore(self.config, 1)
         self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
-        self.possible_agents = list(self.core.scenario.robot_names)
+        # PettingZoo's <kind>_<n> names: one policy per kind can be shared (TorchRL groups
+        # agents by that prefix); the scenario's robot names stay in the observation names
+        self.possible_agents = [f"{r.kind}_{i}" for i, r in enumerate(self.core.scenario.robots)]
         self.agents: list[str] = []
         m = self.core.m
         lo, hi = self.core.feature_bounds()
@@ -94,9 +98,16 @@ class GantryParallelEnv(ParallelEnv):
             high = np.concatenate([hi[idx[i]], np.ones(extra)]).astype(np.float32)
             self._obs_spaces[a] = spaces.Box(low, high, dtype=np.float32)
             self.observation_names[a] = [names[j] for j in idx[i]] + (
-                [f"is_{b}" for b in self.possible_agents] if extra else [])
+                [f"is_{b}" for b in self.core.scenario.robot_names] if extra else [])
         self._act_spaces = {a: spaces.Box(-1.0, 1.0, (1,), np.float32)
                             for a in self.possible_agents}
+        #: PettingZoo's dicts of every agent's spaces (MARL libraries read these)
+        self.observation_spaces = dict(self._obs_spaces)
+        self.action_spaces = dict(self._act_spaces)
+        lo_s, hi_s = lo[self.core.obs_index], hi[self.core.obs_index]
+        #: the global state for centralised critics: the single-agent env's observation
+        self.state_space = spaces.Box(lo_s.astype(np.float32), hi_s.astype(np.float32),
+                                      dtype=np.float32)
         self._onehot = np.eye(m, dtype=np.float32)
         self._rng, _ = seeding.np_random(None)
         self._renderer = None
@@ -134,8 +145,9 @@ class GantryParallelEnv(ParallelEnv):
         return self.core.scenario
 
     def state(self) -> np.ndarray:
-        """The global observation (for centralised critics)."""
-        return self.core.features[0, self.core.obs_index].astype(np.float32)
+        """The global observation (for centralised critics), within :attr:`state_space`."""
+        sp = self.state_space
+        return observation(self.core.features, 0, self.core.obs_index, sp.low, sp.high)
 
     def _observations(self) -> dict[str, np.ndarray]:
         f = self.core.features[0]
