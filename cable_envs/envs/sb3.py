@@ -3,12 +3,15 @@
 SB3 resets finished sub-environments within the same step and hands the last
 observation over in ``infos[i]["terminal_observation"]``; this adapter does exactly that
 on top of :class:`GantryTransportVectorEnv`'s compiled core, so SB3 trains on
-thousands of environments without one Python env object per sub-environment.
+thousands of environments without one Python env object per sub-environment. A finished
+episode's statistics go in ``infos[i]["episode"] = {"r", "l", "t"}`` as SB3's ``Monitor``
+writes them, so ``model.ep_info_buffer`` fills without a ``VecMonitor``.
 Requires ``stable-baselines3`` (the ``train`` or ``test`` extra).
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -29,6 +32,9 @@ class SB3VecEnv(VecEnv):
                          self.venv.single_action_space)
         self._actions: np.ndarray | None = None
         self._seed: int | None = None
+        self._ret = np.zeros(num_envs)
+        self._len = np.zeros(num_envs, dtype=np.int64)
+        self._t0 = time.perf_counter()
 
     def seed(self, seed: int | None = None):
         """Seeds for the next ``reset()`` (SB3 calls this through ``PPO(seed=...)``)."""
@@ -38,6 +44,8 @@ class SB3VecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         obs, _ = self.venv.reset(seed=self._seed)
         self._seed = None
+        self._ret[:] = 0.0
+        self._len[:] = 0
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
 
@@ -51,10 +59,16 @@ class SB3VecEnv(VecEnv):
         obs = self.venv._obs()
         tf = core.tf.copy()
         infos: list[dict[str, Any]] = [{"tf": float(tf[i])} for i in range(self.num_envs)]
+        self._ret += core.reward
+        self._len += 1
         done = np.flatnonzero(terminated)
+        t = round(time.perf_counter() - self._t0, 6)
         for i in done:
             infos[i]["terminal_observation"] = obs[i].copy()
             infos[i]["TimeLimit.truncated"] = False
+            infos[i]["episode"] = {"r": float(self._ret[i]), "l": int(self._len[i]), "t": t}
+        self._ret[done] = 0.0
+        self._len[done] = 0
         if len(done):
             core.reset(done, self.venv._trajectories(done))
             obs[done] = self.venv._obs()[done]

@@ -39,11 +39,15 @@ from gymnasium.vector import AutoresetMode
 
 
 def _autoreset_mode(mode: Any) -> AutoresetMode:
-    try:
-        return AutoresetMode(mode.value if isinstance(mode, AutoresetMode) else mode)
-    except ValueError:
-        raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
-                         f"got {mode!r}") from None
+    """An :class:`AutoresetMode`, its value (``"SameStep"``) or its name (``"same_step"``)."""
+    if isinstance(mode, AutoresetMode):
+        return mode
+    for m in AutoresetMode:
+        if isinstance(mode, str) and mode.replace("_", "").lower() in (m.value.lower(),
+                                                                        m.name.replace("_", "").lower()):
+            return m
+    raise ValueError(f"autoreset_mode must be an AutoresetMode or one of "
+                     f"{[m.name for m in AutoresetMode]}, got {mode!r}")
 
 
 class GantryTransportVectorEnv(VectorEnv):
