@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from cable_envs.model import Scenario, load_scenario
 from cable_envs.problem import DEFAULTS, Problem, move_toward
-from cable_envs.trajectories import make_trajectory, resolve_trajectory
+from cable_envs.trajectories import is_trajectory_file, make_trajectory, resolve_trajectory
 
 __all__ = ["VELOCITY_TOL", "Task", "make_task"]
 
@@ -98,7 +98,7 @@ def make_task(trajectory: str | Path | ArrayLike = "paper",
     """A :class:`Task` from a named trajectory (with ``T`` poses if given), a ``.npy``/``.csv``
     file of poses or an array, and a built-in scenario name or a scenario TOML path."""
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if isinstance(trajectory, str) and not trajectory.endswith((".npy", ".csv")):
+    if isinstance(trajectory, str) and not is_trajectory_file(trajectory):
         label = name or trajectory
         trajectory = make_trajectory(trajectory, T)
     else:

@@ -18,6 +18,9 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "NAMED",
+    "TEXT_SUFFIXES",
+    "is_trajectory_file",
+    "load_trajectory",
     "Pace",
     "check_pace",
     "circle",
@@ -25,7 +28,6 @@ __all__ = [
     "figure_eight",
     "line",
     "random_hard",
-    "load_trajectory",
     "make_trajectory",
     "paper_fig8",
     "draw_pace",
@@ -313,32 +315,89 @@ def validate_trajectory(poses: ArrayLike, arena: tuple[float, float, float, floa
     return p
 
 
+def is_trajectory_file(value) -> bool:
+    """Whether a trajectory option names a file: a ``Path``, a string with a file suffix
+    (``.npy`` or a text table) or the path of an existing file."""
+    if isinstance(value, Path):
+        return True
+    return isinstance(value, str) and (value.lower().endswith((".npy", *TEXT_SUFFIXES))
+                                       or Path(value).is_file())
+
+
 def resolve_trajectory(value, arena=None) -> NDArray[np.float64]:
-    """A trajectory option: a named trajectory, a ``.npy``/``.csv`` path, or poses."""
-    if isinstance(value, (str, Path)):
-        if str(value).endswith((".npy", ".csv")):
-            return load_trajectory(value, arena)
-        return validate_trajectory(make_trajectory(str(value)), arena)
+    """A trajectory option: a named trajectory, a file of poses, or poses."""
+    if is_trajectory_file(value):
+        return load_trajectory(value, arena)
+    if isinstance(value, str):
+        return validate_trajectory(make_trajectory(value), arena)
     return validate_trajectory(value, arena)
 
 
+#: text formats a trajectory file may have (columns x, y, phi); ``.npy`` is numpy's binary
+TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".dat")
+_DELIMITERS = (",", ";", "\t")
+
+
+def _parse_text_poses(text: str, path: Path) -> NDArray[np.float64]:
+    """Rows of numbers from a text table: any line ending, a delimiter of ``, ; tab`` or
+    white space, ``#`` comment lines (numpy.savetxt's header) and one header line of
+    names skipped. A row that is not numbers is an error naming its line."""
+    lines = [(i + 1, ln.strip()) for i, ln in enumerate(text.lstrip("\ufeff").splitlines())]
+    lines = [(i, ln) for i, ln in lines if ln and not ln.startswith("#")]
+    if not lines:
+        raise ValueError(f"trajectory file {path} holds no poses")
+    sample = lines[-1][1]
+    delim = next((d for d in _DELIMITERS if d in sample), None)
+
+    def parse(ln: str) -> list[float] | None:
+        cells = ln.split(delim) if delim else ln.split()
+        try:
+            return [float(c) for c in (c.strip() for c in cells) if c != ""]
+        except ValueError:
+            return None
+
+    rows = []
+    for k, (i, ln) in enumerate(lines):
+        vals = parse(ln)
+        if vals is None:
+            if k == 0:  # a header of column names
+                continue
+            raise ValueError(f"trajectory file {path}: line {i} is not numbers: {ln[:60]!r}")
+        rows.append(vals)
+    widths = {len(r) for r in rows}
+    if len(widths) != 1:
+        raise ValueError(f"trajectory file {path}: rows have {sorted(widths)} values; every "
+                         "row must hold x, y, phi")
+    return np.array(rows, dtype=float)
+
+
 def load_trajectory(path: str | Path, arena=None) -> NDArray[np.float64]:
-    """Read poses from a ``.npy`` file or a ``.csv`` file (columns x, y, phi; a header
-    line is skipped) and validate them."""
+    """Read poses from a ``.npy`` file or a text table (``.csv``, ``.txt``, ``.tsv``,
+    ``.dat``: columns x, y, phi, as ``numpy.savetxt`` writes them in any format, with or
+    without a header) and validate them."""
     path = Path(path)
     if not path.exists():
         raise ValueError(f"trajectory file {path} does not exist")
-    try:
-        if path.suffix == ".npy":
+    if path.is_dir():
+        raise ValueError(f"trajectory file {path} is a folder")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        try:
             data = np.load(path, allow_pickle=False)
-        elif path.suffix == ".csv":
-            first = path.read_text().splitlines()[:1]
-            skip = 1 if first and any(c.isalpha() for c in first[0]) else 0
-            data = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
-        else:
-            raise ValueError(f"trajectory file {path}: use .npy or .csv, got {path.suffix!r}")
-    except (OSError, ValueError) as exc:
-        if str(exc).startswith("trajectory file"):
-            raise
-        raise ValueError(f"trajectory file {path}: cannot read poses: {exc}") from None
+        except (OSError, ValueError, EOFError) as exc:
+            raise ValueError(f"trajectory file {path} is not a numpy .npy array of poses "
+                             f"(corrupt, or another format): {type(exc).__name__}") from None
+        if not isinstance(data, np.ndarray):
+            raise ValueError(f"trajectory file {path} holds several arrays; save one (T, 3) "
+                             "array with numpy.save")
+    elif suffix in TEXT_SUFFIXES:
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ValueError(f"trajectory file {path} is not a text table of poses: "
+                             f"{type(exc).__name__}") from None
+        data = _parse_text_poses(text, path)
+    else:
+        raise ValueError(f"trajectory file {path}: use .npy or a text table "
+                         f"{list(TEXT_SUFFIXES)}, got {path.suffix!r}")
     return validate_trajectory(data, arena, what=f"trajectory file {path}")

@@ -116,7 +116,7 @@ def test_bad_actions_and_options():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="NaN or inf"):
         env.step(np.array([0, np.nan, 0, 0], np.float32))
-    with pytest.raises(ValueError, match=r"shape \(1, 4\)"):
+    with pytest.raises(ValueError, match=r"must have shape \(4,\) \(the action space.s\), got \(3,\)"):
         env.step(np.zeros(3, np.float32))
     with pytest.raises(ValueError, match="unknown option"):
         env.reset(options={"speed": 3})

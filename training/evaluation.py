@@ -8,7 +8,14 @@ import numpy as np
 from agents import Planner, Task, rollout
 from cable_envs.envs.config import EnvConfig
 from cable_envs.model import Scenario
-from cable_envs.trajectories import NAMED, random_hard, random_smooth, resolve_trajectory, validate_trajectory
+from cable_envs.trajectories import (
+    NAMED,
+    is_trajectory_file,
+    random_hard,
+    random_smooth,
+    resolve_trajectory,
+    validate_trajectory,
+)
 
 __all__ = ["SEED_BASES", "SLOW_LENGTH", "SLOW_PACE", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 
@@ -43,7 +50,7 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
         if not k.isdigit():
             raise ValueError(f"{spec!r}: use '{kind}:<non-negative integer>'")
         return kind, int(k)
-    if spec in NAMED or spec.endswith((".npy", ".csv")):
+    if spec in NAMED or is_trajectory_file(spec):
         return spec, None
     raise ValueError(f"unknown evaluation trajectory {spec!r}: use a named one "
                      f"{sorted(NAMED)}, {', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "

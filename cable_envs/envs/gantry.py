@@ -20,22 +20,28 @@ __all__ = ["GantryTransportEnv", "check_action"]
 
 
 def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
-    """Actions as float64 of ``shape``; NaN/inf or a wrong shape raise ``ValueError``."""
-    if isinstance(action, np.ndarray) and action.size == shape[-1] * (shape[0] if len(shape) > 1 else 1):
-        a = action.reshape(shape).astype(np.float64)  # fast path: the common case
-        if np.isfinite(a).all():
-            return a
+    """An action as float64 of exactly ``shape`` (the action space's).
+
+    Real numbers only: a bool or complex dtype, or anything not numeric, is a
+    ``TypeError``; another shape, NaN or inf a ``ValueError`` that names the bad entries
+    (by row for a batch)."""
     try:
-        a = np.asarray(action, dtype=np.float64)
+        raw = np.asarray(action)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{what} must be numeric: {exc}") from None
-    if a.shape != shape:
-        if a.size == int(np.prod(shape)) and a.ndim <= len(shape) + 1:
-            a = a.reshape(shape)
-        else:
-            raise ValueError(f"{what} must have shape {shape}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{what} contains NaN or inf: {a}")
+        raise TypeError(f"{what} must be an array of real numbers: {exc}") from None
+    if raw.dtype.kind not in "fiu":
+        raise TypeError(f"{what} must be real numbers (float or int), got dtype {raw.dtype}"
+                        + (f" of {raw.dtype.type.__name__} objects" if raw.dtype.kind == "O" else ""))
+    if raw.shape != shape:
+        raise ValueError(f"{what} must have shape {shape} (the action space's), got {raw.shape}")
+    a = raw.astype(np.float64)
+    bad = ~np.isfinite(a)
+    if bad.any():
+        if a.ndim == 2 and a.shape[0] > 1:
+            rows = np.flatnonzero(bad.any(axis=1))
+            raise ValueError(f"{what}: row(s) {rows[:10].tolist()}{' ...' if len(rows) > 10 else ''} "
+                             "contain NaN or inf")
+        raise ValueError(f"{what} contains NaN or inf at index {np.argwhere(bad)[0].tolist()}")
     return a
 
 
@@ -215,7 +221,7 @@ class GantryTransportEnv(gym.Env):
         # the common case (a float array of the space's shape) copies in one compiled call
         if not (type(action) is np.ndarray and action.shape == self.action_space.shape
                 and action.dtype.kind == "f" and copy_finite(action, a[0])):
-            a = check_action(action, (1, self.core.m))
+            a = check_action(action, self.action_space.shape).reshape(1, self.core.m)
         terminated = bool(self.core.step(a)[0])
         if self.render_mode == "human":
             self.render()

@@ -112,6 +112,7 @@ class GantryParallelEnv(ParallelEnv):
         self._rng, _ = seeding.np_random(None)
         self._renderer = None
         self._cycles = 0
+        self._has_reset = False
 
     def _local_index(self) -> list[np.ndarray]:
         """Per agent, the core features a local observation holds (see the module docs)."""
@@ -171,17 +172,26 @@ class GantryParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
             self._rng, _ = seeding.np_random(seed)
-        # unknown options only warn here: pettingzoo.test.parallel_api_test passes a dummy
-        # {"options": 1} and requires reset to accept it
-        self.core.reset_one(self._rng, options, strict=False)
+        # an unknown option is an error, as in the Gymnasium env; PettingZoo's own api tests
+        # pass the probe {"options": 1} and require reset to accept it: that key is ignored
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"gantry_v0: reset options must be a dict, got {type(options).__name__}")
+        opts = {k: v for k, v in (options or {}).items() if k != "options"}
+        self.core.reset_one(self._rng, opts)
         self.agents = list(self.possible_agents)
+        self._has_reset = True
         self._cycles = 0
         return self._observations(), self._infos()
 
     def step(self, actions: dict[str, Any]):
+        if not self._has_reset:
+            raise RuntimeError("gantry_v0: call reset() before step()")
         if not self.agents:
             raise RuntimeError("gantry_v0: step() after the episode ended; call reset()")
-        unknown = sorted(set(actions) - set(self.possible_agents))
+        if not isinstance(actions, dict):
+            raise TypeError(f"gantry_v0: step() takes a dict of agent name to action "
+                            f"{{{self.possible_agents[0]!r}: ...}}, got {type(actions).__name__}")
+        unknown = sorted(set(actions) - set(self.possible_agents), key=str)
         if unknown:
             raise ValueError(f"gantry_v0: unknown agent(s) {unknown}; agents: {self.possible_agents}")
         missing = [a for a in self.agents if a not in actions or actions[a] is None]
