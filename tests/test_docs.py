@@ -1,10 +1,13 @@
 """Every Python example in the README and in docs/ runs, with its printed output checked.
 
 Each ```python block is a doctest; the blocks of one file run in order and share their
-names, as a reader following the page would.
+names, as a reader following the page would. A block whose first line is
+``>>> # needs: <module> ...`` runs only where those modules import (the RLlib example runs
+in CI's RLlib environment, the others in the main one).
 """
 
 import doctest
+import importlib.util
 import re
 from pathlib import Path
 
@@ -25,6 +28,10 @@ def test_python_examples_run_and_print_what_they_say(path, monkeypatch, tmp_path
         line = text[: m.start()].count("\n") + 2
         code = m.group(1)
         assert ">>>" in code, f"{path.name}:{line}: a Python example must be a doctest (>>>)"
+        needs = re.match(r">>> # needs: (.*)", code)
+        if needs and any(importlib.util.find_spec(n.split(".")[0]) is None
+                         for n in needs.group(1).split()):
+            continue
         test = doctest.DocTestParser().get_doctest(code, globs, f"{path.name}:{line}",
                                                    str(path), line - 1)
         runner.run(test, clear_globs=False)
