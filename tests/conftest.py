@@ -24,3 +24,21 @@ def random_configs(scenario, n, seed=0, spread=0.5):
                              rng.uniform(-np.pi, np.pi, n)])
     lo, hi = scenario.base_bounds
     return poses, lo + (hi - lo) * rng.random((n, scenario.base_dim))
+
+
+_ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+_LEFT_BEHIND = ("results", "runs")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def nothing_left_in_the_working_folder():
+    """The suite writes into temporary folders only: a results/ or runs/ folder that a
+    test created in the project (or the working folder) fails the session."""
+    import os
+
+    places = {_ROOT, __import__("pathlib").Path(os.getcwd())}
+    before = {p / d for p in places for d in _LEFT_BEHIND if (p / d).exists()}
+    yield
+    made = sorted(str(p / d) for p in places for d in _LEFT_BEHIND
+                  if (p / d).exists() and p / d not in before)
+    assert not made, f"the test suite left {made} behind"

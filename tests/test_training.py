@@ -22,6 +22,7 @@ def tiny(name: str, **over):
     cfg.eval.trajectories = ["validation:0"]
     cfg.policy.net_arch = [16, 16]
     cfg.pretrain.hard_demos = 0  # the tests that want them ask for a few
+    cfg.pretrain.plan_cache = ""  # the shipped configs' results/plan_cache: not in the tests' cwd
     if cfg.algo == "ppo":
         cfg.algo_kwargs.update(n_steps=16, batch_size=32, n_epochs=2)
     else:
@@ -154,6 +155,16 @@ def test_benchmark_end_to_end(tmp_path, capsys):
         assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 
 
+def test_benchmark_names_a_policy_folder_that_does_not_exist(tmp_path, capsys):
+    from cable_cli.main import main
+
+    rc = main(["benchmark", "--out", str(tmp_path), "--trajectories", "line", "--seeds", "1",
+               "--policies", str(tmp_path / "nope")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "nope is not a folder of policy files (it does not exist)" in err
+    assert not (tmp_path / "benchmark.md").exists()
+
+
 def test_benchmark_unknown_method(tmp_path, capsys):
     from cable_cli.main import main
 
@@ -196,6 +207,11 @@ def test_config_round_trip(tmp_path):
     ("[soup]\nruns = 0", "needs runs >= 1"),
     ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nclone_weight = 1.0", "clone_weight < 1"),
     ("[soup]\nruns = 3", "needs pretrain.demos > 0 or pretrain.init_from"),
+    # SB3 would fail deep inside on these (a raw TypeError, or nothing at all)
+    ('[algo_kwargs]\nbatch_size = "x"', r"\[algo_kwargs\] batch_size must be an integer"),
+    ("[algo_kwargs]\nlearning_rate = -0.1", r"\[algo_kwargs\] learning_rate must be in \(0.0, inf\)"),
+    ("[algo_kwargs]\ngamma = 1.5", r"\[algo_kwargs\] gamma must be in \(0.0, 1.0\], got 1.5"),
+    ("[algo_kwargs]\nn_steps = 0", r"\[algo_kwargs\] n_steps must be in \[1, inf\)"),
 ])
 def test_config_errors_name_the_file_and_key(tmp_path, text, match):
     p = tmp_path / "bad.toml"
@@ -203,6 +219,14 @@ def test_config_errors_name_the_file_and_key(tmp_path, text, match):
     with pytest.raises(ConfigError, match=match) as err:
         load_config(p)
     assert "bad.toml" in str(err.value)
+
+
+def test_command_line_overrides_are_blamed_on_the_command_line():
+    with pytest.raises(ConfigError, match=r"^command line: --total-timesteps must be an integer "
+                                          r">= 1, got -5$"):
+        load_config("ppo", total_timesteps=-5)
+    with pytest.raises(ConfigError, match="--seed must be an integer >= 0"):
+        load_config("ppo", seed=-1)
 
 
 def test_missing_config_lists_the_shipped_ones():

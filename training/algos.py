@@ -107,16 +107,59 @@ def algorithm_of(model) -> Algorithm:
     raise TypeError(f"unsupported model {type(model).__name__}; known: {list(ALGORITHMS)}")
 
 
-def check_algo_kwargs(algo: str, kwargs: dict[str, Any], where: str = "config") -> None:
-    """Every key of ``[algo_kwargs]`` must be an argument of the SB3 class."""
+#: ranges of the hyperparameters SB3 itself does not check before it fails deep inside
+#: (name: (low, high, low inclusive, high inclusive))
+_RANGES = {"learning_rate": (0.0, None, False, False), "gamma": (0.0, 1.0, False, True),
+           "gae_lambda": (0.0, 1.0, True, True), "clip_range": (0.0, None, False, False),
+           "tau": (0.0, 1.0, False, True), "vf_coef": (0.0, None, True, False),
+           "max_grad_norm": (0.0, None, False, False), "n_steps": (1, None, True, False),
+           "batch_size": (1, None, True, False), "n_epochs": (1, None, True, False),
+           "buffer_size": (1, None, True, False), "learning_starts": (0, None, True, False),
+           "gradient_steps": (-1, None, True, False), "policy_delay": (1, None, True, False),
+           "target_policy_noise": (0.0, None, True, False),
+           "target_noise_clip": (0.0, None, True, False)}
+
+
+def _check_value(algo: str, key: str, value: Any, default: Any, where: str) -> None:
     from .config import ConfigError
 
-    params = set(inspect.signature(algo_class(algo).__init__).parameters) - {"self"}
+    def bad(msg: str) -> ConfigError:
+        return ConfigError(f"{where}: [algo_kwargs] {key} {msg}, got {value!r}")
+
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise bad("must be true or false")
+    elif isinstance(default, int) and key != "train_freq":
+        if not (isinstance(value, int) and not isinstance(value, bool)):
+            raise bad(f"must be an integer ({algo.upper()}'s default is {default!r})")
+    elif isinstance(default, float) and not number:
+        raise bad(f"must be a number ({algo.upper()}'s default is {default!r})")
+    elif isinstance(default, str) and not (isinstance(value, str) or number):
+        raise bad(f"must be a string or a number ({algo.upper()}'s default is {default!r})")
+    if key in _RANGES and number:
+        lo, hi, lo_in, hi_in = _RANGES[key]
+        if (lo is not None and (value < lo or (value == lo and not lo_in))) or (
+                hi is not None and (value > hi or (value == hi and not hi_in))):
+            span = (("[" if lo_in else "(") + f"{lo}, " + (f"{hi}" if hi is not None else "inf")
+                    + ("]" if hi_in and hi is not None else ")"))
+            raise bad(f"must be in {span}")
+
+
+def check_algo_kwargs(algo: str, kwargs: dict[str, Any], where: str = "config") -> None:
+    """Every key of ``[algo_kwargs]`` must be an argument of the SB3 class, of the type of
+    its default and within its range (what SB3 would otherwise fail on deep inside)."""
+    from .config import ConfigError
+
+    sig = inspect.signature(algo_class(algo).__init__).parameters
+    params = set(sig) - {"self"}
     bad = sorted(set(kwargs) - (params - _RESERVED))
     if bad:
         raise ConfigError(f"{where}: [algo_kwargs]: {bad} not accepted by {algo.upper()} "
                           f"(set by the trainer: {sorted(_RESERVED & params)}; "
                           f"accepted: {sorted(params - _RESERVED)})")
+    for key, value in kwargs.items():
+        _check_value(algo, key, value, sig[key].default, where)
 
 
 def build_model(cfg, env, tensorboard_log: str | None):

@@ -72,14 +72,20 @@ def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
 def load_policies(folder: Path, scenario: Scenario, log=print) -> dict[str, Path]:
     """Policy files in ``folder`` trained on ``scenario`` (others are skipped, with a note),
     by file stem: two files of one run (say, before and after fine-tuning) stay apart."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ValueError(f"--policies: {folder} is not a folder of policy files"
+                         + (" (it does not exist)" if not folder.exists() else ""))
     found = {}
-    for path in sorted(Path(folder).glob("*.zip")):
+    for path in sorted(folder.glob("*.zip")):
         meta = load_bundle(path).meta  # a corrupt file raises, naming it
         trained_on = meta.get("env", {}).get("scenario", "paper")
         if trained_on != scenario.name:
             log(f"  skipping {path.name}: trained on scenario {trained_on!r}, not {scenario.name!r}")
             continue
         found[path.stem] = path
+    if not found:
+        log(f"  no policy files in {folder}: the planners only")
     return found
 
 

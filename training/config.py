@@ -257,10 +257,21 @@ def load_config(path_or_name: str | Path | dict, **overrides: Any) -> TrainConfi
             data = tomllib.loads(p.read_text())
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ConfigError(f"{where}: not valid TOML: {exc}") from None
-    data.update({k: v for k, v in overrides.items() if v is not None})
+    given = {k: v for k, v in overrides.items() if v is not None}
+    _check_overrides(given)
+    data.update(given)
     cfg = _build(TrainConfig, data, where)
     cfg.source = where
     return _validate(cfg, where)
+
+
+def _check_overrides(overrides: dict[str, Any]) -> None:
+    """Command-line overrides are checked as such (an error names the option, not the file)."""
+    least = {"total_timesteps": 1, "seed": 0, "n_envs": 1, "rounds": 1, "torch_threads": 1}
+    for k, v in overrides.items():
+        flag = "--" + k.replace("_", "-")
+        if k in least and (isinstance(v, bool) or not isinstance(v, int) or v < least[k]):
+            raise ConfigError(f"command line: {flag} must be an integer >= {least[k]}, got {v!r}")
 
 
 def _toml_value(v: Any) -> str:

@@ -205,7 +205,7 @@ class Run:
         t = self.timesteps()
         bundle = in_memory_bundle(self.cfg, self.models, self.vecnorms, t)
         res = evaluate(planner_from_file(bundle, self.cfg.name), self.tasks)
-        self.eval_rows.append([t, round(time.perf_counter() - self.t0, 2), res["mean_tf"],
+        self.eval_rows.append([t, round(self.wall_seconds(), 2), res["mean_tf"],
                                res["closure_fraction"], res["min_tf"]])
         write_csv(self.run / "eval.csv", EVAL_COLUMNS, self.eval_rows)
         for model in self.models.values():
@@ -218,7 +218,13 @@ class Run:
                             {"validation": res})
         return res
 
+    def wall_seconds(self) -> float:
+        """Wall time of the run so far, the earlier segments of a resumed run included."""
+        return self.state.get("wall_s", 0.0) + time.perf_counter() - self.t0
+
     def checkpoint(self) -> None:
+        self.state["wall_s"] = self.wall_seconds()
+        self.t0 = time.perf_counter()  # wall_s now holds the time up to here
         save_checkpoint(self.run / "checkpoint.zip", self.cfg, self.models, self.vecnorms,
                         self.timesteps(), dict(self.state))
 
@@ -241,7 +247,7 @@ class Run:
         final = self.evaluate()
         save_bundle(self.run / "final.zip", c, self.models, self.vecnorms, t, {"validation": final})
         self.checkpoint()
-        self.log(f"{c.name}: {t:,} timesteps in {time.perf_counter() - self.t0:.0f} s; "
+        self.log(f"{c.name}: {t:,} timesteps in {self.wall_seconds():.0f} s; "
                  f"validation mean TF {final['mean_tf']:.4f} (best {self.state['best_mean_tf']:.4f}); "
                  f"wrote {self.run / 'policy.zip'}")
         return self.run / "policy.zip"

@@ -183,6 +183,12 @@ class SoupRun:
                 raise ValueError(f"--resume: no checkpoint at {clone}")
             run.load_eval_rows()
             done = sum((run.run / f"soup_{i}.zip").exists() for i in range(run.cfg.soup.runs))
+            if done:  # the wall time goes on from the last finished fine-tune
+                from .policy_file import load_bundle
+
+                last = max(i for i in range(run.cfg.soup.runs) if (run.run / f"soup_{i}.zip").exists())
+                meta = load_bundle(run.run / f"soup_{last}.zip").meta
+                run.state["wall_s"] = float(meta.get("state", {}).get("wall_s", 0.0))
             run.log(f"resumed {run.cfg.name}: {done} of {run.cfg.soup.runs} fine-tunes done")
             return
         run.build_models()
@@ -268,7 +274,7 @@ class SoupRun:
                 parts.append(self._ingredient())
                 run.t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
                 save_checkpoint(path, c, run.models, run.vecnorms, run.timesteps(),
-                                {"soup_part": i, "soup_key": key})
+                                {"soup_part": i, "soup_key": key, "wall_s": run.wall_seconds()})
         finally:
             run.bar.close()
         weights = soup_weights(so.runs, so.clone_weight)
@@ -286,6 +292,6 @@ class SoupRun:
             save_bundle(run.run / name, c, run.models, run.vecnorms, total, info)
         run.checkpoint()
         run.log(f"{c.name}: a soup of {so.runs} fine-tunes of {c.total_timesteps:,} timesteps "
-                f"(clone weight {so.clone_weight:g}) in {time.perf_counter() - run.t0:.0f} s; "
+                f"(clone weight {so.clone_weight:g}) in {run.wall_seconds():.0f} s; "
                 f"validation mean TF {final['mean_tf']:.4f}; wrote {run.run / 'policy.zip'}")
         return run.run / "policy.zip"

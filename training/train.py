@@ -25,7 +25,7 @@ from .run import Run
 from .soup import SoupRun
 from .warm_start import warm_start
 
-__all__ = ["Trainer", "train"]
+__all__ = ["RUN_FILES", "Trainer", "TrainingInterrupted", "train"]
 
 
 class Trainer(Run):
@@ -65,13 +65,40 @@ class Trainer(Run):
         return self.soup.train() if self.soup is not None else super().train()
 
 
+class TrainingInterrupted(Exception):
+    """Ctrl-C (SIGINT) or SIGTERM during a run; what it had written is kept and resumable."""
+
+    def __init__(self, run_dir: Path, timesteps: int) -> None:
+        super().__init__(f"interrupted at {timesteps:,} timesteps")
+        self.run_dir, self.timesteps = run_dir, timesteps
+
+
+#: the files of a run; a folder holding one is a run that only --resume may continue
+RUN_FILES = ("checkpoint.zip", "clone.zip", "policy.zip")
+
+
 def train(config: str | Path | TrainConfig, run_dir: str | Path | None = None,
           resume: bool = False, progress: bool = True, log=print, **overrides: Any) -> Path:
-    """Train a config; returns the path of the run's ``policy.zip``."""
+    """Train a config; returns the path of the run's ``policy.zip``.
+
+    A run folder that already holds a run is an error unless ``resume`` (nothing a user
+    trained is overwritten). An interrupt (Ctrl-C) saves a checkpoint and raises
+    :class:`TrainingInterrupted`."""
     cfg = config if isinstance(config, TrainConfig) else load_config(config, **overrides)
-    trainer = Trainer(cfg, run_dir or Path("results/runs") / cfg.name, progress, log)
+    run = Path(run_dir or Path("results/runs") / cfg.name)
+    held = [f for f in RUN_FILES if (run / f).exists()]
+    if held and not resume:
+        raise ValueError(f"run folder {run} already holds a run ({', '.join(held)}): continue it "
+                         "with --resume, or train into another folder with --out")
+    trainer = Trainer(cfg, run, progress, log)
     trainer.setup(resume)
-    return trainer.train()
+    try:
+        return trainer.train()
+    except KeyboardInterrupt:
+        t = trainer.timesteps() if trainer.models else 0
+        if trainer.soup is None and trainer.models:
+            trainer.checkpoint()  # atomic: the last complete state stays readable
+        raise TrainingInterrupted(run, t) from None
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -88,7 +115,26 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
+def _sigterm_as_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def _run(args: argparse.Namespace) -> int:
-    train(args.config, args.out, args.resume, not args.no_progress,
-          total_timesteps=args.total_timesteps, seed=args.seed)
+    """``cable-envs train``: an interrupt (Ctrl-C or SIGTERM) keeps a resumable checkpoint,
+    says how to resume and exits 130."""
+    import signal
+    import sys
+
+    previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    try:
+        train(args.config, args.out, args.resume, not args.no_progress,
+              total_timesteps=args.total_timesteps, seed=args.seed)
+    except TrainingInterrupted as exc:
+        again = f"cable-envs train --config {args.config} --resume" + (
+            f" --out {args.out}" if args.out else "")
+        print(f"\ncable-envs train: {exc}; the run in {exc.run_dir} is kept. Resume with:\n"
+              f"  {again}", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return 0
