@@ -161,3 +161,57 @@ def test_scenario_files_from_before_the_rename_still_load(tmp_path):
                     'attachment = { vertex = 0 }\n')
     with pytest.raises(ScenarioError, match="use \\[\\[robots\\]\\] only"):
         load_scenario(both)
+
+
+L_OUTLINE = "outline = [[0.0, 0.0], [0.4, 0.0], [0.4, 0.15], [0.15, 0.15], [0.15, 0.4], [0.0, 0.4]]"
+GEOMETRY = [
+    (PAPER_TOML.replace(L_OUTLINE, "outline = [[0, 0], [0.4, 0], [0, 0.4], [0.4, 0.4], [0.2, 0.6], "
+                                   "[0.1, 0.5]]"), r"payload\.outline: crosses itself"),
+    (PAPER_TOML.replace(L_OUTLINE, "outline = [[0, 0], [0.1, 0], [0.2, 0], [0.3, 0], [0.4, 0], "
+                                   "[0.5, 0]]"), r"payload\.outline: has no area"),
+    (PAPER_TOML.replace("com = [0.12, 0.10]", "com = [0.9, 0.9]"),
+     r"payload\.com: \[0\.9, 0\.9\] is outside"),
+    (PAPER_TOML.replace("attachment = { vertex = 1 }", "attachment = { point = [1.0, 1.0] }"),
+     r"robots\[0\]\.attachment: \[1\.0, 1\.0\] is off the payload"),
+    (PAPER_TOML.replace("start = [1.0, -0.5]", "start = [-0.5, -1.0]")
+     .replace("angle_deg = 90.0", "angle_deg = 0.0", 1),
+     r"robots\[1\]: robot 'B' shares a rail with robot 'A'"),
+]
+
+
+@pytest.mark.parametrize("text,msg", GEOMETRY, ids=["self-intersecting", "collinear", "com outside",
+                                                    "attachment outside", "one rail"])
+def test_scenario_geometry_errors_name_file_and_field(tmp_path, text, msg):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    with pytest.raises(ScenarioError, match=msg) as info:
+        load_scenario(p)
+    assert "bad.toml" in str(info.value)
+
+
+def test_fewer_cables_than_closure_needs_is_an_error(tmp_path):
+    text = PAPER_TOML
+    last = text.rindex("[[robots]]")
+    p = tmp_path / "three.toml"
+    p.write_text(text[:last])
+    with pytest.raises(ScenarioError, match=r"three.toml: robots: has 3 robot\(s\): wrench closure "
+                                            r"of a planar payload needs at least 4 cables"):
+        load_scenario(p)
+
+
+def test_two_fixed_winches_at_one_point_and_a_rail_beyond_the_arena(tmp_path):
+    from cable_envs.model.scenario_file import ScenarioWarning
+
+    fixed = (PAPER_TOML.replace('kind = "gantry"\nstart = [-0.5, -1.0]\nangle_deg = 0.0\nstroke = 1.0',
+                                'kind = "fixed"\nposition = [0.0, -1.0]', 1)
+             .replace('kind = "gantry"\nstart = [1.0, -0.5]\nangle_deg = 90.0\nstroke = 1.0',
+                      'kind = "fixed"\nposition = [0.0, -1.0]', 1))
+    p = tmp_path / "same.toml"
+    p.write_text(fixed)
+    with pytest.raises(ScenarioError, match=r"robots\[1\]: robot 'B' shares a winch point"):
+        load_scenario(p)
+    wide = tmp_path / "wide.toml"
+    wide.write_text(PAPER_TOML.replace("stroke = 1.0", "stroke = 3.0", 1))
+    with pytest.warns(ScenarioWarning, match=r"robots\[0\]: robot 'A': its rail leaves the arena"):
+        s = load_scenario(wide)
+    assert s.q_bounds[1][0] == 3.0  # loaded as written

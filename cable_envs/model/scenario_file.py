@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -34,14 +35,21 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from .geometry_checks import check_geometry
 from .payload import Attachment, Payload
 from .robots import FixedWinch, Gantry, MobileBase, Robot
 from .scenario import Scenario
 
-__all__ = ["BUILTIN_SCENARIOS", "ScenarioError", "load_scenario", "scenario_from_dict"]
+__all__ = ["BUILTIN_SCENARIOS", "ScenarioError", "ScenarioWarning", "load_scenario",
+           "scenario_from_dict"]
 
 BUILTIN_DIR = Path(__file__).parent / "scenarios"
 BUILTIN_SCENARIOS = tuple(sorted(p.stem for p in BUILTIN_DIR.glob("*.toml")))
+
+
+class ScenarioWarning(UserWarning):
+    """A scenario that loads but may not be what its author meant (the message says what
+    follows from it)."""
 
 
 class ScenarioError(ValueError):
@@ -172,9 +180,16 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
     pairs = [_agent(t, i, source, len(outline), key) for i, t in enumerate(robots_raw)]
     payload = Payload(outline, com, tuple(att for _, att in pairs))
     try:
-        return Scenario([a for a, _ in pairs], payload, (*ax, *ay), name)
+        scenario = Scenario([a for a, _ in pairs], payload, (*ax, *ay), name)
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
+    robots = [a for a, _ in pairs]
+    for field, msg, fatal in check_geometry(robots, payload.outline, payload.com,
+                                            payload.attachments + payload.com, (*ax, *ay), key):
+        if fatal:
+            raise ScenarioError(f"{source}: {field}: {msg}")
+        warnings.warn(f"{source}: {field}: {msg}", ScenarioWarning, stacklevel=3)
+    return scenario
 
 
 def load_scenario(name_or_path: str | Path = "paper") -> Scenario:
