@@ -219,9 +219,22 @@ def _policy_decision_rows(path, casc: float) -> list[tuple[str, str, str]]:
              f"{casc / batch:.0f}x faster than cascaded")]
 
 
+def bench_soak(n: int) -> list[tuple[str, str, str]]:
+    """10^6 random steps (10^5 with --quick) across every env, scenario and option."""
+    from .soak import soak
+
+    r = soak(n, seed=0, log=lambda msg: print(msg, flush=True))
+    rows = [(f"soak: {r.steps:,} random steps, {r.resets:,} resets (single, vector, parallel)",
+             f"{r.steps / r.seconds:,.0f} steps/s",
+             f"NaN/inf: {r.non_finite}; bad input refused by name: {r.refused:,}; "
+             f"other exceptions: {len(r.unexpected)}")]
+    rows += [("  unexpected", e[:80], "") for e in r.unexpected[:5]]
+    return rows
+
+
 SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
     "model": bench_model, "envs": bench_envs, "planners": bench_planners,
-    "decisions": bench_decisions,
+    "decisions": bench_decisions, "soak": bench_soak,
 }
 
 

@@ -220,7 +220,7 @@ class GantryTransportEnv(gym.Env):
         a = self._action
         # the common case (a float array of the space's shape) copies in one compiled call
         if not (type(action) is np.ndarray and action.shape == self.action_space.shape
-                and action.dtype.kind == "f" and copy_finite(action, a[0])):
+                and action.dtype.char in "fd" and copy_finite(action, a[0])):
             a = check_action(action, self.action_space.shape).reshape(1, self.core.m)
         terminated = bool(self.core.step(a)[0])
         if self.render_mode == "human":

@@ -138,7 +138,7 @@ class GantryTransportVectorEnv(VectorEnv):
     def step(self, actions):
         a = self._action
         if not (type(actions) is np.ndarray and actions.shape == self.action_space.shape
-                and actions.dtype.kind == "f" and copy_finite(actions, a)):
+                and actions.dtype.char in "fd" and copy_finite(actions, a)):
             a = check_action(actions, (self.num_envs, self.core.m), "actions")
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():

@@ -47,6 +47,10 @@ BUILTIN_DIR = Path(__file__).parent / "scenarios"
 BUILTIN_SCENARIOS = tuple(sorted(p.stem for p in BUILTIN_DIR.glob("*.toml")))
 
 
+#: the largest coordinate a scenario file may give (metres): beyond it, a typo
+MAX_COORD = 1e6
+
+
 class ScenarioWarning(UserWarning):
     """A scenario that loads but may not be what its author meant (the message says what
     follows from it)."""
@@ -79,6 +83,8 @@ class _Fields:
         v = self.get(key, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise self.fail(key, f"must be a finite number, got {v!r}")
+        if abs(v) > MAX_COORD:
+            raise self.fail(key, f"must be within +-{MAX_COORD:g} (metres or degrees), got {v!r}")
         if positive and v <= 0:
             raise self.fail(key, f"must be positive, got {v!r}")
         return float(v)
@@ -90,6 +96,8 @@ class _Fields:
         )
         if not ok:
             raise self.fail(key, f"must be two finite numbers [a, b], got {v!r}")
+        if max(abs(c) for c in v) > MAX_COORD:
+            raise self.fail(key, f"must be within +-{MAX_COORD:g} m, got {v!r}")
         if increasing and not v[0] < v[1]:
             raise self.fail(key, f"must be increasing [lo, hi], got {v!r}")
         return float(v[0]), float(v[1])
@@ -167,6 +175,8 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
         and all(isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c)
                 for c in v) for v in outline)):
         raise pay.fail("outline", "must be a list of at least 3 [x, y] pairs of finite numbers")
+    if max(abs(c) for v in outline for c in v) > MAX_COORD:
+        raise pay.fail("outline", f"must be within +-{MAX_COORD:g} m")
     com = pay.pair("com")
     pay.finish()
     # [[robots]]; files from before the rename say [[agents]], which still loads
