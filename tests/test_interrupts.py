@@ -100,3 +100,21 @@ def test_the_train_command_saves_says_how_to_resume_and_exits_130(tmp_path, sig)
     assert "Resume with:" in err and "--resume --out" in err
     _readable(tmp_path / "run")
     assert load_checkpoint(tmp_path / "run" / "checkpoint.zip")[0].meta["timesteps"] > 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_benchmark_leaves_the_earlier_results_whole(tmp_path, sig):
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "benchmark.md").write_text("an earlier run\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "cable_cli", "benchmark", "--out", str(out),
+                             "--seeds", "3"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()  # the first case has started
+    assert line, proc.stderr.read()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130 and "nothing in" in err, err
+    assert (out / "benchmark.md").read_text() == "an earlier run\n"
+    assert not list(out.rglob(".*.tmp"))

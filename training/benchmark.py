@@ -17,6 +17,7 @@ of the overall fractions of the DP optimum) into ``--out``.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 import zlib
 from dataclasses import dataclass
@@ -285,9 +286,23 @@ def _run(args: argparse.Namespace) -> int:
     policies: str | dict = args.policies
     if args.retrain:
         policies = retrain(ship=args.ship)
+    import signal
+
+    previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
         run_benchmark(args.out, args.trajectories, args.seeds, args.methods, policies,
                       args.scenario, args.dp_points)
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
+    except KeyboardInterrupt:
+        # every result is written atomically at the end: an earlier run's files stay whole
+        print(f"\ncable-envs benchmark: interrupted; nothing in {args.out} was changed "
+              "(results are written at the end, atomically)", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _sigterm_as_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
