@@ -28,7 +28,7 @@ from .evaluation import evaluate, make_eval_tasks
 from .policy_file import in_memory_bundle, load_checkpoint, planner_from_file, save_bundle, save_checkpoint
 from .runners import RUNNERS, Runner
 
-__all__ = ["EVAL_COLUMNS", "Run"]
+__all__ = ["EVAL_COLUMNS", "STOP", "Run", "StopSignal"]
 
 EVAL_COLUMNS = ["timesteps", "wall_s", "mean_tf", "closure_fraction", "min_tf"]
 
@@ -60,6 +60,30 @@ class _Progress:
             self.bar.close()
 
 
+class StopSignal:
+    """A stop asked for by SIGINT or SIGTERM while RL runs: the learning loop ends after
+    the current step (every file whole), then the run saves a checkpoint. Outside the loop
+    (or at a second signal) the signal interrupts at once, as Python's KeyboardInterrupt."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.listening = False
+
+    def handler(self, signum, frame) -> None:
+        if self.listening and not self.requested:
+            self.requested = True
+            import sys
+
+            print("\nstopping after this step (a checkpoint is saved); signal again to abort",
+                  file=sys.stderr, flush=True)
+            return
+        raise KeyboardInterrupt
+
+
+#: the one stop signal of this process (the train command installs its handler)
+STOP = StopSignal()
+
+
 def make_callback(run: Run):
     """The SB3 callback of a run: progress, periodic evaluation and checkpoints."""
     from stable_baselines3.common.callbacks import BaseCallback
@@ -69,7 +93,7 @@ def make_callback(run: Run):
 
         def _on_step(self) -> bool:
             run.on_step()
-            return True
+            return not STOP.requested
 
     return RunCallback()
 
@@ -239,10 +263,14 @@ class Run:
         self.start_progress(c.total_timesteps, f"{c.name} ({c.algo}, {c.mode})")
         if self.evaluate_first:
             self.evaluate()
+        STOP.listening = True
         try:
             self.runner.learn(self, make_callback(self))
         finally:
+            STOP.listening = False
             self.bar.close()
+        if STOP.requested:
+            raise KeyboardInterrupt  # train() saves the checkpoint and says how to resume
         t = self.timesteps()
         final = self.evaluate()
         save_bundle(self.run / "final.zip", c, self.models, self.vecnorms, t, {"validation": final})

@@ -86,7 +86,9 @@ class IndependentRunner(Runner):
         c = run.cfg
         keys = list(run.models)
         per_turn = math.ceil(c.total_timesteps / (c.rounds * len(keys)))
-        while run.timesteps() < c.total_timesteps:
+        from .run import STOP
+
+        while run.timesteps() < c.total_timesteps and not STOP.requested:
             key = keys[run.state["turn"]]
             run.models[key].learn(per_turn, callback=callback, reset_num_timesteps=False,
                                   progress_bar=False)

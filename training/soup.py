@@ -250,6 +250,9 @@ class SoupRun:
         if run.evaluate_first:
             run.evaluate()
         key = soup_key(c)
+        from .run import STOP
+
+        STOP.listening = True
         try:
             for i in range(so.runs):
                 path = run.run / f"soup_{i}.zip"
@@ -271,11 +274,14 @@ class SoupRun:
                 model = run.models["shared"]
                 model.learn(c.total_timesteps, callback=cb, reset_num_timesteps=True,
                             progress_bar=False)
+                if STOP.requested:  # this fine-tune is unfinished: --resume trains it again
+                    raise KeyboardInterrupt
                 parts.append(self._ingredient())
                 run.t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
                 save_checkpoint(path, c, run.models, run.vecnorms, run.timesteps(),
                                 {"soup_part": i, "soup_key": key, "wall_s": run.wall_seconds()})
         finally:
+            STOP.listening = False
             run.bar.close()
         weights = soup_weights(so.runs, so.clone_weight)
         self._start_from_clone(0)  # the soup goes into fresh models of the same shape

@@ -115,17 +115,16 @@ def add_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _sigterm_as_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
-
-
 def _run(args: argparse.Namespace) -> int:
     """``cable-envs train``: an interrupt (Ctrl-C or SIGTERM) keeps a resumable checkpoint,
     says how to resume and exits 130."""
     import signal
     import sys
 
-    previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    from .run import STOP
+
+    STOP.requested = False
+    previous = {sig: signal.signal(sig, STOP.handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         train(args.config, args.out, args.resume, not args.no_progress,
               total_timesteps=args.total_timesteps, seed=args.seed)
@@ -136,5 +135,6 @@ def _run(args: argparse.Namespace) -> int:
               f"  {again}", file=sys.stderr)
         return 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
