@@ -7,6 +7,7 @@
 ``benchmark``   the quality benchmark: every method and shipped policy, held-out paths
 ``compare``     planners and policy files on validation sets
 ``soup``        average policy files offline
+``sweep``       a Ray Tune sweep over config settings x seeds
 ``speed``       the speed benchmark, a table (``bench`` is its old name)
 ==============  ===============================================================
 """
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     from training.benchmark import add_parser as add_benchmark
     from training.compare import add_parser as add_compare
     from training.soup import add_parser as add_soup
+    from training.sweep import add_parser as add_sweep
     from training.train import add_parser as add_train
 
     from .speed import SECTIONS
@@ -64,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_benchmark(sub)
     add_compare(sub)
     add_soup(sub)
+    add_sweep(sub)
     return p
 
 

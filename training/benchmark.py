@@ -182,10 +182,21 @@ def _stem(spec: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in Path(spec).stem)
 
 
+def run_case(job: tuple) -> dict[str, Result]:
+    """Every method on one case: ``job = (case, methods, dp_points, policy files)``. The
+    planners are built afresh for the case, so the result is a pure function of the job
+    (a Ray task, or run here)."""
+    case, methods, dp_points, pol = job
+    planners = _planners(methods, dp_points, pol)
+    return {m: rollout(planners[m], case.task) for m in ["dp"] + [m for m in methods if m != "dp"]}
+
+
 def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES, seeds: int = 3,
                   methods: list[str] | None = None, policies: str | Path | dict = POLICY_DIR,
-                  scenario: str | Scenario = "paper", dp_points: int = 31, log=print) -> Path:
-    """Run the benchmark; returns the path of ``benchmark.md``."""
+                  scenario: str | Scenario = "paper", dp_points: int = 31, log=print,
+                  executor=None) -> Path:
+    """Run the benchmark; returns the path of ``benchmark.md``. With an ``executor``
+    (:mod:`training.parallel`) the cases run as its tasks; the numbers are the same."""
     t_start = time.perf_counter()
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     out = Path(out)
@@ -201,9 +212,17 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     cases = make_cases(trajectories, seeds, scen)
     rows: list[dict] = []
     seed0: dict[str, dict[str, Result]] = {}
+    parallel = executor is not None and executor.name != "serial"
+    if parallel:
+        log(f"  {len(cases)} cases as {executor.name} tasks")
+        every = executor.map(run_case, [(c, methods, dp_points, pol) for c in cases])
     for k, case in enumerate(cases, 1):
         t0 = time.perf_counter()
-        res = {m: rollout(planners[m], case.task) for m in ["dp"] + [m for m in methods if m != "dp"]}
+        if parallel:
+            res = every[k - 1]
+        else:
+            res = {m: rollout(planners[m], case.task)
+                   for m in ["dp"] + [m for m in methods if m != "dp"]}
         dp_tf = res["dp"].metrics.mean_tf
         for m in methods:
             d = res[m].metrics.as_dict()
@@ -271,6 +290,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=int, default=3, help="starts per trajectory (seed 0: mid-stroke)")
     p.add_argument("--methods", nargs="+", default=None, help="default: every planner and policy")
     p.add_argument("--policies", default=str(POLICY_DIR), help="folder of policy .zip files")
+    p.add_argument("--ray", action="store_true", help="the cases as Ray tasks (a local Ray)")
+    p.add_argument("--address", default=None,
+                   help="with --ray: an existing Ray cluster ('auto' or host:port)")
     p.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
     p.add_argument("--dp-points", type=int, default=31, help="DP / greedy grid points per stroke")
     p.add_argument("--retrain", action="store_true",
@@ -290,8 +312,10 @@ def _run(args: argparse.Namespace) -> int:
 
     previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
+        from .parallel import make_executor
+
         run_benchmark(args.out, args.trajectories, args.seeds, args.methods, policies,
-                      args.scenario, args.dp_points)
+                      args.scenario, args.dp_points, executor=make_executor(args.ray, args.address))
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     except KeyboardInterrupt:

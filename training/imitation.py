@@ -52,47 +52,99 @@ def _planner(cfg):
     return make_planner_on_grid(p.expert, p.dp_points)
 
 
-def collect_demos(cfg, log=print, plans: list | None = None
+def _demo_paths(cfg, core) -> list[tuple[str, int, np.ndarray]]:
+    """Every demonstration's ``(label, seed, trajectory)``: the random smooth stream, then
+    the hard one (cheap to draw: planning them is the slow part)."""
+    p = cfg.pretrain
+    T = core.config.trajectory_length
+    out = []
+    for k in range(p.demos):
+        seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
+        out.append(("", seed, random_smooth(seed, T, core.config.dt, core.scenario.arena,
+                                            core.config.payload_max_speed,
+                                            core.config.payload_max_turn_rate,
+                                            tempo=core.config.payload_tempo)))
+    for seed in hard_demo_seeds(cfg.seed, p.hard_demos):
+        out.append(("hard ", seed, validate_trajectory(random_hard(seed), core.scenario.arena,
+                                                      f"hard demonstration {seed}")))
+    return out
+
+
+def _demo_env(cfg):
+    from cable_envs.envs import GantryTransportEnv
+    from cable_envs.multi import gantry_v0
+
+    env_kw = dict(cfg.env)
+    return (GantryTransportEnv(**env_kw) if cfg.mode == "single"
+            else gantry_v0.parallel_env(obs_mode="local", **env_kw))
+
+
+def plan_demo(job: tuple) -> tuple[dict, np.ndarray]:
+    """One demonstration planned live: ``job`` is ``(cfg, seed, trajectory)``; returns its
+    ``{model key: (observations, actions)}`` and the expert's executed positions ``(T, m)``.
+    A pure function of the job (a Ray task, or run here)."""
+    cfg, seed, traj = job
+    plans: list = []
+    data: dict = {}
+    _demonstrate(cfg, _demo_env(cfg), _planner(cfg), None, seed, traj, None, data, plans)
+    return data, plans[0][1]
+
+
+def collect_demos(cfg, log=print, plans: list | None = None, executor=None
                   ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``{model key: (observations, expert actions)}`` over ``cfg.pretrain.demos`` trajectories.
 
     With a list ``plans``, each demonstration's ``(trajectory, expert positions (T, m),
-    None)`` is appended to it (what :func:`dagger_round` tracks).
+    None)`` is appended to it (what :func:`dagger_round` tracks). With an ``executor``
+    (:mod:`training.parallel`), the plans not in the plan cache are made in parallel first
+    (the cache, where configured, keeps them for every later run and trial), then every
+    demonstration replays its plan: the same demonstrations as a serial run.
     """
-    from cable_envs.envs import GantryTransportEnv
-    from cable_envs.multi import gantry_v0
-
-    p, env_kw = cfg.pretrain, dict(cfg.env)
-    single = cfg.mode == "single"
-    env = GantryTransportEnv(**env_kw) if single else gantry_v0.parallel_env(obs_mode="local", **env_kw)
+    p = cfg.pretrain
+    env = _demo_env(cfg)
     core = env.core
-    T = int(env_kw.get("trajectory_length", 100))
     data: dict[str, tuple[list, list]] = {}
     planner = _planner(cfg)
     cache = PlanCache(p.plan_cache, cfg) if p.plan_cache else None
     if cache is not None and cache.loaded:
         log(f"  plan cache {cache.path}: {cache.loaded} plans")
-    streams = [("", [DEMO_SEED_BASE + 10_000 * cfg.seed + k for k in range(p.demos)], None),
-               ("hard ", hard_demo_seeds(cfg.seed, p.hard_demos), random_hard)]
-    for label, seeds, draw in streams:
-        n = len(seeds)
-        for k, seed in enumerate(seeds):
+    paths = _demo_paths(cfg, core)
+    ready: dict[int, tuple[dict, np.ndarray]] = {}  #: seed -> a demonstration planned remotely
+    if executor is not None and executor.name != "serial":
+        todo = [(seed, traj) for _, seed, traj in paths
+                if cache is None or cache.get(seed) is None]
+        if todo:
+            log(f"  planning {len(todo)} demonstrations as {executor.name} tasks ({p.expert})")
+            results = executor.map(plan_demo, [(cfg, seed, traj) for seed, traj in todo])
+            for (seed, traj), (demo, track) in zip(todo, results):
+                ready[seed] = (demo, track)
+                if cache is not None:
+                    cache.put(seed, traj, track)
+            if cache is not None:
+                cache.save()
+    counts: dict[str, int] = {}
+    for label, _, _ in paths:
+        counts[label] = counts.get(label, 0) + 1
+    done: dict[str, int] = {}
+    for label, seed, traj in paths:
+        if seed in ready:  # planned live by a task: exactly what planning here gives
+            demo, track = ready[seed]
+            for key, (o, a) in demo.items():
+                data.setdefault(key, ([], []))[0].extend(o)
+                data[key][1].extend(a)
+            if plans is not None:
+                plans.append((traj, track, None))
+        else:
             cached = cache.get(seed) if cache is not None else None
             if cached is not None:
                 traj = cached[0]
-            elif draw is not None:
-                traj = validate_trajectory(draw(seed), core.scenario.arena,
-                                           f"hard demonstration {seed}")
-            else:
-                traj = random_smooth(seed, T, core.config.dt, core.scenario.arena,
-                                     core.config.payload_max_speed,
-                                     core.config.payload_max_turn_rate,
-                                     tempo=core.config.payload_tempo)
             _demonstrate(cfg, env, planner, cache, seed, traj, cached, data, plans)
-            if (k + 1) % max(1, n // 5) == 0:
-                if cache is not None:
-                    cache.save()  # planning is the slow part: keep it if the run stops here
-                log(f"  {label}demonstrations: {k + 1}/{n} trajectories ({p.expert})")
+        done[label] = done.get(label, 0) + 1
+        n = counts[label]
+        if done[label] % max(1, n // 5) == 0:
+            if cache is not None:
+                cache.save()  # planning is the slow part: keep it if the run stops here
+            log(f"  {label}demonstrations: {done[label]}/{n} trajectories ({p.expert})")
     if cache is not None:
         cache.save()
     return {key: (np.asarray(o, dtype=np.float32), np.asarray(a, dtype=np.float32))

@@ -114,8 +114,16 @@ class Run:
     """
 
     def __init__(self, cfg: TrainConfig, run_dir: str | Path, progress: bool = True,
-                 log=print) -> None:
+                 log=print, executor=None) -> None:
+        from .parallel import SerialExecutor
+
         self.cfg, self.run = cfg, Path(run_dir)
+        #: where the parallel parts run (:mod:`training.parallel`); serial by default
+        self.executor = executor if executor is not None else SerialExecutor()
+        self.eval_file = "eval.csv"  #: a soup's parallel fine-tune writes its own
+        #: called as ``on_evaluate(timesteps, result)`` after each evaluation (a sweep's report)
+        self.on_evaluate = None
+        self.log_tag = ""  #: and logs to its own folder
         self.runner: Runner = RUNNERS[cfg.mode]
         self.progress_enabled, self.log = progress, log
         self.models: dict[str, Any] = {}
@@ -167,8 +175,11 @@ class Run:
     def logger(self, key: str):
         from stable_baselines3.common.logger import configure
 
-        seg = len(list((self.run / "logs").glob(f"{key}_*"))) if (self.run / "logs").exists() else 0
-        folder = self.run / "logs" / f"{key}_{seg}"  # a resumed run logs to a new segment
+        if self.log_tag:
+            folder = self.run / "logs" / f"{key}_{self.log_tag}"
+        else:  # a resumed run logs to a new segment
+            seg = len(list((self.run / "logs").glob(f"{key}_[0-9]*"))) if (self.run / "logs").exists() else 0
+            folder = self.run / "logs" / f"{key}_{seg}"
         if importlib.util.find_spec("tensorboard") is None:
             if not self._warned_tb:
                 self.log("tensorboard is not installed: CSV logs only (pip install tensorboard)")
@@ -231,10 +242,12 @@ class Run:
         res = evaluate(planner_from_file(bundle, self.cfg.name), self.tasks)
         self.eval_rows.append([t, round(self.wall_seconds(), 2), res["mean_tf"],
                                res["closure_fraction"], res["min_tf"]])
-        write_csv(self.run / "eval.csv", EVAL_COLUMNS, self.eval_rows)
+        write_csv(self.run / self.eval_file, EVAL_COLUMNS, self.eval_rows)
         for model in self.models.values():
             model.logger.record("eval/mean_tf", res["mean_tf"])
             model.logger.record("eval/closure_fraction", res["closure_fraction"])
+        if self.on_evaluate is not None:
+            self.on_evaluate(t, res)
         if res["mean_tf"] > self.state["best_mean_tf"]:
             self.state["best_mean_tf"] = res["mean_tf"]
             if self.save_best:

@@ -232,6 +232,40 @@ class SoupRun:
         return ({k: copy.deepcopy(m.policy.state_dict()) for k, m in run.models.items()},
                 {k: copy.deepcopy(v.obs_rms) for k, v in run.vecnorms.items() if v is not None})
 
+    def fine_tune(self, i: int) -> None:
+        """Fine-tune ``i`` of the clone into ``soup_<i>.zip`` (what a task runs; the run's
+        evaluation rows of it go to ``eval_soup_<i>.csv``, its logs to ``logs/shared_soup<i>``)."""
+        from .policy_file import save_checkpoint
+        from .run import make_callback
+
+        run, c = self.run, self.run.cfg
+        run.t_offset = i * c.total_timesteps
+        run.eval_file, run.log_tag = f"eval_soup_{i}.csv", f"soup{i}"
+        self._start_from_clone(i)
+        run.state["next_eval"] = run.t_offset + c.eval.every
+        model = run.models["shared"]
+        model.learn(c.total_timesteps, callback=make_callback(run), reset_num_timesteps=True,
+                    progress_bar=False)
+        save_checkpoint(run.run / f"soup_{i}.zip", c, run.models, run.vecnorms, run.timesteps(),
+                        {"soup_part": i, "soup_key": soup_key(c), "wall_s": run.wall_seconds()})
+
+    def _parallel_fine_tunes(self) -> None:
+        """The unfinished fine-tunes as tasks of the run's executor; their eval rows join
+        ``eval.csv`` in fine-tune order, as a serial run writes them."""
+        import csv
+
+        run, so = self.run, self.run.cfg.soup
+        todo = [i for i in range(so.runs) if not (run.run / f"soup_{i}.zip").exists()]
+        if not todo:
+            return
+        run.log(f"{run.cfg.name}: {len(todo)} fine-tunes as {run.executor.name} tasks")
+        run.executor.map(fine_tune_task, [(run.cfg, str(run.run), i) for i in todo])
+        for i in todo:
+            rows = run.run / f"eval_soup_{i}.csv"
+            if rows.exists():
+                run.eval_rows += [r for r in csv.reader(rows.read_text().splitlines())][1:]
+        run.eval_rows.sort(key=lambda r: float(r[0]))
+
     def train(self) -> Path:
         import time
 
@@ -249,6 +283,8 @@ class SoupRun:
         parts = [self._ingredient()]
         if run.evaluate_first:
             run.evaluate()
+        if run.executor.name != "serial":  # then the loop below finds every soup_<i>.zip
+            self._parallel_fine_tunes()
         key = soup_key(c)
         from .run import STOP
 
@@ -301,3 +337,16 @@ class SoupRun:
                 f"(clone weight {so.clone_weight:g}) in {run.wall_seconds():.0f} s; "
                 f"validation mean TF {final['mean_tf']:.4f}; wrote {run.run / 'policy.zip'}")
         return run.run / "policy.zip"
+
+
+def fine_tune_task(job: tuple) -> None:
+    """A Ray task: fine-tune ``i`` of the soup run in ``run_dir`` (``job = (cfg, run_dir,
+    i)``), from its ``clone.zip``, into ``soup_<i>.zip``. A pure function of the job."""
+    import torch
+
+    from .train import Trainer
+
+    cfg, run_dir, i = job
+    torch.set_num_threads(cfg.torch_threads)
+    run = Trainer(cfg, run_dir, progress=False, log=lambda *a: None)
+    run.soup.fine_tune(i)

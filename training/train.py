@@ -33,8 +33,8 @@ class Trainer(Run):
     builds (or resumes) the models, :meth:`train` runs RL and returns ``policy.zip``."""
 
     def __init__(self, cfg: TrainConfig, run_dir: str | Path, progress: bool = True,
-                 log=print) -> None:
-        super().__init__(cfg, run_dir, progress, log)
+                 log=print, executor=None) -> None:
+        super().__init__(cfg, run_dir, progress, log, executor)
         self.soup = SoupRun(self) if self.souping else None
 
     @property
@@ -78,7 +78,8 @@ RUN_FILES = ("checkpoint.zip", "clone.zip", "policy.zip")
 
 
 def train(config: str | Path | TrainConfig, run_dir: str | Path | None = None,
-          resume: bool = False, progress: bool = True, log=print, **overrides: Any) -> Path:
+          resume: bool = False, progress: bool = True, log=print, executor=None,
+          on_evaluate=None, **overrides: Any) -> Path:
     """Train a config; returns the path of the run's ``policy.zip``.
 
     A run folder that already holds a run is an error unless ``resume`` (nothing a user
@@ -90,7 +91,8 @@ def train(config: str | Path | TrainConfig, run_dir: str | Path | None = None,
     if held and not resume:
         raise ValueError(f"run folder {run} already holds a run ({', '.join(held)}): continue it "
                          "with --resume, or train into another folder with --out")
-    trainer = Trainer(cfg, run, progress, log)
+    trainer = Trainer(cfg, run, progress, log, executor)
+    trainer.on_evaluate = on_evaluate
     trainer.setup(resume)
     try:
         return trainer.train()
@@ -111,6 +113,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="override the config (per fine-tune in a [soup] run)")
     p.add_argument("--seed", type=int, default=None, help="override the config")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--ray", action="store_true",
+                   help="the DP demonstrations and a soup's fine-tunes as Ray tasks (local Ray)")
+    p.add_argument("--address", default=None,
+                   help="with --ray: an existing Ray cluster ('auto' or host:port)")
     p.set_defaults(func=_run)
     return p
 
@@ -126,7 +132,10 @@ def _run(args: argparse.Namespace) -> int:
     STOP.requested = False
     previous = {sig: signal.signal(sig, STOP.handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        train(args.config, args.out, args.resume, not args.no_progress,
+        from .parallel import make_executor
+
+        executor = make_executor(args.ray, args.address)
+        train(args.config, args.out, args.resume, not args.no_progress, executor=executor,
               total_timesteps=args.total_timesteps, seed=args.seed)
     except TrainingInterrupted as exc:
         again = f"cable-envs train --config {args.config} --resume" + (

@@ -74,7 +74,7 @@ def clone_expert(run) -> None:
     cfg, p = run.cfg, run.cfg.pretrain
     run.log(f"{cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
     plans: list = []
-    demos = collect_demos(cfg, run.log, plans)
+    demos = collect_demos(cfg, run.log, plans, run.executor)
     for key, (obs, act) in demos.items():
         loss = pretrain_policy(run.models[key], run.vecnorms[key], obs, act, cfg, run.log)
         run.state.setdefault("pretrain_mse", {})[key] = loss

@@ -1,0 +1,137 @@
+"""Ray: a sweep on a local Ray with 2 CPUs and on a simulated two-node cluster, and the
+parallel parts (DP demonstrations, benchmark cases, a soup's fine-tunes) giving exactly
+what a serial run gives."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("ray")
+pytest.importorskip("stable_baselines3")
+
+import ray  # noqa: E402
+
+from training.config import dump_config  # noqa: E402
+from training.parallel import RayExecutor, SerialExecutor  # noqa: E402
+from training.policy_file import load_bundle  # noqa: E402
+
+from .test_training import tiny  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    if ray.is_initialized():
+        ray.shutdown()
+    ex = RayExecutor(num_cpus=2)
+    yield ex
+    ray.shutdown()
+
+
+def _actor(path):
+    return [p for k, p in load_bundle(path).actors["shared"].layers if k == "linear"]
+
+
+def test_demonstrations_as_ray_tasks_are_the_serial_ones(local_ray, tmp_path):
+    from training.imitation import collect_demos
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.hard_demos = 3, 1
+    plans_s, plans_r = [], []
+    serial = collect_demos(cfg, lambda *a: None, plans_s, SerialExecutor())
+    cfg.pretrain.plan_cache = str(tmp_path / "plans")  # and the tasks fill the shared cache
+    remote = collect_demos(cfg, lambda *a: None, plans_r, local_ray)
+    for key in serial:
+        for a, b in zip(serial[key], remote[key]):
+            np.testing.assert_array_equal(a, b)
+    for (t1, k1, _), (t2, k2, _) in zip(plans_s, plans_r):
+        np.testing.assert_array_equal(t1, t2)
+        np.testing.assert_array_equal(k1, k2)
+    from training.plan_cache import PlanCache
+
+    assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 4  # no trial plans these again
+
+
+def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path):
+    from training.benchmark import run_benchmark
+
+    kw = dict(trajectories=["line", "sprint_eight"], seeds=2, methods=["static", "cascaded", "dp"],
+              policies={}, dp_points=21, log=lambda *a: None)
+    run_benchmark(tmp_path / "s", executor=SerialExecutor(), **kw)
+    run_benchmark(tmp_path / "r", executor=local_ray, **kw)
+
+    def rows(p):
+        import csv
+
+        return [{k: v for k, v in r.items() if k != "ms_per_decision"}
+                for r in csv.DictReader(open(p / "benchmark.csv"))]
+
+    assert rows(tmp_path / "s") == rows(tmp_path / "r") and len(rows(tmp_path / "s")) == 12
+
+
+def test_a_soups_fine_tunes_as_ray_tasks_give_the_serial_soup(local_ray, tmp_path):
+    from training.train import train
+
+    cfg = tiny("ppo", total_timesteps=64)
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 2
+    cfg.soup.runs, cfg.soup.clone_weight = 2, 0.5
+    a = train(cfg, tmp_path / "serial", progress=False, log=lambda *a: None)
+    lines: list[str] = []
+    b = train(cfg, tmp_path / "ray", progress=False, log=lines.append, executor=local_ray)
+    assert any("2 fine-tunes as ray tasks" in m for m in lines)
+    for (W1, b1), (W2, b2) in zip(_actor(a), _actor(b)):
+        np.testing.assert_array_equal(W1, W2)
+        np.testing.assert_array_equal(b1, b2)
+    import csv
+
+    ev = lambda p: [r["timesteps"] for r in csv.DictReader(open(p / "eval.csv"))]  # noqa: E731
+    assert ev(tmp_path / "serial") == ev(tmp_path / "ray")
+
+
+def test_a_sweep_on_a_local_ray(local_ray, tmp_path):
+    from training.sweep import parse_param, parse_seeds, sweep
+
+    (tmp_path / "tiny.toml").write_text(dump_config(tiny("ppo", total_timesteps=200)))
+    params = [parse_param("algo_kwargs.learning_rate=1e-4,3e-4")]
+    md = sweep(tmp_path / "tiny.toml", params, parse_seeds("0"), tmp_path / "sw", log=lambda *a: None)
+    text = md.read_text()
+    assert text.count("| ppo_t00") == 2 and "(best)" in text
+    trials = sorted((tmp_path / "sw" / "trials").iterdir())
+    assert len(trials) == 2 and all((t / "policy.zip").exists() for t in trials)
+    vals = [load_bundle(t / "policy.zip").meta["validation"]["mean_tf"] for t in trials]
+    best = text.split(" **(best)")[0].rsplit("| ", 1)[1].strip()
+    assert best == trials[int(np.argmax(vals))].name  # chosen on validation
+    # the same sweep again resumes its trials (each a normal run folder)
+    again = sweep(tmp_path / "tiny.toml", params, [0], tmp_path / "sw", log=lambda *a: None)
+    assert again.read_text().count("| ppo_t00") == 2
+
+
+def test_sweep_arguments_are_checked():
+    from training.sweep import parse_param, parse_seeds
+
+    assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("1,5") == [1, 5]
+    assert parse_param("policy.net_arch=[64, 64];[128, 128]") == ("policy.net_arch", [[64, 64], [128, 128]])
+    assert parse_param("algo_kwargs.gamma=0.9,0.99") == ("algo_kwargs.gamma", [0.9, 0.99])
+    with pytest.raises(ValueError, match="--seeds"):
+        parse_seeds("3-1")
+    with pytest.raises(ValueError, match="--param"):
+        parse_param("gamma")
+
+
+def test_a_sweep_on_a_simulated_two_node_cluster(tmp_path):
+    from ray.cluster_utils import Cluster
+
+    from training.sweep import sweep
+
+    if ray.is_initialized():
+        ray.shutdown()
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1})
+    cluster.add_node(num_cpus=1)
+    try:
+        (tmp_path / "tiny.toml").write_text(dump_config(tiny("ppo", total_timesteps=200)))
+        md = sweep(tmp_path / "tiny.toml", [], [0, 1], tmp_path / "sw", scheduler="asha",
+                   address=cluster.address, log=lambda *a: None)
+        assert len(ray.nodes()) == 2
+        assert md.read_text().count("| ppo_t00") == 2 and "scheduler asha" in md.read_text()
+        assert all((t / "policy.zip").exists() for t in (tmp_path / "sw" / "trials").iterdir())
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
