@@ -246,13 +246,13 @@ class Run:
         for model in self.models.values():
             model.logger.record("eval/mean_tf", res["mean_tf"])
             model.logger.record("eval/closure_fraction", res["closure_fraction"])
-        if self.on_evaluate is not None:
-            self.on_evaluate(t, res)
         if res["mean_tf"] > self.state["best_mean_tf"]:
             self.state["best_mean_tf"] = res["mean_tf"]
             if self.save_best:
                 save_bundle(self.run / "policy.zip", self.cfg, self.models, self.vecnorms, t,
                             {"validation": res})
+        if self.on_evaluate is not None:  # last: a sweep's scheduler may stop the run here
+            self.on_evaluate(t, res)
         return res
 
     def wall_seconds(self) -> float:
