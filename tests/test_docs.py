@@ -18,6 +18,14 @@ FILES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
 
 
+def _importable(name: str) -> bool:
+    try:
+        importlib.import_module(name)
+    except ImportError:
+        return False
+    return True
+
+
 @pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
 def test_python_examples_run_and_print_what_they_say(path, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)  # an example that writes files writes them here
@@ -29,8 +37,7 @@ def test_python_examples_run_and_print_what_they_say(path, monkeypatch, tmp_path
         code = m.group(1)
         assert ">>>" in code, f"{path.name}:{line}: a Python example must be a doctest (>>>)"
         needs = re.match(r">>> # needs: (.*)", code)
-        if needs and any(importlib.util.find_spec(n.split(".")[0]) is None
-                         for n in needs.group(1).split()):
+        if needs and not all(_importable(n) for n in needs.group(1).split()):
             continue
         test = doctest.DocTestParser().get_doctest(code, globs, f"{path.name}:{line}",
                                                    str(path), line - 1)
