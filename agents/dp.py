@@ -10,9 +10,13 @@ from numpy.typing import NDArray
 from .base import Planner
 from .grid import StrokeGrid
 from .lattice import refine_repeatedly, solve_lattice_dp
+from .polish import plan_value, polish_plan
 from .task import Task
 
-__all__ = ["DPPlanner"]
+#: the planners whose plans the DP also starts its polish from (it keeps the best)
+RIVALS = ("cascaded", "receding", "greedy", "best_static", "static")
+
+__all__ = ["RIVALS", "DPPlanner"]
 
 
 class DPPlanner(Planner):
@@ -22,22 +26,46 @@ class DPPlanner(Planner):
 
     ``refine`` times, the path is then re-optimised on a lattice twice as fine within a
     tube of +-4 cells around it (:func:`agents.lattice.refine_in_tube`), which can only
-    raise the value: continuous methods are not held to the coarse grid, and the refined
-    optimum keeps the DP an upper bound for them in practice (not a proof: a better path
-    could lie outside the tube).
+    raise the value.
 
-    ``info`` after :meth:`reset`: ``value`` (the optimal sum), ``evaluations``,
-    ``configs_per_s`` (through the model's batched TF) and ``seconds``.
+    A continuous method is not held to the lattice and can beat that plan, so the DP then
+    takes the best of its plan and the plans of ``rivals`` (default :data:`RIVALS`: every
+    other planner) and polishes it continuously under the velocity and stroke limits
+    (:func:`agents.polish.polish_plan`, which never lowers a plan's value). Its plan is
+    therefore at least as good as every other planner's on every task, by construction; it
+    is the best plan found, **not a proven optimum** (the velocity-free ceiling bounds every
+    method from above). ``rivals=None`` is the lattice DP alone (the training expert: fast,
+    and the plans its demonstrations were cached with).
+
+    ``info`` after :meth:`reset`: ``value`` (the plan's sum of TF), ``grid_value`` (the
+    lattice optimum), ``polished_from`` (whose plan the polish started from),
+    ``start_values``, ``evaluations``, ``configs_per_s`` (through the model's batched TF)
+    and ``seconds``.
     """
 
     name = "dp"
     plans_ahead = True
 
-    def __init__(self, points: int = 41, refine: int = 2, memory_mb: float = 1024.0) -> None:
+    def __init__(self, points: int = 41, refine: int = 2, memory_mb: float = 1024.0,
+                 rivals: tuple[str, ...] | None = RIVALS) -> None:
         if isinstance(refine, bool) or not isinstance(refine, (int, np.integer)) or refine < 0:
             raise ValueError(f"DPPlanner: refine must be an integer >= 0, got {refine!r}")
+        from . import PLANNERS
+
+        unknown = [r for r in (rivals or ()) if r not in PLANNERS or r == "dp"]
+        if unknown:
+            raise ValueError(f"DPPlanner: rivals must be other planners {sorted(set(PLANNERS) - {'dp'})}, "
+                             f"got {unknown}")
         self.points, self.refine, self.memory_mb = points, int(refine), memory_mb
+        self.rivals = None if rivals is None else tuple(rivals)
         self.info: dict = {}
+        self._offered: dict[int, dict[str, NDArray]] = {}
+
+    def offer(self, task: Task, plans: dict[str, NDArray]) -> None:
+        """Rivals' plans for ``task`` already made elsewhere (the benchmark runs every
+        planner anyway): the next :meth:`reset` on it starts from them instead of planning
+        them again (the same plans: planners are deterministic)."""
+        self._offered[id(task)] = {k: np.asarray(v, dtype=float) for k, v in plans.items()}
 
     def reset(self, task: Task) -> None:
         super().reset(task)
@@ -47,10 +75,31 @@ class DPPlanner(Planner):
                                self.memory_mb)
         l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
                                              task.vstep, *task.bounds, self.refine)
-        self._l1 = l1
         self.grid = grid
         self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,
                      "evaluations": sol.evaluations + evals,
+                     "configs_per_s": sol.evaluations / max(sol.tf_seconds, 1e-12),
+                     "seconds": time.perf_counter() - t0, "grid_shape": grid.shape}
+        self._l1 = l1
+        if self.rivals is None:  # the lattice DP alone (the training expert)
+            return
+        # the best of its own plan and every rival's, polished continuously: a plan no
+        # other planner beats, and one no longer held to the lattice
+        starts = {"dp": l1}
+        offered = self._offered.pop(id(task), {})
+        for name in self.rivals:
+            from . import make_planner_on_grid
+
+            starts[name] = (offered[name] if name in offered
+                            else make_planner_on_grid(name, self.points).plan(task).l1)
+        values = {k: plan_value(task, p) for k, p in starts.items()}
+        first = max(starts, key=lambda k: (values[k], k == "dp"))
+        polished, total, n_polish = polish_plan(task, starts[first])
+        self._l1 = polished
+        self.grid = grid
+        self.info = {"grid_value": sol.value, "refined_value": sol.value if value is None else value,
+                     "value": total, "polished_from": first, "start_values": values,
+                     "evaluations": sol.evaluations + evals + n_polish,
                      "configs_per_s": sol.evaluations / max(sol.tf_seconds, 1e-12),
                      "seconds": time.perf_counter() - t0, "grid_shape": grid.shape}
 

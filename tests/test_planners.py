@@ -58,13 +58,18 @@ def test_dp_matches_brute_force(paper, points, v_max, T):
     # the paper's start is outside closure at mid-stroke: -1 values are in play
     task = Task(paper, make_trajectory("paper")[:T], v_max=v_max)
     grid = StrokeGrid.for_task(task, points)
-    dp = make_planner("dp", points=points, refine=0)
+    dp = make_planner("dp", points=points, refine=0, rivals=None)  # the lattice DP alone
     res = rollout(dp, task)
     want = _brute_force(task, grid)
     assert dp.info["grid_value"] == pytest.approx(want, abs=1e-12)
     # the plan realises the value it claims
     assert res.tf[1:].sum() == pytest.approx(want, abs=1e-12)
     assert res.metrics.velocity_violations == 0
+    # the full DP polishes the best plan off the lattice: never below the lattice optimum
+    full = make_planner("dp", points=points, refine=0)
+    res = rollout(full, task)
+    assert res.tf[1:].sum() == pytest.approx(full.info["value"], abs=1e-12)
+    assert full.info["value"] >= want - 1e-12 and res.metrics.velocity_violations == 0
 
 
 def test_dp_checkpointing_gives_the_same_plan(paper):

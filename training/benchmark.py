@@ -187,8 +187,17 @@ def run_case(job: tuple) -> dict[str, Result]:
     planners are built afresh for the case, so the result is a pure function of the job
     (a Ray task, or run here)."""
     case, methods, dp_points, pol = job
-    planners = _planners(methods, dp_points, pol)
-    return {m: rollout(planners[m], case.task) for m in ["dp"] + [m for m in methods if m != "dp"]}
+    return _run_methods(_planners(methods, dp_points, pol), methods, case.task)
+
+
+def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -> dict[str, Result]:
+    """Every method on ``task``; the DP last, starting its polish from the others' plans."""
+    res = {m: rollout(planners[m], task) for m in methods if m != "dp"}
+    dp = planners["dp"]
+    if hasattr(dp, "offer"):
+        dp.offer(task, {m: r.plan.l1 for m, r in res.items() if m in (dp.rivals or ())})
+    res["dp"] = rollout(dp, task)
+    return {m: res[m] for m in ["dp"] + [m for m in methods if m != "dp"]}
 
 
 def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES, seeds: int = 3,
@@ -221,8 +230,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
         if parallel:
             res = every[k - 1]
         else:
-            res = {m: rollout(planners[m], case.task)
-                   for m in ["dp"] + [m for m in methods if m != "dp"]}
+            res = _run_methods(planners, methods, case.task)
         dp_tf = res["dp"].metrics.mean_tf
         for m in methods:
             d = res[m].metrics.as_dict()

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from agents import make_planner_on_grid
+from agents import make_planner, make_planner_on_grid
 from agents.drive import action_for, task_of_core
 from cable_envs.trajectories import (
     NAMED,
@@ -48,7 +48,11 @@ HARD_DEMO_MIN_RMS = 0.1
 
 
 def _planner(cfg):
+    """The expert; the DP as the lattice DP alone (``rivals=None``: what the shipped
+    demonstrations and their plan caches were made with, and fast)."""
     p = cfg.pretrain
+    if p.expert == "dp":
+        return make_planner("dp", points=p.dp_points, rivals=None)
     return make_planner_on_grid(p.expert, p.dp_points)
 
 

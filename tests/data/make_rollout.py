@@ -1,7 +1,9 @@
 """Writes ``rollout_paper.npz``: observations and rewards of every env on the ``paper``
-scenario under fixed seeds and actions. It was run once, before the env core was split
-into named parts; ``tests/test_rollout.py`` checks that the envs still give these numbers
-bit for bit. Rerun it only on purpose (it overwrites the reference)."""
+scenario under fixed seeds and actions, and every planner's plans. It was run once, before
+the env core was split into named parts; ``tests/test_rollout.py`` checks that the envs
+still give these numbers bit for bit. Rerun it only on purpose (it overwrites the
+reference): the DP's plans were rewritten once, when the DP began to polish the best of
+every planner's plans (a change of behaviour, not a refactor); nothing else changed then."""
 
 from __future__ import annotations
 

@@ -1,0 +1,51 @@
+"""The DP's plan is at least as good as every other planner's, on every task."""
+
+import numpy as np
+import pytest
+
+from agents import PLANNERS, make_planner_on_grid, make_task, rollout
+from agents.polish import plan_value, polish_plan
+from cable_envs.trajectories import random_hard, random_smooth
+
+TASK_SEEDS = range(9_100_000, 9_100_014)  # a stream of their own
+
+
+def _random_task(seed: int):
+    rng = np.random.default_rng(seed)
+    v_max = float(rng.uniform(1.0, 1.5))
+    if seed % 3 == 0:
+        traj = random_hard(seed)[: int(rng.integers(12, 25))]
+    else:
+        traj = random_smooth(seed, int(rng.integers(12, 25)), 0.1, (-1, 1, -1, 1),
+                             float(rng.uniform(0.1, 1.0)), 0.8)
+    start = rng.uniform(0, 1, 4) if seed % 2 else None
+    return make_task(traj, v_max=v_max, initial_positions=start, name=f"random {seed}")
+
+
+@pytest.mark.parametrize("seed", TASK_SEEDS)
+def test_the_dp_plan_is_at_least_every_other_planners(seed):
+    task = _random_task(seed)
+    res = {m: rollout(make_planner_on_grid(m, 11), task) for m in PLANNERS}
+    dp = res["dp"].metrics
+    assert dp.velocity_violations == 0
+    for m, r in res.items():
+        assert dp.mean_tf >= r.metrics.mean_tf - 1e-12, (m, r.metrics.mean_tf, dp.mean_tf)
+
+
+def test_the_polish_never_lowers_a_plan_and_keeps_it_feasible():
+    task = make_task("sprint_eight", v_max=1.0)
+    for m in ("static", "cascaded", "greedy"):
+        plan = rollout(make_planner_on_grid(m, 11), task).plan.l1
+        q, value, _ = polish_plan(task, plan)
+        assert value >= plan_value(task, plan) - 1e-12 and value == pytest.approx(plan_value(task, q))
+        steps = np.abs(np.diff(q, axis=0))
+        assert np.all(steps <= task.vstep + 1e-9) and np.all((q >= 0) & (q <= 1))
+        np.testing.assert_array_equal(q[0], plan[0])
+
+
+def test_the_lattice_dp_alone_is_still_there_for_the_expert():
+    task = make_task("line", T=15, v_max=1.0)
+    alone = rollout(make_planner_on_grid("dp", 11).__class__(points=11, rivals=None), task)
+    full = rollout(make_planner_on_grid("dp", 11), task)
+    assert "polished_from" not in alone.plan.info and full.plan.info["polished_from"] in PLANNERS
+    assert full.metrics.mean_tf >= alone.metrics.mean_tf - 1e-12
