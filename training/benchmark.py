@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from agents import Planner, Result, Task, make_planner_on_grid, rollout
+from agents.ceiling import velocity_free_ceiling
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
 
@@ -42,6 +43,8 @@ DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", 
 #: fast payload relative to v_max: a myopic method loses TF or closure there
 HARD = ("fast_eight", "sprint_eight", "fast_waypoints")
 PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp")
+#: the benchmark's row of the velocity-free ceiling (not a method: an upper bound)
+CEILING = "ceiling"
 _ENV = {"trajectory_length": 60, "payload_max_speed": 0.3, "payload_max_turn_rate": 0.6}
 
 
@@ -100,6 +103,16 @@ def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, P
     return out
 
 
+def ci95(values) -> float:
+    """Half-width of a 95% confidence interval of the mean (Student's t; 0 for one case)."""
+    v = np.asarray(values, dtype=float)
+    if len(v) < 2:
+        return 0.0
+    from scipy.stats import t
+
+    return float(t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v)))
+
+
 def _summary(rows: list[dict], methods: list[str], key_rows) -> list[list]:
     table = []
     for m in methods:
@@ -108,61 +121,94 @@ def _summary(rows: list[dict], methods: list[str], key_rows) -> list[list]:
             continue
         tf = np.array([x["mean_tf"] for x in r])
         ratio = np.array([x["dp_fraction"] for x in r], dtype=float)
-        table.append([m, f"{tf.mean():.4f} ± {tf.std():.4f}",
+        cratio = np.array([x["ceiling_fraction"] for x in r], dtype=float)
+        viol = [x["velocity_violations"] for x in r]
+        ms = [x["ms_per_decision"] for x in r]
+        table.append([m, f"{tf.mean():.4f} ± {ci95(tf):.4f}",
                       f"{np.nanmean(ratio):.1%}" if np.isfinite(ratio).any() else "n/a",
+                      f"{np.nanmean(cratio):.1%}" if np.isfinite(cratio).any() else "n/a",
                       f"{np.mean([x['closure_fraction'] for x in r]):.1%}",
-                      f"{np.min([x['min_tf'] for x in r]):.3f}",
-                      str(int(np.sum([x['velocity_violations'] for x in r]))),
-                      f"{np.mean([x['ms_per_decision'] for x in r]):.3f}"])
+                      f"{np.mean([x['closure_fraction'] == 1.0 for x in r]):.0%}",
+                      "-" if m == CEILING else str(int(np.sum(viol))),
+                      "-" if m == CEILING else f"{np.mean(ms):.3f}"])
     return table
 
 
 def _md_table(rows: list[list]) -> str:
-    head = ["method", "mean TF (± std over cases)", "of DP optimum", "closure", "min TF",
+    head = ["method", "mean TF (± 95% CI)", "of DP", "of ceiling", "closure", "full closure",
             "velocity violations", "ms / decision"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
 
 
-def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]) -> list[Path]:
+def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list],
+           ceilings: dict | None = None) -> list[Path]:
+    """Per trajectory (seed 0): TF over time in two panels (planners; policies), each with
+    the DP and the ceiling for reference, and the positions of the DP, the cascaded
+    optimiser and the best policy; overall: every method's fraction of the DP."""
     from cable_envs.plotting import pyplot
 
     plt = pyplot()
     paths = []
+    ceilings = ceilings or {}
     for traj, by_method in results.items():
-        fig, ax = plt.subplots(figsize=(9, 4.5))
-        for m, r in by_method.items():
-            t = np.arange(r.task.T) * r.task.dt
-            ax.plot(t, r.tf, label=m, **_style(m, list(by_method)))
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("tension factor (-1: no closure)")
-        ax.set_title(f"TF over time, '{traj}' (seed 0)")
-        ax.legend(fontsize=7, ncol=3)
+        groups = [("planners", [m for m in by_method if m in PLANNER_METHODS]),
+                  ("policies", [m for m in by_method if m not in PLANNER_METHODS])]
+        groups = [(g, ms) for g, ms in groups if ms]
+        fig, axes = plt.subplots(1, len(groups), figsize=(6.5 * len(groups), 4.6), sharey=True,
+                                 squeeze=False)
+        for ax, (group, ms) in zip(axes[0], groups):
+            for m in dict.fromkeys([*ms, "dp"]):
+                r = by_method[m]
+                ax.plot(np.arange(r.task.T) * r.task.dt, r.tf, label=m, **_style(m, list(by_method)))
+            if traj in ceilings:
+                c = ceilings[traj]
+                ax.plot(np.arange(len(c.tf)) * by_method["dp"].task.dt, c.tf, ":", color="0.3",
+                        lw=1.2, label="ceiling")
+            ax.set_title(group, fontsize=10)
+            ax.set_xlabel("t [s]")
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=4,
+                      frameon=False)
+        axes[0][0].set_ylabel("tension factor (-1: no closure)")
+        fig.suptitle(f"TF over time, '{traj}' (seed 0)", fontsize=11)
+        fig.tight_layout()
         paths.append(save_figure(fig, out / "plots" / f"tf_{_stem(traj)}.png"))
         plt.close(fig)
+        policies = [m for m in by_method if m not in PLANNER_METHODS]
+        shown = ["dp", "cascaded"] + ([max(policies, key=lambda m: by_method[m].metrics.mean_tf)]
+                                      if policies else [])
+        shown = [m for m in shown if m in by_method]
         any_r = next(iter(by_method.values()))
         names = any_r.task.scenario.robot_names
-        fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.6), sharey=True)
-        for j, (ax, n) in enumerate(zip(np.atleast_1d(axes), names)):
-            for m, r in by_method.items():
+        fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 3.4), sharey=True,
+                                 squeeze=False)
+        for j, (ax, n) in enumerate(zip(axes[0], names)):
+            for m in shown:
+                r = by_method[m]
                 ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.l1[:, j], label=m,
                         **_style(m, list(by_method)))
-            ax.set_title(f"gantry {n}")
+            ax.set_title(f"gantry {n}", fontsize=9)
             ax.set_xlabel("t [s]")
-        np.atleast_1d(axes)[0].set_ylabel("l1 [m]")
-        np.atleast_1d(axes)[-1].legend(fontsize=6)
-        fig.suptitle(f"gantry positions, '{traj}' (seed 0)")
+        axes[0][0].set_ylabel("l1 [m]")
+        axes[0][-1].legend(fontsize=7, loc="best")
+        fig.suptitle(f"gantry positions, '{traj}' (seed 0)", fontsize=11)
+        fig.tight_layout()
         paths.append(save_figure(fig, out / "plots" / f"positions_{_stem(traj)}.png"))
         plt.close(fig)
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = plt.subplots(figsize=(9, 4.2))
     names = [r[0] for r in summary]
     vals = [float(r[2].rstrip("%")) / 100 if r[2] != "n/a" else np.nan for r in summary]
-    ax.bar(names, vals, color=["0.5" if n in PLANNER_METHODS else "tab:blue" for n in names])
+    colours = ["0.25" if n == CEILING else "0.6" if n in PLANNER_METHODS else "tab:blue" for n in names]
+    ax.bar(names, vals, color=colours)
     ax.axhline(1.0, color="k", lw=0.8)
-    ax.set_ylabel("mean TF / DP optimum's")
-    ax.set_title("overall fraction of the DP optimum (grey: planners, blue: policies)")
-    ax.tick_params(axis="x", rotation=30)
+    ax.set_ylabel("mean TF / the DP's")
+    ax.set_title("fraction of the DP, over all cases (grey: planners, dark: ceiling, blue: policies)",
+                 fontsize=10)
+    ax.tick_params(axis="x", rotation=35)
+    for label in ax.get_xticklabels():
+        label.set_ha("right")
+    fig.tight_layout()
     paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_dp.png"))
     plt.close(fig)
     return paths
@@ -191,13 +237,16 @@ def run_case(job: tuple) -> dict[str, Result]:
 
 
 def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -> dict[str, Result]:
-    """Every method on ``task``; the DP last, starting its polish from the others' plans."""
-    res = {m: rollout(planners[m], task) for m in methods if m != "dp"}
+    """Every method on ``task``; the DP last, starting its polish from the others' plans;
+    and the velocity-free ceiling (under ``"ceiling"``)."""
+    res: dict = {m: rollout(planners[m], task) for m in methods if m != "dp"}
     dp = planners["dp"]
     if hasattr(dp, "offer"):
         dp.offer(task, {m: r.plan.l1 for m, r in res.items() if m in (dp.rivals or ())})
     res["dp"] = rollout(dp, task)
-    return {m: res[m] for m in ["dp"] + [m for m in methods if m != "dp"]}
+    out = {m: res[m] for m in ["dp"] + [m for m in methods if m != "dp"]}
+    out["ceiling"] = velocity_free_ceiling(task)
+    return out
 
 
 def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES, seeds: int = 3,
@@ -221,6 +270,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     cases = make_cases(trajectories, seeds, scen)
     rows: list[dict] = []
     seed0: dict[str, dict[str, Result]] = {}
+    ceilings: dict = {}
     parallel = executor is not None and executor.name != "serial"
     if parallel:
         log(f"  {len(cases)} cases as {executor.name} tasks")
@@ -232,25 +282,46 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
         else:
             res = _run_methods(planners, methods, case.task)
         dp_tf = res["dp"].metrics.mean_tf
+        ceil = res.pop("ceiling")
+        if not ceil.converged:
+            log(f"  note: the ceiling's search on {case.trajectory} seed {case.seed} moved by more "
+                f"than its tolerance at the last level: {ceil.level_means}")
         for m in methods:
             d = res[m].metrics.as_dict()
             rows.append({"trajectory": case.trajectory, "seed": case.seed, "method": m,
                          "hard": case.trajectory in HARD, **d,
-                         "dp_fraction": d["mean_tf"] / dp_tf if dp_tf > 0 else float("nan")})
+                         "dp_fraction": d["mean_tf"] / dp_tf if dp_tf > 0 else float("nan"),
+                         "ceiling_fraction": d["mean_tf"] / ceil.mean_tf if ceil.mean_tf > 0
+                         else float("nan")})
+        rows.append({**{k: float("nan") for k in rows[-1]}, "trajectory": case.trajectory,
+                     "seed": case.seed, "method": CEILING, "hard": case.trajectory in HARD,
+                     "mean_tf": ceil.mean_tf, "min_tf": float(ceil.tf[1:].min()),
+                     "final_tf": float(ceil.tf[-1]),
+                     "closure_fraction": float((ceil.tf[1:] > 0).mean()),
+                     "velocity_violations": float("nan"), "ms_per_decision": float("nan"),
+                     "dp_fraction": ceil.mean_tf / dp_tf if dp_tf > 0 else float("nan"),
+                     "ceiling_fraction": 1.0})
         if case.seed == 0:
             seed0[case.trajectory] = {m: res[m] for m in methods}
+            ceilings[case.trajectory] = ceil
         best = max((m for m in methods if m != "dp"), key=lambda m: res[m].metrics.mean_tf)
         log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed}: DP {dp_tf:.3f}, best other "
-            f"{best} {res[best].metrics.mean_tf:.3f} ({time.perf_counter() - t0:.1f} s)")
+            f"{best} {res[best].metrics.mean_tf:.3f}, ceiling {ceil.mean_tf:.3f} "
+            f"({time.perf_counter() - t0:.1f} s)")
     cols = list(rows[0])
     write_csv(out / "benchmark.csv", cols, [[r[c] for c in cols] for r in rows])
+    methods = [*methods, CEILING]
     overall = _summary(rows, methods, lambda rs: rs)
     hard = _summary(rows, methods, lambda rs: [r for r in rs if r["hard"]])
     parts = ["# cable-envs benchmark", "",
              f"Scenario `{scen.name}`; {len(trajectories)} held-out trajectories x {seeds} starts "
-             f"(seed 0: mid-stroke); DP optimum on a {dp_points}-point grid per stroke, refined. "
-             "Mean TF counts -1 for every step outside wrench closure; 'of DP optimum' is "
-             "the mean over cases of mean TF / DP's mean TF (cases with DP > 0). "
+             f"(seed 0: mid-stroke). DP: the lattice DP on a {dp_points}-point grid per stroke, "
+             "refined, then the best of its plan and every other planner's, polished "
+             "continuously (the best plan found, not a proven optimum); ceiling: the best TF "
+             "at each pose with no speed limit, an upper bound on every method. Mean TF counts "
+             "-1 for every step outside wrench closure, ± a 95% confidence interval over cases; "
+             "'of DP' / 'of ceiling': the mean over cases of mean TF / theirs (cases where "
+             "theirs > 0); 'full closure': the share of cases with closure at every step. "
              "ms / decision: wall time of one decision on one core (plan-ahead methods: "
              "their planning time spread over the steps; policies: the forward pass of "
              "their compiled actor, every gantry together). Per-trajectory tables: std over "
@@ -263,7 +334,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
         parts += [f"## `{traj}`" + (" (hard)" if traj in HARD else ""), "", _md_table(tab), ""]
     parts += [f"Wall time of the whole benchmark: {time.perf_counter() - t_start:.0f} s.", ""]
     md = atomic_write_text(out / "benchmark.md", "\n".join(parts))
-    plots = _plots(out, seed0, overall)
+    plots = _plots(out, seed0, overall, ceilings)
     log(_md_table(overall))
     log(f"wrote {md}, {out / 'benchmark.csv'} and {len(plots)} plots in {out / 'plots'} "
         f"({time.perf_counter() - t_start:.0f} s)")

@@ -1,0 +1,71 @@
+"""The velocity-free ceiling: the best TF at each pose with no speed limit.
+
+A velocity-limited method picks one configuration per pose, each within ``v_max * dt`` of
+the last; with no limit each pose could have its own best configuration. So the mean of
+the per-pose best TF bounds every method's mean TF from above (the start, pose 0, is not
+decided and not counted, as in :func:`agents.metrics.path_metrics`).
+
+The per-pose best is found by search: a lattice of ``n`` points per axis over the whole box
+of configurations (one batched TF call per pose), then the pattern search of
+:mod:`agents.search` from the best lattice point. It runs at lattices of increasing ``n``
+(``levels``) and reports each level's mean: the search has converged when the last levels
+agree (``converged``: within ``tol``). Each level's per-pose value is the best found so far
+(a finer lattice can only add candidates), so the sequence never falls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .search import lattice_points, maximise_in_box
+from .task import Task
+
+__all__ = ["CEILING_LEVELS", "Ceiling", "velocity_free_ceiling"]
+
+#: lattice points per axis of the successive searches
+CEILING_LEVELS = (7, 13, 19, 25)
+
+
+@dataclass
+class Ceiling:
+    """The per-pose best TF ``(T,)`` (pose 0: the start's own TF), each level's mean over
+    poses ``1..T-1``, and whether the last two agree within ``tol``."""
+
+    tf: NDArray[np.float64]
+    level_means: list[float]
+    levels: tuple[int, ...]
+    converged: bool
+
+    @property
+    def mean_tf(self) -> float:
+        return float(self.tf[1:].mean())
+
+
+def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
+                          tol: float = 2e-3) -> Ceiling:
+    """The ceiling of ``task`` (see the module docstring)."""
+    lo, hi = task.bounds
+    T = task.T
+    best = np.full(T, -1.0)
+    best[0] = float(task.tf(0, task.l1_start[None])[0])
+    arg = np.tile(task.l1_start, (T, 1))
+    means = []
+    for n in levels:
+        cand = lattice_points(lo, hi, n)
+        for t in range(1, T):
+            vals = task.tf(t, cand)
+            k = int(np.argmax(vals))
+            x0 = cand[k] if vals[k] > best[t] else arg[t]
+
+            def f(c, t=t):
+                return task.tf(t, c)
+
+            x, v, _ = maximise_in_box(f, lo, hi, x0=x0, per_axis=2, tol=1e-5)
+            if v > best[t]:
+                best[t], arg[t] = v, x
+        means.append(float(best[1:].mean()))
+    converged = len(means) >= 2 and abs(means[-1] - means[-2]) <= tol
+    return Ceiling(best, means, tuple(levels), converged)
