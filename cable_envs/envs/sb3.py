@@ -56,7 +56,7 @@ class SB3VecEnv(VecEnv):
         core = self.venv.core
         terminated = core.step(self._actions)
         rewards = core.reward.astype(np.float32)
-        obs = self.venv._obs()
+        obs = self.venv.observations()
         tf = core.tf.copy()
         infos: list[dict[str, Any]] = [{"tf": float(tf[i])} for i in range(self.num_envs)]
         self._ret += core.reward
@@ -70,8 +70,8 @@ class SB3VecEnv(VecEnv):
         self._ret[done] = 0.0
         self._len[done] = 0
         if len(done):
-            core.reset(done, self.venv._trajectories(done))
-            obs[done] = self.venv._obs()[done]
+            core.reset(done, self.venv.trajectories_for(done))
+            obs[done] = self.venv.observations()[done]
         return obs, rewards, terminated.copy(), infos
 
     def close(self) -> None:

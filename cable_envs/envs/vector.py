@@ -88,7 +88,8 @@ class GantryTransportVectorEnv(VectorEnv):
         self._renderer = None
         self._action = np.zeros((self.num_envs, self.core.m))
 
-    def _obs(self) -> np.ndarray:
+    def observations(self) -> np.ndarray:
+        """Every sub-env's current observation, a fresh ``(num_envs, d)`` float32 array."""
         return observations(self.core.features, self.core.obs_index, self._lo, self._hi)
 
     def _info(self) -> dict[str, Any]:
@@ -99,7 +100,7 @@ class GantryTransportVectorEnv(VectorEnv):
                 "q": q, "pose": c.poses(), "gantry_positions": q, "motion": c.motion.copy(),
                 "step": c.k.copy()}
 
-    def _trajectories(self, idx: np.ndarray, fixed: np.ndarray | None = None):
+    def trajectories_for(self, idx: np.ndarray, fixed: np.ndarray | None = None):
         """Trajectories for sub-envs ``idx``: ``fixed`` (a reset option), else the configured
         named one, else one random draw per sub-env from its own generator."""
         if fixed is not None:
@@ -130,10 +131,10 @@ class GantryTransportVectorEnv(VectorEnv):
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         # options apply to this reset only: autoresets start from the defaults
         fixed, start = self.core.parse_options(options)
-        self.core.reset(idx, self._trajectories(idx, fixed), start)
+        self.core.reset(idx, self.trajectories_for(idx, fixed), start)
         self._autoreset[idx] = False
         self._elapsed[idx] = 0
-        return self._obs(), self._info()
+        return self.observations(), self._info()
 
     def step(self, actions):
         a = self._action
@@ -159,21 +160,21 @@ class GantryTransportVectorEnv(VectorEnv):
                 terminated[done_before] = False
                 truncated[done_before] = False
             self._autoreset = terminated | truncated
-            return self._obs(), reward, terminated, truncated, self._info()
+            return self.observations(), reward, terminated, truncated, self._info()
         ended = terminated | truncated
         if mode == AutoresetMode.SAME_STEP and ended.any():
             done = np.flatnonzero(ended)
-            final_obs, final_info = self._obs(), self._info()
+            final_obs, final_info = self.observations(), self._info()
             for i in done:
                 infos = self._add_info(infos, {"final_obs": final_obs[i], "final_info": {
                     k: v[i] for k, v in final_info.items()}}, i)
             self._restart(done)
         else:
             self._autoreset = ended
-        return self._obs(), reward, terminated, truncated, {**self._info(), **infos}
+        return self.observations(), reward, terminated, truncated, {**self._info(), **infos}
 
     def _restart(self, idx: np.ndarray) -> None:
-        self.core.reset(idx, self._trajectories(idx))
+        self.core.reset(idx, self.trajectories_for(idx))
         self._elapsed[idx] = 0
 
     def render(self) -> tuple[np.ndarray, ...] | None:
