@@ -230,13 +230,18 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     from .algos import check_algo_kwargs
 
     check_algo_kwargs(cfg.algo, cfg.algo_kwargs, where)
-    from .evaluation import parse_eval_trajectory
+    from .evaluation import REPORT_ONLY, parse_eval_trajectory
 
     for spec in cfg.eval.trajectories:
         try:
-            parse_eval_trajectory(spec)
+            kind, _ = parse_eval_trajectory(spec)
         except ValueError as exc:
             raise ConfigError(f"{where}: eval.trajectories: {exc}") from None
+        if kind in REPORT_ONLY:
+            raise ConfigError(f"{where}: eval.trajectories: {spec!r} is in the final report's "
+                              "held-out family; a run may choose its checkpoints on validation "
+                              "sets only (validation:, validation_fast:, validation_hard:, "
+                              "validation_slow:)")
     return cfg
 
 

@@ -31,7 +31,10 @@ __all__ = ["SEED_BASES", "SLOW_LENGTH", "SLOW_PACE", "evaluate", "make_eval_task
 #: poses, whatever the env's pace: as slow as the benchmark's named paths, where TF = 1
 #: holds on a wide plateau and precision decides.
 SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000,
-              "validation_hard": 1_700_000, "validation_slow": 1_800_000, "test": 2_000_000}
+              "validation_hard": 1_700_000, "validation_slow": 1_800_000, "test": 2_000_000,
+              "heldout": 5_000_000}
+#: specs a training config's [eval] may not use: the final report's family
+REPORT_ONLY = ("heldout", "test")
 #: ``validation_slow``'s (max speed m/s, max turn rate rad/s, tempo) and its length
 SLOW_PACE, SLOW_LENGTH = (0.15, 0.3, 1.0), 100
 
@@ -66,7 +69,11 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
     tasks = []
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
-        if kind == "validation_hard":
+        if kind == "heldout":
+            from .heldout import heldout_path
+
+            traj = validate_trajectory(heldout_path(k), scen.arena, spec)
+        elif kind == "validation_hard":
             traj = validate_trajectory(random_hard(SEED_BASES[kind] + k), scen.arena)
         elif kind == "validation_slow":
             traj = random_smooth(SEED_BASES[kind] + k, SLOW_LENGTH, dt, scen.arena, SLOW_PACE[0],

@@ -1,0 +1,45 @@
+"""The held-out family: its kinds, lengths and paces, its own seeds, and that no training
+config can evaluate on it."""
+
+import numpy as np
+import pytest
+
+from training.config import ConfigError, load_config
+from training.evaluation import SEED_BASES, make_eval_tasks
+from training.heldout import HELDOUT_KINDS, HELDOUT_SEED_BASE, heldout_path
+
+
+def test_the_family_is_what_the_protocol_says():
+    paths = [heldout_path(k) for k in range(24)]
+    assert all(40 <= len(p) <= 200 for p in paths)
+    assert {len(p) for p in paths} != {len(paths[0])}  # lengths vary
+    speeds = [np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1).max() / 0.1 for p in paths]
+    assert max(speeds) <= 0.85 and max(speeds) >= 0.6  # up to 0.8 m/s
+    sweeps = [p for k, p in enumerate(paths) if HELDOUT_KINDS[k % 4] == "sweep"]
+    assert all(np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1).max() / 0.1 <= 0.16 for p in sweeps)
+    corners = [p for k, p in enumerate(paths) if HELDOUT_KINDS[k % 4] == "corners"]
+    for p in corners:  # sharp: somewhere the heading turns by more than 45 degrees in a step
+        d = np.diff(p[:, :2], axis=0)
+        ang = np.arctan2(d[:, 1], d[:, 0])
+        assert np.max(np.abs(np.angle(np.exp(1j * np.diff(ang))))) > np.pi / 4
+    np.testing.assert_array_equal(heldout_path(5), heldout_path(5))  # seeded
+    tasks = make_eval_tasks(["heldout:0", "heldout:1"], {})
+    np.testing.assert_array_equal(tasks[1].trajectory, heldout_path(1))
+
+
+def test_its_seeds_are_apart_from_every_other_stream():
+    from training.imitation import DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, MAX_DEMOS
+
+    others = [DEMO_SEED_BASE, HARD_DEMO_SEED_BASE] + [v for k, v in SEED_BASES.items() if k != "heldout"]
+    assert SEED_BASES["heldout"] == HELDOUT_SEED_BASE
+    for base in others:  # every stream holds under 10,000 * run seeds + MAX_DEMOS
+        assert base + 10_000 * 50 + MAX_DEMOS < HELDOUT_SEED_BASE or base > HELDOUT_SEED_BASE + 1_000_000
+
+
+@pytest.mark.parametrize("spec", ["heldout:3", "test:0"])
+def test_no_training_config_can_choose_checkpoints_on_report_sets(tmp_path, spec):
+    p = tmp_path / "c.toml"
+    p.write_text((load_config("ppo").source and open(load_config("ppo").source).read())
+                 .replace('trajectories = ["validation:0"', f'trajectories = ["{spec}", "validation:0"'))
+    with pytest.raises(ConfigError, match="final report's held-out family"):
+        load_config(p)
