@@ -143,20 +143,25 @@ def _md_table(rows: list[list]) -> str:
 
 
 def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list],
-           ceilings: dict | None = None) -> list[Path]:
-    """Per trajectory (seed 0): TF over time in two panels (planners; policies), each with
-    the DP and the ceiling for reference, and the positions of the DP, the cascaded
-    optimiser and the best policy; overall: every method's fraction of the DP."""
+           ceilings: dict | None = None, modes: dict[str, str] | None = None) -> list[Path]:
+    """Per trajectory (seed 0): TF over time in panels of a handful of lines (planners;
+    centralised policies; decentralised ones), each with the DP and the ceiling for
+    reference, and the positions of the DP, the cascaded optimiser and the best policy;
+    overall: every method's fraction of the DP."""
     from cable_envs.plotting import pyplot
 
     plt = pyplot()
     paths = []
     ceilings = ceilings or {}
     for traj, by_method in results.items():
+        modes = modes or {}
         groups = [("planners", [m for m in by_method if m in PLANNER_METHODS]),
-                  ("policies", [m for m in by_method if m not in PLANNER_METHODS])]
+                  ("centralised policies", [m for m in by_method if m not in PLANNER_METHODS
+                                            and modes.get(m, "single") == "single"]),
+                  ("decentralised policies", [m for m in by_method if m not in PLANNER_METHODS
+                                              and modes.get(m, "single") != "single"])]
         groups = [(g, ms) for g, ms in groups if ms]
-        fig, axes = plt.subplots(1, len(groups), figsize=(6.5 * len(groups), 4.6), sharey=True,
+        fig, axes = plt.subplots(1, len(groups), figsize=(5.6 * len(groups), 4.6), sharey=True,
                                  squeeze=False)
         for ax, (group, ms) in zip(axes[0], groups):
             for m in dict.fromkeys([*ms, "dp"]):
@@ -334,7 +339,8 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
         parts += [f"## `{traj}`" + (" (hard)" if traj in HARD else ""), "", _md_table(tab), ""]
     parts += [f"Wall time of the whole benchmark: {time.perf_counter() - t_start:.0f} s.", ""]
     md = atomic_write_text(out / "benchmark.md", "\n".join(parts))
-    plots = _plots(out, seed0, overall, ceilings)
+    modes = {m: load_bundle(p).meta.get("mode", "single") for m, p in pol.items() if m in methods}
+    plots = _plots(out, seed0, overall, ceilings, modes)
     log(_md_table(overall))
     log(f"wrote {md}, {out / 'benchmark.csv'} and {len(plots)} plots in {out / 'plots'} "
         f"({time.perf_counter() - t_start:.0f} s)")
