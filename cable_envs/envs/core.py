@@ -251,7 +251,7 @@ class GantryCore:
 
     def poses(self) -> NDArray[np.float64]:
         """Every env's current payload pose ``(N, 3)`` (what the step was scored at)."""
-        return self.traj[self._all, self.k]
+        return parts.current_poses(self.traj, self.k)
 
     # ------------------------------------------------------------- the step
     def _evaluate(self, idx: NDArray) -> None:

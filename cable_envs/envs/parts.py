@@ -22,7 +22,7 @@ import numpy as np
 from ..model.kernels import CLOSED, DEGENERATE, closure4_of_columns, closure_core, rail_map
 from ..problem import move_toward, move_velocity
 
-__all__ = ["advance", "ahead", "copy_finite", "evaluate", "features", "observation",
+__all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "features", "observation",
            "observations", "probe",
            "team_move"]
 
@@ -209,4 +209,15 @@ def observation(features, row, select, lo, hi):
     for j in range(select.shape[0]):
         v = np.float32(features[row, select[j]])
         out[j] = min(max(v, lo[j]), hi[j])
+    return out
+
+
+@nb.njit(cache=True)
+def current_poses(traj, k):
+    """Each env's current pose, a fresh ``(N, 3)`` array (``traj[i, k[i]]``)."""
+    N = k.shape[0]
+    out = np.empty((N, 3))
+    for i in range(N):
+        for c in range(3):
+            out[i, c] = traj[i, k[i], c]
     return out
