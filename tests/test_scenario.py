@@ -98,15 +98,6 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("text,msg", BAD)
-def test_malformed_scenario_files_name_file_and_field(tmp_path, text, msg):
-    p = tmp_path / "bad.toml"
-    p.write_text(text)
-    with pytest.raises(ScenarioError, match=msg) as info:
-        load_scenario(p)
-    assert "bad.toml" in str(info.value)
-
-
 def test_unknown_scenario_name():
     with pytest.raises(ScenarioError, match="neither a built-in name"):
         load_scenario("no-such-scenario")
@@ -179,9 +170,11 @@ GEOMETRY = [
 ]
 
 
-@pytest.mark.parametrize("text,msg", GEOMETRY, ids=["self-intersecting", "collinear", "com outside",
-                                                    "attachment outside", "one rail"])
-def test_scenario_geometry_errors_name_file_and_field(tmp_path, text, msg):
+BAD += GEOMETRY  # the geometry checks: each an error naming the file and the field
+
+
+@pytest.mark.parametrize("text,msg", BAD)
+def test_malformed_scenario_files_name_file_and_field(tmp_path, text, msg):
     p = tmp_path / "bad.toml"
     p.write_text(text)
     with pytest.raises(ScenarioError, match=msg) as info:
