@@ -10,14 +10,25 @@ from numpy.typing import NDArray
 from .lattice import cells_per_step
 from .task import Task
 
-__all__ = ["StrokeGrid"]
+__all__ = ["StrokeGrid", "min_points"]
+
+
+def min_points(task: Task) -> int:
+    """The fewest grid points per stroke with which every carriage can move one cell in a
+    step (spacing <= ``v_max * dt`` on the longest stroke)."""
+    lo, hi = task.bounds
+    return int(np.ceil(((hi - lo) / task.vstep).max() - 1e-9)) + 1
 
 
 @dataclass(frozen=True)
 class StrokeGrid:
     """``points`` per stroke (spacing ``h = stroke / (points - 1)``), shifted so that the
     task's start is a lattice point; a move may change each index by ``radius`` at most,
-    ``radius = floor(v_max dt / h)``, so the velocity bound holds exactly on the grid."""
+    ``radius = floor(v_max dt / h)``, so the velocity bound holds exactly on the grid.
+
+    ``points`` is a minimum: where a stroke is so long (or ``v_max dt`` so short) that a
+    step could not move one cell, the grid takes the fewest points that let it
+    (:func:`min_points`), so a user's scenario with longer strokes plans on the default."""
 
     axes: tuple[NDArray[np.float64], ...]
     start: NDArray[np.int64]
@@ -29,13 +40,9 @@ class StrokeGrid:
         if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
             raise ValueError(f"grid points must be an integer >= 2, got {points!r}")
         lo, hi = task.bounds
+        points = max(int(points), min_points(task))
         h = (hi - lo) / (points - 1)
         radius = cells_per_step(task.vstep, h)
-        if (radius < 1).any():
-            need = int(np.ceil(((hi - lo) / task.vstep).max())) + 1
-            raise ValueError(f"a {points}-point grid has spacing {h.max():.4g} m, more than "
-                             f"v_max * dt = {task.vstep[0]:.4g} m: the gantries could not move "
-                             f"on it; use at least {need} points")
         axes, start = [], []
         for j in range(task.m):
             s = task.l1_start[j]

@@ -93,10 +93,12 @@ def test_tube_refinement_equals_dp_on_the_fine_lattice_when_it_covers_it(paper):
     assert value == pytest.approx(sol.value, abs=1e-12)
 
 
-def test_grid_too_coarse_for_the_velocity_bound_is_a_clear_error(paper):
-    task = make_task("line", paper, T=5)
-    with pytest.raises(ValueError, match="could not move on it; use at least 21 points"):
-        StrokeGrid.for_task(task, 11)
+def test_a_grid_too_coarse_for_the_velocity_bound_grows_to_what_a_step_needs(paper):
+    task = make_task("line", paper, T=5)  # strokes 1 m, v_max dt = 0.05 m: 21 points
+    g = StrokeGrid.for_task(task, 11)
+    assert g.shape == (21,) * 4 and np.all(g.spacing <= task.vstep + 1e-12)
+    assert np.all(g.radius == 1)
+    assert StrokeGrid.for_task(task, 31).shape == (31,) * 4  # enough already: as asked
 
 
 def test_grid_contains_an_off_centre_start(paper):

@@ -880,3 +880,45 @@ def test_a_new_algorithm_is_one_registry_entry_a2c(tmp_path, capsys):
     with pytest.raises(ConfigError, match=r"\['n_epochs'\] not accepted by A2C"):
         toml.write_text(toml.read_text().replace("n_steps = 8", "n_steps = 8\nn_epochs = 3"))
         load_config(toml)
+
+
+def test_a_users_own_scenario_file_end_to_end(tmp_path, capsys, monkeypatch):
+    """A copy of paper.toml with 1.6 m horizontal rails (wide.toml): plan, train, draw and
+    benchmark on it, the policy just trained included (matched by the scenario's content,
+    not its name; the default grid follows the longer strokes)."""
+    import warnings
+
+    from cable_cli.main import main
+    from cable_envs.model.scenario_file import BUILTIN_DIR, ScenarioWarning
+    from cable_envs.trajectories import make_trajectory
+
+    text = (BUILTIN_DIR / "paper.toml").read_text()
+    text = text.replace('start = [-0.5, -1.0]\nangle_deg = 0.0\nstroke = 1.0',
+                        'start = [-0.8, -1.0]\nangle_deg = 0.0\nstroke = 1.6')
+    text = text.replace('start = [0.5, 1.0]\nangle_deg = 180.0\nstroke = 1.0',
+                        'start = [0.8, 1.0]\nangle_deg = 180.0\nstroke = 1.6')
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "wide.toml").write_text(text)
+    np.save(tmp_path / "short.npy", make_trajectory("sprint_eight", 10))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ScenarioWarning)
+        assert main(["plan", "--method", "cascaded", "dp", "--scenario", "wide.toml",
+                     "--trajectory", "short.npy"]) == 0
+        cfg = tiny("ppo", total_timesteps=200)
+        cfg.env["scenario"] = "wide.toml"
+        pol = train(cfg, tmp_path / "run", progress=False, log=lambda *a: None)
+        (tmp_path / "pols").mkdir()
+        (tmp_path / "pols" / "wide_ppo.zip").write_bytes(pol.read_bytes())
+        from training.policy_file import POLICY_DIR
+
+        (tmp_path / "pols" / "paper_ppo.zip").write_bytes((POLICY_DIR / "ppo.zip").read_bytes())
+        assert main(["figures", "--out", "figs", "--only", "8", "--scenario", "wide.toml",
+                     "--trajectory", "short.npy"]) == 0
+        rc = main(["benchmark", "--scenario", "wide.toml", "--policies", "pols", "--out", "res",
+                   "--trajectories", "short.npy", "--seeds", "1"])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    md = (tmp_path / "res" / "benchmark.md").read_text()
+    assert "| wide_ppo |" in md and "| dp |" in md and "| paper_ppo |" not in md
+    assert "skipping paper_ppo.zip: trained on scenario 'paper'" in out.out
+    assert "skipping wide_ppo.zip" not in out.out

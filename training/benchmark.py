@@ -81,16 +81,30 @@ def load_policies(folder: Path, scenario: Scenario, log=print) -> dict[str, Path
         raise ValueError(f"--policies: {folder} is not a folder of policy files"
                          + (" (it does not exist)" if not folder.exists() else ""))
     found = {}
+    want = scenario.fingerprint()
     for path in sorted(folder.glob("*.zip")):
         meta = load_bundle(path).meta  # a corrupt file raises, naming it
         trained_on = meta.get("env", {}).get("scenario", "paper")
-        if trained_on != scenario.name:
-            log(f"  skipping {path.name}: trained on scenario {trained_on!r}, not {scenario.name!r}")
+        theirs = meta.get("scenario_fingerprint") or _fingerprint_of(trained_on, path)
+        if theirs != want:  # by content: a scenario file is known by what it holds
+            log(f"  skipping {path.name}: trained on scenario {trained_on!r}, another scenario "
+                f"than {scenario.name!r}")
             continue
         found[path.stem] = path
     if not found:
         log(f"  no policy files in {folder}: the planners only")
     return found
+
+
+def _fingerprint_of(scenario: str, policy: Path) -> str | None:
+    """The fingerprint of the scenario a policy names (a built-in name, or a file path
+    as it was given: absolute, or relative to the working folder or to the policy file)."""
+    for cand in (scenario, policy.parent / str(scenario)):
+        try:
+            return load_scenario(cand).fingerprint()
+        except ValueError:
+            continue
+    return None
 
 
 def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, Planner]:

@@ -121,7 +121,14 @@ def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = N
     # how many observations the normalisation statistics hold: a fine-tune started from the
     # file (init_from) weighs its new observations against exactly these
     counts = {k: float(v.obs_rms.count) for k, v in (vecnorms or {}).items() if v is not None}
+    from cable_envs.envs.config import EnvConfig
+
+    try:  # what the scenario is, whatever it was called (the benchmark matches on it)
+        fingerprint = EnvConfig.from_kwargs(dict(cfg.env)).problem.load_scenario().fingerprint()
+    except ValueError:
+        fingerprint = None
     return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,
+            "scenario_fingerprint": fingerprint,
             "obs_count": counts, "models": list(models), "timesteps": int(timesteps), "env": dict(cfg.env),
             "project_version": cable_envs.__version__, "config_toml": dump_config(cfg),
             "algo_kwargs_effective": effective_algo_kwargs(cfg),

@@ -197,6 +197,24 @@ class Scenario:
         """Every robot in the middle of its range (mid-stroke for gantries)."""
         return 0.5 * (self._lo + self._hi)
 
+    def fingerprint(self) -> str:
+        """A digest of what the scenario *is* (robots, payload, arena), not of what it is
+        called: a file and its copy under another name, or a built-in and its TOML, agree."""
+        import dataclasses
+        import hashlib
+        import json
+
+        def num(v):
+            return [num(x) for x in v] if isinstance(v, (list, tuple, np.ndarray)) else (
+                round(float(v), 12) if isinstance(v, (int, float, np.floating, np.integer))
+                and not isinstance(v, bool) else v)
+
+        robots = [{k: num(v) for k, v in dataclasses.asdict(r).items()} for r in self.robots]
+        data = {"robots": robots, "outline": num(np.asarray(self.payload.outline).tolist()),
+                "com": num(np.asarray(self.payload.com).tolist()),
+                "attachments": num(self.attachments.tolist()), "arena": num(list(self.arena))}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
     def with_payload(self, payload: Payload) -> Scenario:
         """A copy with another payload (e.g. other attachment points)."""
         return Scenario(self.robots, payload, self.arena, self.name)
