@@ -49,6 +49,9 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     """The ceiling of ``task`` (see the module docstring)."""
     lo, hi = task.bounds
     T = task.T
+    # at most ~4e5 candidates a pose and lattice: fewer points per axis for more variables
+    cap = int(np.floor(4e5 ** (1 / len(lo))))
+    levels = tuple(dict.fromkeys(min(n, cap) for n in levels))
     best = np.full(T, -1.0)
     best[0] = float(task.tf(0, task.l1_start[None])[0])
     arg = np.tile(task.l1_start, (T, 1))

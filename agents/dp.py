@@ -71,6 +71,16 @@ class DPPlanner(Planner):
         super().reset(task)
         t0 = time.perf_counter()
         grid = StrokeGrid.for_task(task, self.points)
+        states = int(np.prod(grid.shape, dtype=np.float64))
+        # a few value arrays live at once (the DP's, its running maxima, the TF batch)
+        need_mb = 4 * states * 8 / 2**20
+        if need_mb > max(self.memory_mb, 1.0) * 4:
+            fit = int(np.floor((self.memory_mb * 2**20 / 32) ** (1 / task.m)))
+            raise ValueError(f"DP: a grid of {' x '.join(map(str, grid.shape))} = {states:.3g} "
+                             f"states for {task.m} decision variables needs about "
+                             f"{need_mb / 1024:.1f} GB, more than its memory_mb = "
+                             f"{self.memory_mb:g} allows: use fewer points (about {fit} per "
+                             "stroke fit), or another planner")
         sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
                                self.memory_mb)
         l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,

@@ -49,3 +49,17 @@ def test_the_lattice_dp_alone_is_still_there_for_the_expert():
     full = rollout(make_planner_on_grid("dp", 11), task)
     assert "polished_from" not in alone.plan.info and full.plan.info["polished_from"] in PLANNERS
     assert full.metrics.mean_tf >= alone.metrics.mean_tf - 1e-12
+
+
+def test_a_dp_grid_that_does_not_fit_is_refused_by_name_and_the_ceiling_scales():
+    from agents import Task
+    from agents.ceiling import velocity_free_ceiling
+    from cable_envs.model.reference import ring_scenario
+
+    ring = ring_scenario(6)  # six gantries: 41^6 states do not fit
+    task = Task(ring, np.zeros((6, 3)), v_max=1.0)
+    with pytest.raises(ValueError, match=r"DP: a grid of 41 x 41 x 41 x 41 x 41 x 41 .* use fewer "
+                                         r"points \(about \d+ per stroke fit\)"):
+        rollout(make_planner_on_grid("dp", 41), task)
+    c = velocity_free_ceiling(task)  # lattices capped for six variables
+    assert max(c.levels) ** 6 <= 4e5 and c.mean_tf <= 1.0 and np.all(np.diff(c.level_means) >= 0)
