@@ -601,7 +601,8 @@ def test_slow_validation_paths_are_as_slow_as_the_named_ones_whatever_the_env_pa
     speed = np.hypot(*np.diff(a.trajectory[:, :2], axis=0).T) / 0.1
     assert speed.max() <= SLOW_PACE[0] + 1e-9
     # no evaluation seed is a demonstration's (DEMO_SEED_BASE + 10_000 * seed + k)
-    assert max(SEED_BASES.values()) + 100_000 < DEMO_SEED_BASE
+    # the evaluation streams below the demonstrations (the held-out family lies above them all)
+    assert max(v for k, v in SEED_BASES.items() if k != "heldout") + 100_000 < DEMO_SEED_BASE
     with pytest.raises(ValueError, match="'validation_slow:<k>'"):
         make_eval_tasks(["slow:1"], env)
 
@@ -688,7 +689,7 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     np.testing.assert_allclose(again[1], act, atol=1e-9)
     # the stream stays apart from the others and from the evaluation seeds
     assert im.HARD_DEMO_SEED_BASE >= im.DEMO_SEED_BASE + 10_000 * 99 + im.MAX_DEMOS
-    assert max(SEED_BASES.values()) + 100_000 < im.HARD_DEMO_SEED_BASE
+    assert max(v for k, v in SEED_BASES.items() if k != "heldout") + 100_000 < im.HARD_DEMO_SEED_BASE
 
 
 def test_hard_demos_skip_paths_near_the_benchmarks():
