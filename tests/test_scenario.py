@@ -208,3 +208,23 @@ def test_two_fixed_winches_at_one_point_and_a_rail_beyond_the_arena(tmp_path):
     with pytest.warns(ScenarioWarning, match=r"robots\[0\]: robot 'A': its rail leaves the arena"):
         s = load_scenario(wide)
     assert s.q_bounds[1][0] == 3.0  # loaded as written
+
+
+def test_the_built_in_teams_load_as_their_files_say():
+    """mobile, mixed and paper6 (issue 15's teams; the envs and planners serve gantry
+    teams so far): kinds, decision variables and a closed configuration at mid-range."""
+    from cable_envs.model.scenario_file import BUILTIN_SCENARIOS
+
+    assert set(BUILTIN_SCENARIOS) >= {"paper", "mobile", "mixed", "paper6"}
+    kinds = {"mobile": ["mobile"] * 4, "mixed": ["gantry", "mobile", "gantry", "fixed"],
+             "paper6": ["gantry"] * 6}
+    dof = {"mobile": 8, "mixed": 4, "paper6": 6}
+    for name, want in kinds.items():
+        s = load_scenario(name)
+        assert [r.kind for r in s.robots] == want and s.dof == dof[name]
+        tf = s.tension_factor(np.zeros((1, 3)), s.q_mid[None])[0]
+        assert 0 < tf <= 1
+    # six cables: the exact TF is the LP's; the paper's LP (15) only a lower bound
+    s = load_scenario("paper6")
+    P = s.pulling_map(np.zeros(3), s.q_mid)
+    assert tension_factor(P, method="paper") <= tension_factor(P) + 1e-12
