@@ -103,8 +103,6 @@ class GantryCore:
             self.n_features += len(self.ahead_steps)
         self.features = np.zeros((self.N, self.n_features))
         self.obs_index = self._obs_index(config.obs_include)
-        full = np.array_equal(self.obs_index, np.arange(self.n_features))
-        self.obs_select = slice(None) if full else self.obs_index  # a slice avoids a gather
         self._all = np.arange(self.N)
         self._velocity = config.action_mode == "velocity"
 

@@ -16,7 +16,7 @@ from ..model.kernels import CLOSED
 from .core import EnvConfig, GantryCore
 from .parts import copy_finite, observation
 
-__all__ = ["GantryTransportEnv", "check_action"]
+__all__ = ["GantryTransportEnv", "check_action", "read_action"]
 
 
 def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
@@ -43,6 +43,16 @@ def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> n
                              "contain NaN or inf")
         raise ValueError(f"{what} contains NaN or inf at index {np.argwhere(bad)[0].tolist()}")
     return a
+
+
+def read_action(action: Any, out: np.ndarray, what: str = "action") -> np.ndarray:
+    """An action of ``out``'s shape as float64: the common case (a float32 or float64 array
+    of that shape) is copied into the buffer ``out`` in one compiled call, anything else
+    goes through :func:`check_action` (a fresh array, or the error that names what is wrong)."""
+    if (type(action) is np.ndarray and action.shape == out.shape and action.dtype.char in "fd"
+            and copy_finite(action, out)):
+        return out
+    return check_action(action, out.shape, what)
 
 
 class GantryTransportEnv(gym.Env):
@@ -179,7 +189,8 @@ class GantryTransportEnv(gym.Env):
         self.observation_names = self.core.observation_names()
         self._renderer = None
         self._has_reset = False
-        self._action = np.zeros((1, m))
+        self._row = np.zeros(m)  # the action buffer; the core steps it as one row
+        self._action = self._row.reshape(1, m)
 
     @property
     def scenario(self):
@@ -217,12 +228,8 @@ class GantryTransportEnv(gym.Env):
     def step(self, action):
         if not self._has_reset:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a = self._action
-        # the common case (a float array of the space's shape) copies in one compiled call
-        if not (type(action) is np.ndarray and action.shape == self.action_space.shape
-                and action.dtype.char in "fd" and copy_finite(action, a[0])):
-            a = check_action(action, self.action_space.shape).reshape(1, self.core.m)
-        terminated = bool(self.core.step(a)[0])
+        a = read_action(action, self._row)
+        terminated = bool(self.core.step(self._action if a is self._row else a.reshape(1, -1))[0])
         if self.render_mode == "human":
             self.render()
         return self._obs(), float(self.core.reward[0]), terminated, False, self._info()

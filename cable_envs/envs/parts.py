@@ -191,7 +191,9 @@ def copy_finite(src, dst):
 
 @nb.njit(cache=True)
 def observations(features, select, lo, hi):
-    """Fresh float32 observations of every env, ``(N, len(select))``: see :func:`observation`."""
+    """Fresh float32 observations of every env, ``(N, len(select))``: ``features[:, select]``
+    clipped to ``[lo, hi]`` (the observation space's bounds; the same numbers as numpy's
+    astype then clip)."""
     N = features.shape[0]
     out = np.empty((N, select.shape[0]), np.float32)
     for i in range(N):
@@ -203,13 +205,8 @@ def observations(features, select, lo, hi):
 
 @nb.njit(cache=True)
 def observation(features, row, select, lo, hi):
-    """A fresh float32 observation: ``features[row, select]`` clipped to ``[lo, hi]``
-    (the observation space's bounds; the same numbers as numpy's astype then clip)."""
-    out = np.empty(select.shape[0], np.float32)
-    for j in range(select.shape[0]):
-        v = np.float32(features[row, select[j]])
-        out[j] = min(max(v, lo[j]), hi[j])
-    return out
+    """Env ``row``'s observation ``(len(select),)``, as :func:`observations` makes it."""
+    return observations(features[row:row + 1], select, lo, hi)[0]
 
 
 @nb.njit(cache=True)

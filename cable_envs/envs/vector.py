@@ -30,8 +30,8 @@ from gymnasium.vector.utils import batch_space
 
 from ..model.kernels import CLOSED
 from .core import EnvConfig, GantryCore
-from .gantry import check_action
-from .parts import copy_finite, observations
+from .gantry import read_action
+from .parts import observations
 
 __all__ = ["GantryTransportVectorEnv"]
 
@@ -137,10 +137,7 @@ class GantryTransportVectorEnv(VectorEnv):
         return self.observations(), self._info()
 
     def step(self, actions):
-        a = self._action
-        if not (type(actions) is np.ndarray and actions.shape == self.action_space.shape
-                and actions.dtype.char in "fd" and copy_finite(actions, a)):
-            a = check_action(actions, (self.num_envs, self.core.m), "actions")
+        a = read_action(actions, self._action, "actions")
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset.any():
             raise ValueError(f"step: sub-env(s) {np.flatnonzero(self._autoreset).tolist()} ended "
