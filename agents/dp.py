@@ -95,11 +95,11 @@ class DPPlanner(Planner):
             return
         # the best of its own plan and every rival's, polished continuously: a plan no
         # other planner beats, and one no longer held to the lattice
+        from . import make_planner_on_grid
+
         starts = {"dp": l1}
         offered = self._offered.pop(id(task), {})
         for name in self.rivals:
-            from . import make_planner_on_grid
-
             starts[name] = (offered[name] if name in offered
                             else make_planner_on_grid(name, self.points).plan(task).l1)
         values = {k: plan_value(task, p) for k, p in starts.items()}

@@ -409,7 +409,9 @@ def _run(args: argparse.Namespace) -> int:
         policies = retrain(ship=args.ship)
     import signal
 
-    previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    from .run import STOP  # no run listens here: a signal interrupts at once
+
+    previous = signal.signal(signal.SIGTERM, STOP.handler)
     try:
         from .parallel import make_executor
 
@@ -426,6 +428,3 @@ def _run(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGTERM, previous)
     return 0
 
-
-def _sigterm_as_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt

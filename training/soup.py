@@ -232,22 +232,33 @@ class SoupRun:
         return ({k: copy.deepcopy(m.policy.state_dict()) for k, m in run.models.items()},
                 {k: copy.deepcopy(v.obs_rms) for k, v in run.vecnorms.items() if v is not None})
 
-    def fine_tune(self, i: int) -> None:
-        """Fine-tune ``i`` of the clone into ``soup_<i>.zip`` (what a task runs; the run's
-        evaluation rows of it go to ``eval_soup_<i>.csv``, its logs to ``logs/shared_soup<i>``)."""
+    def _fine_tune(self, i: int, callback) -> None:
+        """Fine-tune ``i``: fresh models from the clone seeded ``seed + i``, RL for the run's
+        timesteps, then ``soup_<i>.zip`` (not written if a stop was asked for: --resume
+        trains it again). The serial loop and a task both run this."""
         from .policy_file import save_checkpoint
-        from .run import make_callback
+        from .run import STOP
 
         run, c = self.run, self.run.cfg
         run.t_offset = i * c.total_timesteps
-        run.eval_file, run.log_tag = f"eval_soup_{i}.csv", f"soup{i}"
         self._start_from_clone(i)
         run.state["next_eval"] = run.t_offset + c.eval.every
         model = run.models["shared"]
-        model.learn(c.total_timesteps, callback=make_callback(run), reset_num_timesteps=True,
+        model.learn(c.total_timesteps, callback=callback, reset_num_timesteps=True,
                     progress_bar=False)
+        if STOP.requested:
+            raise KeyboardInterrupt
+        run.t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
         save_checkpoint(run.run / f"soup_{i}.zip", c, run.models, run.vecnorms, run.timesteps(),
                         {"soup_part": i, "soup_key": soup_key(c), "wall_s": run.wall_seconds()})
+
+    def fine_tune(self, i: int) -> None:
+        """Fine-tune ``i`` as a task does: its evaluation rows go to ``eval_soup_<i>.csv``
+        and its logs to ``logs/shared_soup<i>`` (tasks run side by side)."""
+        from .run import make_callback
+
+        self.run.eval_file, self.run.log_tag = f"eval_soup_{i}.csv", f"soup{i}"
+        self._fine_tune(i, make_callback(self.run))
 
     def _parallel_fine_tunes(self) -> None:
         """The unfinished fine-tunes as tasks of the run's executor; their eval rows join
@@ -269,8 +280,8 @@ class SoupRun:
     def train(self) -> Path:
         import time
 
-        from .policy_file import load_checkpoint, save_bundle, save_checkpoint
-        from .run import make_callback
+        from .policy_file import load_checkpoint, save_bundle
+        from .run import STOP, make_callback
 
         run = self.run
         c, so = run.cfg, run.cfg.soup
@@ -286,8 +297,6 @@ class SoupRun:
         if run.executor.name != "serial":  # then the loop below finds every soup_<i>.zip
             self._parallel_fine_tunes()
         key = soup_key(c)
-        from .run import STOP
-
         STOP.listening = True
         try:
             for i in range(so.runs):
@@ -304,18 +313,9 @@ class SoupRun:
                                   {k: v.obs_rms for k, v in vns.items()}))
                     run.bar.set(run.t_offset + c.total_timesteps)
                     continue
-                self._start_from_clone(i)
-                run.state["next_eval"] = run.t_offset + c.eval.every
                 run.log(f"{c.name}: fine-tune {i + 1}/{so.runs} (seed {c.seed + i})")
-                model = run.models["shared"]
-                model.learn(c.total_timesteps, callback=cb, reset_num_timesteps=True,
-                            progress_bar=False)
-                if STOP.requested:  # this fine-tune is unfinished: --resume trains it again
-                    raise KeyboardInterrupt
+                self._fine_tune(i, cb)
                 parts.append(self._ingredient())
-                run.t_offset = (i + 1) * c.total_timesteps - model.num_timesteps
-                save_checkpoint(path, c, run.models, run.vecnorms, run.timesteps(),
-                                {"soup_part": i, "soup_key": key, "wall_s": run.wall_seconds()})
         finally:
             STOP.listening = False
             run.bar.close()
