@@ -6,9 +6,11 @@ pace range) and where the robots start. The Gymnasium, vector and PettingZoo env
 their config from it (:class:`cable_envs.envs.core.EnvConfig`), the planners their
 ``agents.Task``; its defaults (:data:`DEFAULTS`) are the only copy in the project.
 
-The robots' move (DESIGN.md) is written once too, :func:`move_toward` (compiled): each
-decision variable moves toward its target by at most ``v_max * dt`` and stays within its
-bounds.
+The robots' move (DESIGN.md) is written once too, :func:`team_toward` (compiled): a
+gantry's travel moves toward its target by at most ``v_max * dt`` within its stroke; a
+mobile base heads for its target (projected into its region) by at most ``v_max * dt`` in
+the plane, so its planar speed, not each axis, is limited; a fixed winch has nothing to
+move.
 """
 
 from __future__ import annotations
@@ -22,9 +24,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .model import Scenario, load_scenario
+from .model.regions import project_planar
 from .trajectories import Pace, check_pace
 
-__all__ = ["DEFAULTS", "Problem", "move_toward", "move_velocity"]
+__all__ = ["DEFAULTS", "Problem", "move_toward", "move_velocity", "team_toward", "team_velocity"]
 
 
 @dataclass(frozen=True)
@@ -38,7 +41,8 @@ class Problem:
     dt : float
         Time between two poses of the trajectory, s.
     v_max : float
-        Maximum speed of every robot's decision variables (a gantry's carriage), m/s.
+        Maximum speed of every robot (a gantry's carriage, a mobile base in the plane), m/s;
+        a robot's own ``v_max`` in the scenario file overrides it.
     trajectory : str or None
         A named trajectory; None draws a random one per episode (envs only).
     trajectory_length : int
@@ -103,8 +107,15 @@ class Problem:
         return s
 
     def step_limits(self) -> NDArray[np.float64]:
-        """The largest move of each decision variable per step, ``v_max * dt``."""
-        return np.full(self.load_scenario().dof, self.v_max * self.dt)
+        """The largest move of each decision variable per step, ``v_max * dt`` (its robot's
+        own ``v_max`` where the scenario gives one; a mobile base's is a planar distance)."""
+        return self.load_scenario().speed_limits(self.v_max) * self.dt
+
+    def motion(self) -> tuple[NDArray, ...]:
+        """The arguments of :func:`team_toward` after ``q`` and the target: ``(vstep, lo,
+        hi, planar, verts, nv)``."""
+        s = self.load_scenario()
+        return (self.step_limits(), *s.q_bounds, *s.motion_layout)
 
     def check_start(self, q: ArrayLike, what: str = "initial_positions") -> NDArray[np.float64]:
         """A start configuration, validated against the scenario's bounds."""
@@ -152,3 +163,67 @@ def move_velocity(q, fraction, vstep, lo, hi, dq):
             new = min(max(q[i, j] + a * vstep[j], lo[j]), hi[j])
             dq[i, j] = new - q[i, j]
             q[i, j] = new
+
+
+@nb.njit(cache=True)
+def _planar_toward(q, i, j, tx, ty, v, lo, hi, verts, nv, dq):
+    # head for the target projected into the region, at most v in the plane; the straight
+    # move stays inside a convex region, and the final projection only absorbs rounding
+    tx, ty = project_planar(tx, ty, lo[j], hi[j], lo[j + 1], hi[j + 1], verts, nv)
+    dx, dy = tx - q[i, j], ty - q[i, j + 1]
+    n = np.sqrt(dx * dx + dy * dy)
+    if n > v:
+        dx, dy = dx * (v / n), dy * (v / n)
+    nx, ny = project_planar(q[i, j] + dx, q[i, j + 1] + dy, lo[j], hi[j], lo[j + 1],
+                            hi[j + 1], verts, nv)
+    dq[i, j], dq[i, j + 1] = nx - q[i, j], ny - q[i, j + 1]
+    q[i, j], q[i, j + 1] = nx, ny
+
+
+@nb.njit(cache=True)
+def team_toward(q, target, vstep, lo, hi, planar, verts, nv, dq):
+    """Move every row of the team's configurations ``q`` (``(N, d)``, in place) toward the
+    same row of ``target``: a scalar coordinate (``planar[j] == -1``) as
+    :func:`move_toward` does, a planar robot's ``(x, y)`` (``planar[j] = r >= 0``) by at
+    most ``vstep[j]`` in the plane, inside its region ``r`` (``verts[r, :nv[r]]``, or its
+    box). The move goes into ``dq``. ``planar``, ``verts``, ``nv``:
+    :attr:`cable_envs.model.Scenario.motion_layout`."""
+    N, d = q.shape
+    for i in range(N):
+        for j in range(d):
+            r = planar[j]
+            if r == -1:
+                step = min(max(target[i, j] - q[i, j], -vstep[j]), vstep[j])
+                new = min(max(q[i, j] + step, lo[j]), hi[j])
+                dq[i, j] = new - q[i, j]
+                q[i, j] = new
+            elif r >= 0:
+                _planar_toward(q, i, j, target[i, j], target[i, j + 1], vstep[j], lo, hi,
+                               verts[r], nv[r], dq)
+
+
+@nb.njit(cache=True)
+def team_velocity(q, fraction, vstep, lo, hi, planar, verts, nv, dq):
+    """Move every row of ``q`` (``(N, d)``, in place) by the velocity command ``fraction``
+    (of each limit, clipped to [-1, 1]; a planar robot's ``(x, y)`` command to the unit
+    disc), within the bounds and regions; the move goes into ``dq``."""
+    N, d = q.shape
+    for i in range(N):
+        for j in range(d):
+            r = planar[j]
+            if r == -1:
+                a = min(max(fraction[i, j], -1.0), 1.0)
+                new = min(max(q[i, j] + a * vstep[j], lo[j]), hi[j])
+                dq[i, j] = new - q[i, j]
+                q[i, j] = new
+            elif r >= 0:
+                ax = min(max(fraction[i, j], -1.0), 1.0)
+                ay = min(max(fraction[i, j + 1], -1.0), 1.0)
+                n = np.sqrt(ax * ax + ay * ay)
+                if n > 1.0:
+                    ax, ay = ax / n, ay / n
+                v = vstep[j]
+                nx, ny = project_planar(q[i, j] + ax * v, q[i, j + 1] + ay * v, lo[j], hi[j],
+                                        lo[j + 1], hi[j + 1], verts[r], nv[r])
+                dq[i, j], dq[i, j + 1] = nx - q[i, j], ny - q[i, j + 1]
+                q[i, j], q[i, j + 1] = nx, ny

@@ -1,11 +1,13 @@
 """The env core: ``N`` environments as arrays, stepped by named parts.
 
-:class:`GantryCore` is the one core behind the Gymnasium env (``N = 1``), the
-``VectorEnv`` and the PettingZoo env, so all three give the same numbers for the same
-seeds and actions by construction. A step is, in order (DESIGN.md):
+:class:`TransportCore` is the one core behind the Gymnasium envs (``N = 1``), the
+``VectorEnv`` and the PettingZoo envs, for any team of robots (gantries, mobile bases,
+fixed winches), so all of them give the same numbers for the same seeds and actions by
+construction. A step is, in order (DESIGN.md):
 
 1. **move** the team (:func:`cable_envs.envs.parts.team_move`, which moves each robot by
-   :func:`cable_envs.problem.move_toward`): at most ``v_max * dt``, within its stroke;
+   :func:`cable_envs.problem.team_toward`): at most ``v_max * dt``, within its stroke or
+   region;
 2. **advance** the payload to its next pose;
 3. **evaluate** the new configuration there: closure, TF, tensions, cable geometry;
 4. **observe**: the observation parts (pose, path, gantries, cables, tf; optional probe,
@@ -46,24 +48,35 @@ from .config import (
 from .rewards import REWARD_TERMS
 
 __all__ = ["AHEAD_STEPS", "OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII", "RESET_OPTIONS", "EnvConfig",
-           "GantryCore"]
+           "GantryCore", "TransportCore", "coordinate_names"]
 
 
-class GantryCore:
-    """``N`` gantry-transport environments as arrays (gantry-only scenarios)."""
+def coordinate_names(scenario) -> list[str]:
+    """A name for each coordinate of ``q``: ``l1_A`` for gantry A's travel, ``x_B`` and
+    ``y_B`` for mobile base B's position."""
+    names = []
+    for a in scenario.robots:
+        names += {1: [f"l1_{a.name}"], 2: [f"x_{a.name}", f"y_{a.name}"]}.get(a.dof, [])
+    return names
+
+
+class TransportCore:
+    """``N`` cable-transport environments as arrays, for any team of robots."""
 
     def __init__(self, config: EnvConfig, num_envs: int = 1) -> None:
         self.config = config
         self.problem = config.problem
         s = self.scenario = self.problem.load_scenario()
-        if not s.is_gantry_only:
-            raise ValueError("GantryTransport needs a scenario whose robots are all gantries, got "
-                             f"{[a.kind for a in s.robots]}")
+        if s.dof == 0:
+            raise ValueError(f"scenario {s.name!r} has no robot that moves (only fixed "
+                             "winches): there is nothing to decide")
         self.N, self.m, self.K = int(num_envs), s.num_agents, config.horizon
+        self.d = s.dof
         self.lo, self.hi = s.q_bounds
-        self.origin, self.direction = s.rail_frames
+        self.wmap = s.winch_map
         self.attach, self.inv_lc = s.attachments, s.inverse_length_scale
         self.vstep = self.problem.step_limits()
+        self.planar, self.verts, self.nv = s.motion_layout
         self.q_default = self.problem.start()  #: the start of an episode with no option
         self.named = None
         if config.trajectory is not None:
@@ -76,9 +89,9 @@ class GantryCore:
         self.done = np.zeros(self.N, dtype=bool)
         self.l1 = np.tile(self.q_default, (self.N, 1))
         self.q_start = self.l1.copy()  #: each env's configuration at its episode's first pose
-        self.dq = np.zeros((self.N, self.m))
-        self._target = np.zeros((self.N, self.m))
-        self.dl_prev = np.zeros((self.N, self.m))
+        self.dq = np.zeros((self.N, self.d))
+        self._target = np.zeros((self.N, self.d))
+        self.dl_prev = np.zeros((self.N, self.d))
         self.tf = np.full(self.N, -1.0)
         self.tf_reward = np.full(self.N, -1.0)
         self.status = np.zeros(self.N, dtype=np.int8)
@@ -91,12 +104,12 @@ class GantryCore:
         self.closure_reward = float(config.closure_reward)
         # (term function, weight) in the config's order; the sum is taken in that order
         self.reward_terms = [(REWARD_TERMS[n].fn, w) for n, w in config.reward_weights.items()]
-        self.n_features = 3 + 3 * self.K + 3 * self.m + 1
+        self.n_features = 3 + 3 * self.K + self.d + 2 * self.m + 1
         # the probe costs 1 + 4 m TF evaluations a step: computed only when observed
         self.radii = np.array(PROBE_RADII)
         self.probe_col = self.n_features if "probe" in config.obs_include else -1
         if self.probe_col >= 0:
-            self.n_features += 1 + 2 * len(PROBE_RADII) * self.m
+            self.n_features += 1 + 2 * len(PROBE_RADII) * self.d
         self.ahead_steps = np.array(config.ahead_steps, dtype=np.int64)
         self.ahead_col = self.n_features if "ahead" in config.obs_include else -1
         if self.ahead_col >= 0:
@@ -117,12 +130,14 @@ class GantryCore:
         for h in range(1, self.K + 1):
             names += [f"path{h}_dx", f"path{h}_dy", f"path{h}_dphi"]
         agents = self.scenario.robot_names
-        names += [f"l1_{a}" for a in agents] + [f"cable_angle_{a}" for a in agents]
+        coords = coordinate_names(self.scenario)
+        names += coords + [f"cable_angle_{a}" for a in agents]
         names += [f"cable_length_{a}" for a in agents] + ["tf"]
         if self.probe_col >= 0:
             names.append("probe_tf_next")
             for r in PROBE_RADII:
-                names += [f"probe_d{s}{r:g}_{a}" for a in agents for s in ("+", "-")]
+                names += [f"probe_d{s}{r:g}_{c.removeprefix('l1_')}" for c in coords
+                          for s in ("+", "-")]
         if self.ahead_col >= 0:
             names += [f"ahead_tf{h}" for h in self.ahead_steps]
         return names
@@ -130,9 +145,10 @@ class GantryCore:
     def _obs_index(self, parts) -> NDArray[np.int64]:
         groups = {"pose": range(0, 3), "path": range(3, 3 + 3 * self.K)}
         c = 3 + 3 * self.K
-        groups["gantries"] = range(c, c + self.m)
-        groups["cables"] = range(c + self.m, c + 3 * self.m)
-        groups["tf"] = range(c + 3 * self.m, c + 3 * self.m + 1)
+        d, m = self.d, self.m
+        groups["gantries"] = range(c, c + d)
+        groups["cables"] = range(c + d, c + d + 2 * m)
+        groups["tf"] = range(c + d + 2 * m, c + d + 2 * m + 1)
         end = self.ahead_col if self.ahead_col >= 0 else self.n_features
         groups["probe"] = range(self.probe_col, end) if self.probe_col >= 0 else ()
         groups["ahead"] = range(self.ahead_col, self.n_features) if self.ahead_col >= 0 else ()
@@ -142,16 +158,18 @@ class GantryCore:
     def feature_bounds(self) -> tuple[NDArray, NDArray]:
         xmin, xmax, ymin, ymax = self.scenario.arena
         w, h = xmax - xmin, ymax - ymin
-        rails = np.vstack([self.origin, self.origin + self.hi[:, None] * self.direction])
-        pts = np.vstack([rails, [[xmin, ymin], [xmax, ymax]]])
+        # every winch's extreme positions (each is affine in its robot's box)
+        s = self.scenario
+        winches = np.vstack([s.winch_positions(self.lo), s.winch_positions(self.hi)])
+        pts = np.vstack([winches, [[xmin, ymin], [xmax, ymax]]])
         span = np.ptp(pts, axis=0)
         max_len = float(np.hypot(*span) + np.abs(self.attach).max() * 2)
         lo = [xmin, ymin, -np.pi] + [-w, -h, -np.pi] * self.K
         hi = [xmax, ymax, np.pi] + [w, h, np.pi] * self.K
-        lo += [-1.0] * self.m + [-np.pi] * self.m + [0.0] * self.m + [-1.0]
-        hi += [1.0] * self.m + [np.pi] * self.m + [max_len] * self.m + [1.0]
+        lo += [-1.0] * self.d + [-np.pi] * self.m + [0.0] * self.m + [-1.0]
+        hi += [1.0] * self.d + [np.pi] * self.m + [max_len] * self.m + [1.0]
         if self.probe_col >= 0:
-            n = 2 * len(PROBE_RADII) * self.m
+            n = 2 * len(PROBE_RADII) * self.d
             lo += [-1.0] + [-2.0] * n
             hi += [1.0] + [2.0] * n
         if self.ahead_col >= 0:
@@ -253,8 +271,7 @@ class GantryCore:
 
     # ------------------------------------------------------------- the step
     def _evaluate(self, idx: NDArray) -> None:
-        parts.evaluate(idx, self.traj, self.k, self.l1, self.origin, self.direction, self.attach,
-                       self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
+        parts.evaluate(idx, self.traj, self.k, self.l1, self.wmap, self.attach, self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
                        self.angles, self.closure_reward, self.tf_reward)
 
     def _observe(self) -> None:
@@ -262,11 +279,11 @@ class GantryCore:
                        self.angles, self.tf, self.K, self.features)
         if self.probe_col >= 0:
             parts.probe(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.vstep,
-                        self.radii, self.origin, self.direction, self.attach, self.inv_lc,
-                        self.probe_col, self.features)
+                        self.radii, self.wmap, self.attach, self.inv_lc, self.probe_col,
+                        self.features)
         if self.ahead_col >= 0:
-            parts.ahead(self.traj, self.t_len, self.k, self.l1, self.ahead_steps, self.origin,
-                        self.direction, self.attach, self.inv_lc, self.ahead_col, self.features)
+            parts.ahead(self.traj, self.t_len, self.k, self.l1, self.ahead_steps, self.wmap,
+                        self.attach, self.inv_lc, self.ahead_col, self.features)
 
     def _reward(self) -> None:
         (fn, w), *rest = self.reward_terms
@@ -277,10 +294,15 @@ class GantryCore:
     def step(self, actions: NDArray) -> NDArray[np.bool_]:
         """Advance every env one step (move, advance, evaluate, observe, reward); returns
         ``terminated`` (the end of the trajectory)."""
-        parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.l1, self._target,
-                        self.dq, self.dl_prev, self.motion, self.accel)
+        parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.planar,
+                        self.verts, self.nv, self.l1, self._target, self.dq, self.dl_prev,
+                        self.motion, self.accel)
         parts.advance(self.k, self.t_len, self.done)
         self._evaluate(self._all)
         self._observe()
         self._reward()
         return self.done.copy()
+
+
+#: the core's name from before it served any team (gantry teams are one case)
+GantryCore = TransportCore

@@ -1,14 +1,14 @@
 """The env step's parts, compiled: the team's move, the evaluation, the observation parts.
 
-:class:`cable_envs.envs.core.GantryCore` calls them in this order each step; each works on
+:class:`cable_envs.envs.core.TransportCore` calls them in this order each step; each works on
 all ``N`` envs at once (arrays), so the single, vector and PettingZoo envs share them.
 
 =================  ==========================================================
 :func:`team_move`  each robot toward its target (or at its commanded velocity),
-                   by :func:`cable_envs.problem.move_toward` / ``move_velocity``
+                   by :func:`cable_envs.problem.team_toward` / ``team_velocity``
 :func:`advance`    the payload to its next pose
 :func:`evaluate`   closure, TF, tensions, cable geometry; the "tf" reward term
-:func:`features`   the parts pose, path, gantries, cables and tf
+:func:`features`   the parts pose, path, robots (``q``), cables and tf
 :func:`probe`      the optional part "probe": the TF landscape at the next pose
 :func:`ahead`      the optional part "ahead": the TF of staying put further on
 =================  ==========================================================
@@ -19,8 +19,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..model.kernels import CLOSED, DEGENERATE, closure4_of_columns, closure_core, rail_map
-from ..problem import move_toward, move_velocity
+from ..model.kernels import CLOSED, DEGENERATE, closure4_of_columns, closure_core, winch_map_of
+from ..problem import team_toward, team_velocity
 
 __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "features", "observation",
            "observations", "probe",
@@ -28,20 +28,23 @@ __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "feat
 
 
 @nb.njit(cache=True)
-def team_move(action, velocity_mode, vstep, lo, hi, q, target, dq, dq_prev, motion, accel):
+def team_move(action, velocity_mode, vstep, lo, hi, planar, verts, nv, q, target, dq, dq_prev,
+              motion, accel):
     """Every env's robots by their actions in [-1, 1] (clipped): targets (-1 and 1 the
-    ends of each stroke; ``target`` is scratch space), or velocities as fractions of
-    ``v_max``. ``dq`` gets the move, ``motion`` its size ``sum |dq|``, ``accel`` the
-    change ``sum |dq - dq_prev|``; then ``dq_prev`` becomes ``dq``."""
+    ends of each stroke or of a region's box; ``target`` is scratch space), or velocities
+    as fractions of ``v_max``; the team's motion layout (``planar``, ``verts``, ``nv``)
+    is :attr:`cable_envs.model.Scenario.motion_layout`. ``dq`` gets the move, ``motion``
+    its size ``sum |dq|``, ``accel`` the change ``sum |dq - dq_prev|``; then ``dq_prev``
+    becomes ``dq``."""
     N, m = q.shape
     if velocity_mode:
-        move_velocity(q, action, vstep, lo, hi, dq)
+        team_velocity(q, action, vstep, lo, hi, planar, verts, nv, dq)
     else:
         for i in range(N):
             for j in range(m):
                 a = min(max(action[i, j], -1.0), 1.0)
                 target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
-        move_toward(q, target, vstep, lo, hi, dq)
+        team_toward(q, target, vstep, lo, hi, planar, verts, nv, dq)
     for i in range(N):
         mo = 0.0
         ac = 0.0
@@ -76,15 +79,18 @@ def _closure(P, f):
 
 
 @nb.njit(cache=True)
-def evaluate(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, tensions,
+def evaluate(idx, traj, k, l1, wmap, attach, inv_lc, tf, status, tensions,
              lengths, angles, closure_reward, tf_reward):
     """Closure, TF, tensions and cable geometry of envs ``idx`` at their current poses;
-    ``tf_reward`` gets the "tf" reward term (``closure_reward`` outside closure)."""
-    m = l1.shape[1]
+    ``tf_reward`` gets the "tf" reward term (``closure_reward`` outside closure). ``wmap``
+    is the team's winch map (:attr:`cable_envs.model.Scenario.winch_map`)."""
+    origin, cols, coef, ncol = wmap
+    m = origin.shape[0]
     P = np.empty((3, m))
     for i in idx:
         pose = traj[i, k[i]]
-        if rail_map(pose, l1[i], origin, direction, attach, inv_lc, P, lengths[i], angles[i]):
+        if winch_map_of(pose, l1[i], origin, cols, coef, ncol, attach, inv_lc, P, lengths[i],
+                        angles[i]):
             tf[i] = -1.0
             status[i] = DEGENERATE
             tensions[i, :] = 0.0
@@ -95,8 +101,9 @@ def evaluate(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, te
 
 @nb.njit(cache=True)
 def features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
-    """Full observation features per env (see GantryCore.feature_names)."""
-    N, m = l1.shape
+    """Full observation features per env (see TransportCore.feature_names)."""
+    N, d = l1.shape
+    m = lengths.shape[1]
     for i in range(N):
         c = 0
         ki = k[i]
@@ -111,60 +118,64 @@ def features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
             out[i, c + 1] = traj[i, kk, 1] - y
             out[i, c + 2] = _wrap(traj[i, kk, 2] - phi)
             c += 3
-        for j in range(m):
+        for j in range(d):
             out[i, c + j] = 2.0 * (l1[i, j] - lo[j]) / (hi[j] - lo[j]) - 1.0
-            out[i, c + m + j] = angles[i, j]
-            out[i, c + 2 * m + j] = lengths[i, j]
-        out[i, c + 3 * m] = tf[i]
+        for j in range(m):
+            out[i, c + d + j] = angles[i, j]
+            out[i, c + d + m + j] = lengths[i, j]
+        out[i, c + d + 2 * m] = tf[i]
 
 
 @nb.njit(cache=True)
-def _tf_at(pose, l1, origin, direction, attach, inv_lc, P, f, lengths, angles):
+def _tf_at(pose, l1, wmap, attach, inv_lc, P, f, lengths, angles):
     """TF of one configuration (-1 outside closure or degenerate); scratch arrays given."""
-    if rail_map(pose, l1, origin, direction, attach, inv_lc, P, lengths, angles):
+    origin, cols, coef, ncol = wmap
+    if winch_map_of(pose, l1, origin, cols, coef, ncol, attach, inv_lc, P, lengths, angles):
         return -1.0
     t, st = _closure(P, f)
     return t if st == CLOSED else -1.0
 
 
 @nb.njit(cache=True)
-def probe(traj, t_len, k, l1, lo, hi, vstep, radii, origin, direction, attach, inv_lc, col,
-           out):
+def probe(traj, t_len, k, l1, lo, hi, vstep, radii, wmap, attach, inv_lc, col, out):
     """The "probe" observation part into ``out[:, col:]``: TF at the next pose for the
     current configuration, then for each radius and each carriage ``j`` the change of that
-    TF when ``j`` moves by ``+r`` and by ``-r`` (within its stroke).
+    TF when coordinate ``j`` of ``q`` moves by ``+r`` and by ``-r`` (within its bounds; a
+    mobile base's x and y each on their own).
 
     It shows the policy the local shape of the TF landscape it is about to move on, which
     positions and cable angles describe only implicitly (the optimum is a sharp ridge)."""
-    N, m = l1.shape
+    N, d = l1.shape
+    m = wmap[0].shape[0]
     P = np.empty((3, m))
     f = np.empty(m)
     lengths = np.empty(m)
     angles = np.empty(m)
-    q = np.empty(m)
+    q = np.empty(d)
     for i in range(N):
         pose = traj[i, min(k[i] + 1, t_len[i] - 1)]
-        base = _tf_at(pose, l1[i], origin, direction, attach, inv_lc, P, f, lengths, angles)
+        base = _tf_at(pose, l1[i], wmap, attach, inv_lc, P, f, lengths, angles)
         out[i, col] = base
         c = col + 1
         for r in radii:
-            for j in range(m):
+            for j in range(d):
                 for sgn in (1.0, -1.0):
                     q[:] = l1[i]
                     q[j] = min(max(l1[i, j] + sgn * r * vstep[j], lo[j]), hi[j])
-                    out[i, c] = _tf_at(pose, q, origin, direction, attach, inv_lc, P, f,
-                                       lengths, angles) - base
+                    out[i, c] = _tf_at(pose, q, wmap, attach, inv_lc, P, f, lengths,
+                                       angles) - base
                     c += 1
 
 
 @nb.njit(cache=True)
-def ahead(traj, t_len, k, l1, steps, origin, direction, attach, inv_lc, col, out):
+def ahead(traj, t_len, k, l1, steps, wmap, attach, inv_lc, col, out):
     """The "ahead" observation part into ``out[:, col:]``: TF of the current carriages at
     the poses ``steps`` ahead (the last pose past the end).
 
     A full-stroke move takes 1 / (v_max dt) steps (20 at the defaults), so a closure loss
     that only an early move avoids shows up here while there is still time to move."""
-    N, m = l1.shape
+    N = l1.shape[0]
+    m = wmap[0].shape[0]
     P = np.empty((3, m))
     f = np.empty(m)
     lengths = np.empty(m)
@@ -172,8 +183,7 @@ def ahead(traj, t_len, k, l1, steps, origin, direction, attach, inv_lc, col, out
     for i in range(N):
         for c in range(steps.shape[0]):
             pose = traj[i, min(k[i] + steps[c], t_len[i] - 1)]
-            out[i, col + c] = _tf_at(pose, l1[i], origin, direction, attach, inv_lc, P, f,
-                                     lengths, angles)
+            out[i, col + c] = _tf_at(pose, l1[i], wmap, attach, inv_lc, P, f, lengths, angles)
 
 
 @nb.njit(cache=True)

@@ -3,10 +3,10 @@
 Two entry points do all the work:
 
 * :func:`closure_of_matrices` takes pulling maps ``(B, n, m)`` of any size.
-* :func:`closure_of_rails` goes straight from configurations (payload poses and the
-  robots' rail coordinates) to TF, without materialising the pulling maps. For the
-  paper's ``m = n + 1 = 4`` it uses the closed form in a branch-free loop; otherwise it
-  builds each map in a scratch buffer and calls the same core as the first entry point.
+* :func:`closure_of_team` goes straight from configurations (payload poses and the
+  team's configuration ``q``, any robot kinds) to TF, building each map in a scratch
+  buffer and calling the same core as the first entry point. For the paper's four rails
+  (``m = n + 1 = 4``) :func:`closure_of_rails4` uses the closed form in a branch-free loop.
 
 Conventions (DESIGN.md): the unit cable vector points from the attachment to the winch;
 ``TF = -1`` without wrench closure. The closed form for ``m = n + 1``: the null space of
@@ -388,11 +388,26 @@ def closure_of_matrices(P, use_lp, tf, status, tensions):
         status[b] = st
 
 
+@nb.njit(inline="always")
+def winch_at(j, q, origin, cols, coef, ncol):
+    """World position of cable ``j``'s winch for the team configuration ``q``: the affine
+    map ``origin[j] + sum_c coef[j, c] * q[cols[j, c]]`` over its ``ncol[j]`` variables (a
+    gantry: one, its travel along the rail; a mobile base: two, x and y; a fixed winch:
+    none). See :attr:`cable_envs.model.Scenario.winch_map`."""
+    wx, wy = origin[j, 0], origin[j, 1]
+    for c in range(ncol[j]):
+        v = q[cols[j, c]]
+        wx += coef[j, c, 0] * v
+        wy += coef[j, c, 1] * v
+    return wx, wy
+
+
 @nb.njit(cache=True)
-def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles):
-    """World-frame pulling map of one rail configuration into ``P (3, m)``, with each
-    cable's length and world angle (winch to attachment). Returns True when a cable is
-    too short to have a direction (degenerate)."""
+def winch_map_of(pose, q, origin, cols, coef, ncol, attach, inv_lc, P, lengths, angles):
+    """World-frame pulling map of one configuration ``q`` into ``P (3, m)``, with each
+    cable's length and world angle (winch to attachment). The winches follow the affine
+    winch map (:func:`winch_at`). Returns True when a cable is too short to have a
+    direction (degenerate)."""
     m = origin.shape[0]
     s, c = sincos(pose[2])
     min_len2 = (LENGTH_TOL / inv_lc) ** 2
@@ -400,8 +415,9 @@ def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles
     for j in range(m):
         rx = c * attach[j, 0] - s * attach[j, 1]
         ry = s * attach[j, 0] + c * attach[j, 1]
-        vx = origin[j, 0] + rail_s[j] * direction[j, 0] - pose[0] - rx
-        vy = origin[j, 1] + rail_s[j] * direction[j, 1] - pose[1] - ry
+        wx, wy = winch_at(j, q, origin, cols, coef, ncol)
+        vx = wx - pose[0] - rx
+        vy = wy - pose[1] - ry
         len2 = vx * vx + vy * vy
         short = short or len2 <= min_len2
         length = np.sqrt(len2)
@@ -415,18 +431,18 @@ def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles
 
 
 @nb.njit(cache=True)
-def closure_of_rails(poses, rail_s, origin, direction, attach, inv_lc, use_lp, tf, status,
-                     tensions):
-    """Configurations to TF for any number of rail robots (pulling map in a buffer).
-
-    Same arguments as :func:`closure_of_rails4` with ``m`` rails, plus ``tensions (N, m)``.
-    """
+def closure_of_team(poses, q, origin, cols, coef, ncol, attach, inv_lc, use_lp, tf, status,
+                    tensions):
+    """Configurations to TF for any team (pulling map in a buffer): ``poses (N, 3)``,
+    ``q (N, dof)``, the winch map (:func:`winch_at`), ``attach (m, 2)`` payload-frame
+    attachments, ``inv_lc``; writes ``tf (N,)``, ``status (N,)`` and ``tensions (N, m)``."""
     m = origin.shape[0]
     P = np.empty((3, m))
     lengths = np.empty(m)
     angles = np.empty(m)
     for k in range(poses.shape[0]):
-        if rail_map(poses[k], rail_s[k], origin, direction, attach, inv_lc, P, lengths, angles):
+        if winch_map_of(poses[k], q[k], origin, cols, coef, ncol, attach, inv_lc, P, lengths,
+                        angles):
             tf[k] = -1.0
             status[k] = DEGENERATE
             tensions[k, :] = 0.0

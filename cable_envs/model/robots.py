@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Robot", "FixedWinch", "Gantry", "MobileBase"]
+__all__ = ["FixedWinch", "Gantry", "MobileBase", "Robot", "convex_ccw"]
 
 
 def _prismatic(angle: float) -> NDArray[np.float64]:
@@ -75,6 +75,14 @@ class Robot(ABC):
         lo, hi = self.base_bounds()
         return 0.5 * (lo + hi)
 
+    #: this robot's own speed limit (m/s); None: the problem's ``v_max``
+    v_max: float | None = None
+
+    @abstractmethod
+    def winch_affine(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(origin (2,), M (2, dof))`` with ``winch(b) = origin + M @ b``: every robot
+        kind's winch is affine in its base coordinates (what the compiled kernels take)."""
+
     def rail(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         """``(origin, direction)`` when ``winch(s) = origin + s * direction`` for the
         robot's single base coordinate ``s`` (or none, for a fixed winch with
@@ -115,6 +123,7 @@ class Gantry(Robot):
     y0: float
     phi0: float
     stroke: float
+    v_max: float | None = None
     kind: str = field(default="gantry", init=False)
 
     @property
@@ -134,6 +143,9 @@ class Gantry(Robot):
 
     def rail(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return np.array([self.x0, self.y0], dtype=float), self.direction()
+
+    def winch_affine(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return np.array([self.x0, self.y0], dtype=float), self.direction()[:, None]
 
     def winch(self, base: ArrayLike) -> NDArray[np.float64]:
         l1 = float(np.asarray(base, dtype=float).reshape(-1)[0])
@@ -180,6 +192,9 @@ class FixedWinch(Robot):
     def rail(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return np.array([self.x, self.y], dtype=float), np.zeros(2)
 
+    def winch_affine(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return np.array([self.x, self.y], dtype=float), np.zeros((2, 0))
+
     def winch(self, base: ArrayLike = ()) -> NDArray[np.float64]:
         return np.array([self.x, self.y], dtype=float)
 
@@ -196,16 +211,36 @@ class FixedWinch(Robot):
 
 @dataclass
 class MobileBase(Robot):
-    """A winch on a planar vehicle with actuated ``x, y`` inside a box.
+    """A winch on a planar vehicle with actuated ``x, y`` inside its region.
 
     ``q = (x, y, theta2, l3)``; ``theta2`` is the world cable angle (the vehicle's heading
-    does not move the winch, which sits at the vehicle's reference point).
+    does not move the winch, which sits at the vehicle's reference point). The region is
+    the box ``x_range x y_range``, or the convex polygon ``region`` (vertices ``(k, 2)``,
+    either orientation; the box is then its bounding box). Its speed is planar: at most
+    ``v_max`` in any direction.
     """
 
     name: str
-    x_range: tuple[float, float]
-    y_range: tuple[float, float]
+    x_range: tuple[float, float] = (0.0, 0.0)
+    y_range: tuple[float, float] = (0.0, 0.0)
+    region: tuple[tuple[float, float], ...] | None = None
+    v_max: float | None = None
     kind: str = field(default="mobile", init=False)
+
+    def __post_init__(self) -> None:
+        if self.region is not None:
+            v = np.asarray(self.region, dtype=float)
+            if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+                raise ValueError(f"mobile base {self.name!r}: region must be >= 3 finite "
+                                 f"[x, y] vertices, got {self.region!r}")
+            v = convex_ccw(v, f"mobile base {self.name!r}: region")
+            self.region = tuple((float(x), float(y)) for x, y in v)
+            self.x_range = (float(v[:, 0].min()), float(v[:, 0].max()))
+            self.y_range = (float(v[:, 1].min()), float(v[:, 1].max()))
+        for what, r in (("x_range", self.x_range), ("y_range", self.y_range)):
+            if not (len(r) == 2 and np.all(np.isfinite(r)) and r[0] < r[1]):
+                raise ValueError(f"mobile base {self.name!r}: {what} must be [lo, hi] with "
+                                 f"lo < hi, got {r!r}")
 
     @property
     def dof(self) -> int:
@@ -221,8 +256,30 @@ class MobileBase(Robot):
             np.array([self.x_range[1], self.y_range[1]], dtype=float),
         )
 
+    def vertices(self) -> NDArray[np.float64]:
+        """The region's vertices ``(k, 2)``, counter-clockwise (the box's four corners
+        where no polygon is given)."""
+        if self.region is not None:
+            return np.array(self.region, dtype=float)
+        (x0, x1), (y0, y1) = self.x_range, self.y_range
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+
+    def mid_base(self) -> NDArray[np.float64]:
+        """The region's centre: the box's middle, or the polygon's centroid (inside it)."""
+        if self.region is None:
+            return super().mid_base()
+        v = self.vertices()
+        x, y = v[:, 0], v[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        cross = x * yn - xn * y
+        area = 0.5 * cross.sum()
+        return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
+
     def winch(self, base: ArrayLike) -> NDArray[np.float64]:
         return np.asarray(base, dtype=float).reshape(2).copy()
+
+    def winch_affine(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        return np.zeros(2), np.eye(2)
 
     def joints_from_base(self, base: ArrayLike, theta2: float, l3: float) -> NDArray[np.float64]:
         x, y = np.asarray(base, dtype=float).reshape(2)
@@ -236,3 +293,19 @@ class MobileBase(Robot):
         return np.column_stack(
             [_prismatic(0.0), _prismatic(np.pi / 2), _revolute(x, y), _prismatic(theta2)]
         )
+
+
+def convex_ccw(v: NDArray[np.float64], what: str) -> NDArray[np.float64]:
+    """The polygon ``v (k, 2)`` counter-clockwise; a ValueError naming ``what`` unless it
+    is convex with a positive area (no repeated vertex, no reflex corner)."""
+    x, y = v[:, 0], v[:, 1]
+    area = 0.5 * float((x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
+    if area < 0:
+        v = v[::-1].copy()
+    e = np.roll(v, -1, axis=0) - v
+    if abs(area) <= 1e-12 or np.any(np.hypot(e[:, 0], e[:, 1]) <= 1e-12):
+        raise ValueError(f"{what} must have a positive area and distinct vertices")
+    turn = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
+    if np.any(turn < -1e-12 * np.abs(e).max() ** 2):
+        raise ValueError(f"{what} must be convex (vertices in order around it)")
+    return v

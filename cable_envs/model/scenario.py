@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import kernels
 from .closure import Closure
 from .payload import Payload
+from .regions import inside_polygon, project_planar
 from .robots import Gantry, Robot
 from .validation import as_finite_array
 
@@ -126,6 +127,33 @@ class Scenario:
         for a in self.robots:
             self._slices.append(slice(start, start + a.dof))
             start += a.dof
+        # the affine winch map w_j = origin_j + sum_c coef[j, c] q[cols[j, c]] (kernels)
+        m, d = len(self.robots), start
+        origin, cols = np.zeros((m, 2)), np.zeros((m, 2), dtype=np.int64)
+        coef, ncol = np.zeros((m, 2, 2)), np.zeros(m, dtype=np.int64)
+        dense = np.zeros((m, 2, d))
+        for j, (a, sl) in enumerate(zip(self.robots, self._slices)):
+            o, M = a.winch_affine()
+            origin[j] = o
+            dense[j, :, sl] = M
+            ncol[j] = a.dof
+            for c in range(a.dof):
+                cols[j, c] = sl.start + c
+                coef[j, c] = M[:, c]
+        self._wmap = (origin, cols, coef, ncol)
+        self._dense = dense
+        # the move's layout: -1 a scalar coordinate, r >= 0 the x of planar robot r, -2 its y
+        planar = np.full(d, -1, dtype=np.int64)
+        planars = [(a, sl) for a, sl in zip(self.robots, self._slices) if a.dof == 2]
+        k_max = max([len(a.vertices()) for a, _ in planars if a.region is not None] or [1])
+        verts = np.zeros((max(len(planars), 1), k_max, 2))
+        nv = np.zeros(max(len(planars), 1), dtype=np.int64)
+        for r, (a, sl) in enumerate(planars):
+            planar[sl.start], planar[sl.start + 1] = r, -2
+            if a.region is not None:
+                v = a.vertices()
+                verts[r, : len(v)], nv[r] = v, len(v)
+        self._motion = (planar, verts, nv)
 
     # ------------------------------------------------------------------ names
     @property
@@ -169,6 +197,56 @@ class Scenario:
         return self._rails
 
     @property
+    def winch_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """The affine winch map ``(origin (m, 2), cols (m, 2), coef (m, 2, 2), ncol (m,))``:
+        cable ``j``'s winch is ``origin[j] + sum(coef[j, c] * q[cols[j, c]] for c <
+        ncol[j])`` (a gantry's rail, a mobile base's position, a fixed winch's point). What
+        the compiled kernels take for any team."""
+        return self._wmap
+
+    @property
+    def motion_layout(self) -> tuple[NDArray, NDArray, NDArray]:
+        """How each coordinate of ``q`` moves: ``(planar (dof,), verts (R, k, 2), nv
+        (R,))``. ``planar[j]`` is -1 for a scalar coordinate (a gantry's travel), ``r >= 0``
+        at the x of the ``r``-th planar robot (a mobile base, moved by its planar speed)
+        and -2 at its y; ``verts[r, :nv[r]]`` its polygon region (``nv = 0``: its box)."""
+        return self._motion
+
+    @property
+    def robot_slices(self) -> list[slice]:
+        """Each robot's coordinates in ``q``, in robot order (empty for a fixed winch)."""
+        return list(self._slices)
+
+    @property
+    def movable_robots(self) -> list[Robot]:
+        """The robots with decision variables (all but the fixed winches), in order."""
+        return [a for a in self.robots if a.dof > 0]
+
+    def speed_limits(self, v_max: float) -> NDArray[np.float64]:
+        """Each coordinate's speed limit ``(dof,)``: its robot's own ``v_max``, else the
+        given default (a mobile base's applies to its planar speed)."""
+        out = np.empty(self.dof)
+        for a, sl in zip(self.robots, self._slices):
+            out[sl] = float(v_max if a.v_max is None else a.v_max)
+        return out
+
+    def project(self, q: ArrayLike) -> NDArray[np.float64]:
+        """``q (..., dof)`` with every coordinate in its bounds and every mobile base in
+        its region (the nearest point of it): a planner's candidate made admissible."""
+        out = np.clip(np.array(q, dtype=float), self._lo, self._hi)
+        planar, verts, nv = self._motion
+        for j in np.flatnonzero(planar >= 0):
+            r = planar[j]
+            if nv[r] == 0:
+                continue
+            flat = out.reshape(-1, self.dof)
+            for row in flat:
+                row[j], row[j + 1] = project_planar(row[j], row[j + 1], self._lo[j],
+                                                    self._hi[j], self._lo[j + 1],
+                                                    self._hi[j + 1], verts[r], nv[r])
+        return out
+
+    @property
     def inverse_length_scale(self) -> float:
         """``1 / l_c``, ``l_c`` the largest attachment offset: scales the moment rows of
         the pulling map so that TF does not depend on the payload's size."""
@@ -194,8 +272,13 @@ class Scenario:
         return self._attach.copy()
 
     def mid_base(self) -> NDArray[np.float64]:
-        """Every robot in the middle of its range (mid-stroke for gantries)."""
-        return 0.5 * (self._lo + self._hi)
+        """Every robot in the middle of its range (mid-stroke for gantries, the centre of a
+        mobile base's region)."""
+        mid = 0.5 * (self._lo + self._hi)
+        for a, sl in zip(self.robots, self._slices):
+            if getattr(a, "region", None) is not None:
+                mid[sl] = a.mid_base()
+        return mid
 
     def fingerprint(self) -> str:
         """A digest of what the scenario *is* (robots, payload, arena), not of what it is
@@ -209,7 +292,9 @@ class Scenario:
                 round(float(v), 12) if isinstance(v, (int, float, np.floating, np.integer))
                 and not isinstance(v, bool) else v)
 
-        robots = [{k: num(v) for k, v in dataclasses.asdict(r).items()} for r in self.robots]
+        # unset options (None) are left out, so adding one does not change old fingerprints
+        robots = [{k: num(v) for k, v in dataclasses.asdict(r).items() if v is not None}
+                  for r in self.robots]
         data = {"robots": robots, "outline": num(np.asarray(self.payload.outline).tolist()),
                 "com": num(np.asarray(self.payload.com).tolist()),
                 "attachments": num(self.attachments.tolist()), "arena": num(list(self.arena))}
@@ -238,6 +323,18 @@ class Scenario:
                 f"the range [{self._lo[j]:.6g}, {self._hi[j]:.6g}] of "
                 f"{self._coordinate_name(j)}"
             )
+        planar, verts, nv = self._motion
+        for j in np.flatnonzero(planar >= 0):
+            r = planar[j]
+            if nv[r] == 0:
+                continue
+            flat = b.reshape(-1, self.dof)
+            for i, row in enumerate(flat):
+                if not inside_polygon(row[j], row[j + 1], verts[r], nv[r], 1e-9):
+                    raise ValueError(
+                        f"{what}: ({row[j]:.6g}, {row[j + 1]:.6g}) (row {i}) is outside the "
+                        f"region of {self._coordinate_name(j).rsplit(' coordinate', 1)[0]}"
+                    )
         return b
 
     def _coordinate_name(self, j: int) -> str:
@@ -260,10 +357,7 @@ class Scenario:
         if self._rails is not None:
             origin, direction = self._rails
             return origin + b[..., :, None] * direction
-        flat = b.reshape(int(np.prod(b.shape[:-1])), self.base_dim)
-        out = np.array([[a.winch(row[sl]) for a, sl in zip(self.robots, self._slices)]
-                        for row in flat]).reshape(len(flat), self.num_agents, 2)
-        return out.reshape(*b.shape[:-1], self.num_agents, 2)
+        return self._wmap[0] + np.einsum("jkd,...d->...jk", self._dense, b)
 
     def attachment_world(self, pose: ArrayLike) -> NDArray[np.float64]:
         """World positions ``(..., m, 2)`` of the attachment points for COM poses."""
@@ -311,12 +405,13 @@ class Scenario:
         tf = np.empty(n_cfg)
         status = np.empty(n_cfg, dtype=np.int8)
         f = np.zeros((n_cfg, m))
-        if method == "exact" and self._rails is not None:
+        if method == "exact":
             p = np.ascontiguousarray(p, dtype=float)
             b = np.ascontiguousarray(b, dtype=float)
-            origin, direction = self._rails
-            kernels.closure_of_rails(p, b, origin, direction, self._attach, self._inv_lc,
-                                     False, tf, status, f)
+            if self.dof == 0:
+                b = np.zeros((len(b), 1))  # the kernel reads q[...] only where ncol > 0
+            kernels.closure_of_team(p, b, *self._wmap, self._attach, self._inv_lc, False,
+                                    tf, status, f)
             return tf, status, f
         from .closure import _evaluate
 

@@ -1,0 +1,51 @@
+"""A mobile base's region: a box or a convex polygon, and the projection into it (compiled).
+
+The region's convexity is what makes the robots' move simple: the straight move from a
+point inside toward a target inside stays inside, so a move is "head for the target
+projected into the region, at most ``v_max * dt``". A polygon is given counter-clockwise
+(:func:`cable_envs.model.robots.convex_ccw`); a box needs no polygon (``nv = 0``: the
+clip to the bounds is the projection).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+__all__ = ["inside_polygon", "project_planar"]
+
+
+@nb.njit(cache=True)
+def inside_polygon(px, py, verts, nv, tol):
+    """Whether ``(px, py)`` lies in the convex CCW polygon ``verts[:nv]`` (within ``tol``
+    metres of every edge's line)."""
+    for k in range(nv):
+        ax, ay = verts[k, 0], verts[k, 1]
+        kn = k + 1 if k + 1 < nv else 0
+        ex, ey = verts[kn, 0] - ax, verts[kn, 1] - ay
+        # left of every edge (CCW): cross(e, p - a) >= 0, scaled to a distance
+        if ex * (py - ay) - ey * (px - ax) < -tol * np.sqrt(ex * ex + ey * ey):
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def project_planar(px, py, lo_x, hi_x, lo_y, hi_y, verts, nv):
+    """The point of the region nearest to ``(px, py)``: the box ``[lo, hi]``, or (``nv >
+    0``) the convex CCW polygon ``verts[:nv]`` inside that box."""
+    px = min(max(px, lo_x), hi_x)
+    py = min(max(py, lo_y), hi_y)
+    if nv == 0 or inside_polygon(px, py, verts, nv, 0.0):
+        return px, py
+    best, bx, by = np.inf, px, py
+    for k in range(nv):
+        ax, ay = verts[k, 0], verts[k, 1]
+        kn = k + 1 if k + 1 < nv else 0
+        ex, ey = verts[kn, 0] - ax, verts[kn, 1] - ay
+        t = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
+        t = min(max(t, 0.0), 1.0)
+        cx, cy = ax + t * ex, ay + t * ey
+        d = (cx - px) ** 2 + (cy - py) ** 2
+        if d < best:
+            best, bx, by = d, cx, cy
+    return bx, by
