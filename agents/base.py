@@ -67,6 +67,8 @@ class Planner(ABC):
         for t in range(task.T - 1):
             a = time.perf_counter()
             l1[t + 1] = self.act(t, l1[t].copy())
+            if task.has_polygons:  # a candidate off a polygon region: its nearest point
+                l1[t + 1] = task.admissible(l1[t + 1])
             secs[t] = time.perf_counter() - a
         secs += setup / max(task.T - 1, 1)
         return Plan(l1, secs, dict(getattr(self, "info", {})))

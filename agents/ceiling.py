@@ -7,8 +7,9 @@ decided and not counted, as in :func:`agents.metrics.path_metrics`).
 
 The per-pose best is found by search: a lattice of ``n`` points per axis over the whole box
 of configurations (one batched TF call per pose), then the pattern search of
-:mod:`agents.search` from the best lattice point. It runs at lattices of increasing ``n``
-(``levels``) and reports each level's mean: the search has converged when the last levels
+:mod:`agents.search` from the best lattice point (with more than four variables also
+from the previous pose's best, as the best moves continuously along a path). It runs at
+lattices of increasing ``n`` (``levels``) and reports each level's mean: the search has converged when the last levels
 agree (``converged``: within ``tol``). Each level's per-pose value is the best found so far
 (a finer lattice can only add candidates), so the sequence never falls.
 """
@@ -52,10 +53,13 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     # at most ~4e5 candidates a pose and lattice: fewer points per axis for more variables
     cap = int(np.floor(4e5 ** (1 / len(lo))))
     levels = tuple(dict.fromkeys(min(n, cap) for n in levels))
+    if len(levels) < 2:  # many variables: two lattices still, so convergence can show
+        levels = tuple(range(max(2, cap - 2), cap + 1))
     best = np.full(T, -1.0)
     best[0] = float(task.tf(0, task.l1_start[None])[0])
     arg = np.tile(task.l1_start, (T, 1))
     means = []
+    many = len(lo) > 4
     for n in levels:
         cand = lattice_points(lo, hi, n)
         for t in range(1, T):
@@ -69,6 +73,10 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
             x, v, _ = maximise_in_box(f, lo, hi, x0=x0, per_axis=2, tol=1e-5)
             if v > best[t]:
                 best[t], arg[t] = v, x
+            if many:  # a coarse lattice in many variables: climb from the last pose's best too
+                x, v, _ = maximise_in_box(f, lo, hi, x0=arg[t - 1], per_axis=2, tol=1e-5)
+                if v > best[t]:
+                    best[t], arg[t] = v, x
         means.append(float(best[1:].mean()))
     converged = len(means) >= 2 and abs(means[-1] - means[-2]) <= tol
     return Ceiling(best, means, tuple(levels), converged)

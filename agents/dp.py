@@ -75,16 +75,18 @@ class DPPlanner(Planner):
         # a few value arrays live at once (the DP's, its running maxima, the TF batch)
         need_mb = 4 * states * 8 / 2**20
         if need_mb > max(self.memory_mb, 1.0) * 4:
-            fit = int(np.floor((self.memory_mb * 2**20 / 32) ** (1 / task.m)))
+            shrink = (self.memory_mb * 4 / need_mb) ** (1 / task.m)
+            fit = max(2, int(np.floor(max(grid.shape) * shrink)))
             raise ValueError(f"DP: a grid of {' x '.join(map(str, grid.shape))} = {states:.3g} "
                              f"states for {task.m} decision variables needs about "
                              f"{need_mb / 1024:.1f} GB, more than its memory_mb = "
-                             f"{self.memory_mb:g} allows: use fewer points (about {fit} per "
-                             "stroke fit), or another planner")
+                             f"{self.memory_mb:g} allows: use fewer points (about {fit} on the "
+                             "longest axis fit, if v_max * dt allows that spacing), or another "
+                             "planner; the velocity-free ceiling bounds every method on any team")
         sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
                                self.memory_mb)
         l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
-                                             task.vstep, *task.bounds, self.refine)
+                                             task.box_vstep, *task.bounds, self.refine)
         self.grid = grid
         self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,
                      "evaluations": sol.evaluations + evals,

@@ -14,17 +14,20 @@ __all__ = ["StrokeGrid", "min_points"]
 
 
 def min_points(task: Task) -> int:
-    """The fewest grid points per stroke with which every carriage can move one cell in a
-    step (spacing <= ``v_max * dt`` on the longest stroke)."""
+    """The fewest grid points on the longest axis with which every robot can move one cell
+    in a step (the common spacing at most every axis's :attr:`Task.box_vstep`)."""
     lo, hi = task.bounds
-    return int(np.ceil(((hi - lo) / task.vstep).max() - 1e-9)) + 1
+    return int(np.ceil((hi - lo).max() / task.box_vstep.min() - 1e-9)) + 1
 
 
 @dataclass(frozen=True)
 class StrokeGrid:
-    """``points`` per stroke (spacing ``h = stroke / (points - 1)``), shifted so that the
-    task's start is a lattice point; a move may change each index by ``radius`` at most,
-    ``radius = floor(v_max dt / h)``, so the velocity bound holds exactly on the grid.
+    """``points`` on the longest axis (a stroke, or a side of a region's box): one spacing
+    ``h = longest / (points - 1)`` on every axis, shifted so that the task's start is a
+    lattice point; a move may change each index by ``radius`` at most, ``radius =
+    floor(box_vstep / h)``, so the velocity bound holds exactly on the grid. (For the
+    paper's four 1 m strokes: ``points`` per stroke. One spacing keeps a short axis, such
+    as a mobile base's 0.2 m strip, from taking as many points as a long one.)
 
     ``points`` is a minimum: where a stroke is so long (or ``v_max dt`` so short) that a
     step could not move one cell, the grid takes the fewest points that let it
@@ -41,8 +44,8 @@ class StrokeGrid:
             raise ValueError(f"grid points must be an integer >= 2, got {points!r}")
         lo, hi = task.bounds
         points = max(int(points), min_points(task))
-        h = (hi - lo) / (points - 1)
-        radius = cells_per_step(task.vstep, h)
+        h = np.full(len(lo), (hi - lo).max() / (points - 1))
+        radius = cells_per_step(task.box_vstep, h)
         axes, start = [], []
         for j in range(task.m):
             s = task.l1_start[j]

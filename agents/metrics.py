@@ -27,7 +27,7 @@ class Metrics:
     steps_to_closure: int | None  #: first pose index in closure (0: the start); None: never
     total_motion: float  #: sum over gantries and steps of |dl1|, m
     peak_speed: float  #: largest |dl1| / dt of any gantry, m/s
-    velocity_violations: int  #: (step, gantry) pairs over v_max * dt or off the stroke
+    velocity_violations: int  #: (step, robot) pairs over v_max * dt or off a stroke or region
     ms_per_decision: float  #: wall time per decision (a plan-ahead method: total / (T-1))
 
     def as_dict(self) -> dict:
@@ -38,8 +38,14 @@ def velocity_violations(task: Task, l1: NDArray) -> int:
     """Count moves faster than ``v_max`` and positions off the strokes in a plan."""
     lo, hi = task.bounds
     d = np.abs(np.diff(l1, axis=0))
+    planar = task.scenario.motion_layout[0]
+    for j in np.flatnonzero(planar >= 0):  # a mobile base: its planar speed
+        d[:, j] = np.hypot(d[:, j], d[:, j + 1])
+        d[:, j + 1] = 0.0
     fast = int((d > task.vstep + VELOCITY_TOL).sum())
     off = int(((l1 < lo - VELOCITY_TOL) | (l1 > hi + VELOCITY_TOL)).sum())
+    if task.has_polygons:  # off a polygon region
+        off += int((np.abs(task.admissible(l1) - l1) > VELOCITY_TOL).any(axis=-1).sum())
     return fast + off
 
 
@@ -51,8 +57,7 @@ def path_metrics(task: Task, l1: NDArray, decision_seconds: NDArray | float
         raise ValueError(f"a plan must have shape (T, m) = {(task.T, task.m)}, got {l1.shape}")
     if not np.isfinite(l1).all():
         raise ValueError("a plan has non-finite gantry positions")
-    lo, hi = task.bounds
-    tf = task.scenario.tension_factor(task.trajectory, np.clip(l1, lo, hi))
+    tf = task.scenario.tension_factor(task.trajectory, task.admissible(l1))
     decided = tf[1:]
     closed = np.flatnonzero(tf > 0)
     d = np.abs(np.diff(l1, axis=0))

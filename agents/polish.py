@@ -23,8 +23,7 @@ __all__ = ["plan_value", "polish_plan"]
 
 def plan_value(task: Task, plan: NDArray) -> float:
     """The sum of TF over poses ``1..T-1`` of a plan ``(T, m)`` (what the DP maximises)."""
-    lo, hi = task.bounds
-    return float(task.scenario.tension_factor(task.trajectory[1:], np.clip(plan[1:], lo, hi)).sum())
+    return float(task.scenario.tension_factor(task.trajectory[1:], task.admissible(plan[1:])).sum())
 
 
 def polish_plan(task: Task, plan: NDArray, sweeps: int = 8, tol: float = 1e-7,
@@ -33,9 +32,9 @@ def polish_plan(task: Task, plan: NDArray, sweeps: int = 8, tol: float = 1e-7,
     module docstring). ``plan[0]`` (the start) is kept."""
     q = np.array(plan, dtype=float)
     lo, hi = task.bounds
-    v = task.vstep
+    v = task.box_vstep
     T = task.T
-    cur = task.scenario.tension_factor(task.trajectory, np.clip(q, lo, hi))
+    cur = task.scenario.tension_factor(task.trajectory, task.admissible(q))
     evals = T
     for _ in range(sweeps):
         gain = 0.0

@@ -9,7 +9,14 @@ from .base import Planner
 from .lattice import refine_repeatedly, solve_lattice_dp
 from .task import Task
 
-__all__ = ["RecedingHorizonPlanner"]
+__all__ = ["MAX_CONFIGS", "RecedingHorizonPlanner"]
+
+#: the most configurations one decision may evaluate (the paper's default needs 313,749)
+MAX_CONFIGS = 1_000_000
+
+
+def _cost(H: int, q: int, m: int) -> int:
+    return sum((2 * h * q + 1) ** m for h in range(1, H + 1))
 
 
 class RecedingHorizonPlanner(Planner):
@@ -23,6 +30,10 @@ class RecedingHorizonPlanner(Planner):
     ``sum_h (2 h substeps + 1)^m`` configurations per decision (313,000 for 4 gantries,
     H = 5, substeps = 2). The plan is then re-optimised ``refine`` times on a lattice
     twice as fine in a tube of +-2 cells around it, as the DP optimum is.
+
+    A team with more decision variables (``(2 H substeps + 1)^m`` grows fast: 21^8 for
+    four mobile bases) plans on what fits in :data:`MAX_CONFIGS` configurations per
+    decision: ``substeps`` then ``horizon`` shrink (to 1 and 2 for eight variables).
     """
 
     name = "receding"
@@ -42,10 +53,12 @@ class RecedingHorizonPlanner(Planner):
 
     def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
         task = self.task
-        H = min(self.horizon, task.T - 1 - t)
-        q = self.substeps
+        H, q = self.horizon, self.substeps
+        while _cost(H, q, task.m) > MAX_CONFIGS and (q > 1 or H > 1):
+            q, H = (q - 1, H) if q > 1 else (q, H - 1)
+        H = min(H, task.T - 1 - t)
         lo, hi = task.bounds
-        h = task.vstep / q
+        h = task.box_vstep / q
         axes, start = [], []
         for j in range(task.m):
             k = np.arange(-H * q, H * q + 1)
@@ -57,7 +70,7 @@ class RecedingHorizonPlanner(Planner):
         sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, q), H)
         path = np.stack([axes[j][sol.path[:, j]] for j in range(task.m)], axis=1)
         # finer lattices in a tube around the plan
-        path, _, evals = refine_repeatedly(stage, path, h, task.vstep, lo, hi, self.refine,
+        path, _, evals = refine_repeatedly(stage, path, h, task.box_vstep, lo, hi, self.refine,
                                            half_cells=2)
         self.info["evaluations"] += sol.evaluations + evals
         return path[1]

@@ -1,11 +1,19 @@
-"""The planning problem: one scenario, one payload trajectory, the gantries' limits.
+"""The planning problem: one scenario, one payload trajectory, the robots' limits.
 
 A :class:`Task` is what every planner, the environments' drivers and the benchmark share,
 so a method is always compared with another on the same poses, start and limits.
 Semantics are the environments' (DESIGN.md): the configuration at pose 0 is the start
 (``initial_positions``, default mid-stroke); at each step ``t -> t + 1`` a planner picks the
-gantry positions for pose ``t + 1``, each within ``v_max * dt`` of the current one and
-within its stroke; that configuration's TF is the step's reward.
+team's configuration ``q`` for pose ``t + 1`` (every gantry within ``v_max * dt`` of its
+current position and within its stroke; every mobile base within ``v_max * dt`` in the
+plane and within its region); that configuration's TF is the step's reward.
+
+The planners search boxes of configurations. For a gantry team the reachable set *is* a
+box; a mobile base's is a disc, so they search the largest box inside it
+(:attr:`Task.box_vstep`: ``v_max dt / sqrt(2)`` per axis), which keeps every plan feasible
+at the price of slower straight moves. Candidates outside a polygon region are
+evaluated, and returned, at their nearest point inside it (:meth:`Task.admissible`): the
+projection never lengthens a move, so a feasible plan stays feasible.
 """
 
 from __future__ import annotations
@@ -17,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cable_envs.model import Scenario, load_scenario
-from cable_envs.problem import DEFAULTS, Problem, move_toward
+from cable_envs.problem import DEFAULTS, Problem, team_toward
 from cable_envs.trajectories import is_trajectory_file, make_trajectory, resolve_trajectory
 
 __all__ = ["VELOCITY_TOL", "Task", "make_task"]
@@ -41,9 +49,9 @@ class Task:
 
     def __post_init__(self) -> None:
         s = self.scenario
-        if not s.is_gantry_only:
-            raise ValueError("planners need a scenario whose robots are all gantries, got "
-                             f"{[a.kind for a in s.robots]}")
+        if s.dof == 0:
+            raise ValueError(f"Task: scenario {s.name!r} has no robot that moves (only fixed "
+                             "winches): there is nothing to plan")
         try:
             problem = Problem(s, self.dt, self.v_max, initial_positions=self.initial_positions)
         except ValueError as exc:
@@ -60,34 +68,67 @@ class Task:
 
     @property
     def m(self) -> int:
-        return self.scenario.num_agents
+        """Length of the team's configuration ``q`` (the number of gantries of a gantry
+        team; a mobile base counts 2, a fixed winch 0)."""
+        return self.scenario.dof
 
     @property
     def vstep(self) -> NDArray[np.float64]:
-        """Largest carriage move per step, ``v_max * dt`` for every gantry."""
+        """Largest move per step of each coordinate, ``v_max * dt`` (a mobile base's is its
+        planar distance)."""
         return self.problem.step_limits()
+
+    @property
+    def box_vstep(self) -> NDArray[np.float64]:
+        """Per-axis limits of the largest box of moves inside the reachable set: ``vstep``
+        for a gantry, ``vstep / sqrt(2)`` for each axis of a mobile base (see the module
+        docstring). What the box-searching planners use."""
+        planar = self.scenario.motion_layout[0]
+        v = self.vstep
+        return np.where(planar == -1, v, v / np.sqrt(2.0))
+
+    @property
+    def box_moves(self) -> bool:
+        """Whether every coordinate moves on its own (a gantry team): the reachable set is
+        then exactly the box of :attr:`vstep`."""
+        return bool(np.all(self.scenario.motion_layout[0] == -1))
+
+    @property
+    def has_polygons(self) -> bool:
+        """Whether a mobile base's region is a polygon (candidates need projecting)."""
+        return bool(np.any(self.scenario.motion_layout[2] > 0))
 
     @property
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return self.scenario.base_bounds
 
+    def admissible(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Configurations ``(..., m)`` clipped to the bounds and projected into the mobile
+        bases' regions (the identity inside them)."""
+        return self.scenario.project(q)
+
     def reachable_box(self, l1: ArrayLike, steps: int = 1) -> tuple[NDArray, NDArray]:
-        """Positions reachable from ``l1`` in ``steps`` steps: a box, clipped to the strokes."""
+        """A box of configurations reachable from ``l1`` in ``steps`` steps (all of them for
+        a gantry team; see :attr:`box_vstep`), clipped to the bounds."""
         lo, hi = self.bounds
         l1 = np.asarray(l1, dtype=float)
-        return np.maximum(lo, l1 - steps * self.vstep), np.minimum(hi, l1 + steps * self.vstep)
+        v = self.box_vstep
+        return np.maximum(lo, l1 - steps * v), np.minimum(hi, l1 + steps * v)
 
     def toward(self, l1: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
-        """One step from ``l1`` toward ``target`` at the velocity limit (per axis)."""
+        """One step from ``l1`` toward ``target`` at the velocity limit: the envs' move
+        (:func:`cable_envs.problem.team_toward`)."""
         q = np.array(l1, dtype=float).reshape(1, self.m)
-        lo, hi = self.bounds
         target = np.ascontiguousarray(np.asarray(target, dtype=float).reshape(1, self.m))
-        move_toward(q, target, self.vstep, lo, hi, np.empty_like(q))  # the envs' move
+        team_toward(q, target, *self.problem.motion(), np.empty_like(q))
         return q[0]
 
     def tf(self, t: int, l1: ArrayLike) -> NDArray[np.float64]:
-        """TF of candidate positions ``l1 (N, m)`` at pose ``t`` (-1 outside closure)."""
+        """TF of candidate configurations ``l1 (N, m)`` at pose ``t`` (-1 outside closure;
+        a candidate outside a polygon region is scored at :meth:`admissible`'s point)."""
         cand = np.ascontiguousarray(np.asarray(l1, dtype=float).reshape(-1, self.m))
+        if self.has_polygons:
+            cand = self.admissible(cand)
         return self.scenario.tension_factor(self.trajectory[t][None], cand)
 
 

@@ -49,8 +49,8 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
             end = o + agent.stroke * d
             ax.plot([o[0], end[0]], [o[1], end[1]], color="0.35", lw=4, solid_capstyle="butt")
         elif isinstance(agent, MobileBase):
-            (x0, y0), (x1, y1) = agent.base_bounds()
-            ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="0.5", ls="--"))
+            ax.add_patch(plt.Polygon(agent.vertices(), closed=True, fc="tab:green",
+                                     alpha=0.12, ec="tab:green", ls="--"))
     c, s = np.cos(pose[2]), np.sin(pose[2])
     R = np.array([[c, -s], [s, c]])
     att_world = att @ R.T + pose[:2]
@@ -61,7 +61,10 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
             ax.plot([e[0], a[0]], [e[1], a[1]], color=cmap(f[i]), lw=2)
         else:
             ax.plot([e[0], a[0]], [e[1], a[1]], color="0.5", lw=1.2, ls="--")
-        ax.plot(*e, marker="s", color="tab:red", ms=8)
+        # each kind its own mark: a gantry's carriage, a mobile base, a fixed anchor
+        style = {"gantry": ("s", "tab:red"), "mobile": ("o", "tab:green"),
+                 "fixed": ("^", "tab:purple")}.get(agent.kind, ("s", "tab:red"))
+        ax.plot(*e, marker=style[0], color=style[1], ms=8 if agent.kind == "gantry" else 9)
         ax.annotate(agent.name, e, textcoords="offset points", xytext=(4, 4), fontsize=8)
     outline = scenario.payload.world_outline(pose)
     ax.fill(outline[:, 0], outline[:, 1], color="tab:orange", alpha=0.45, ec="tab:brown")

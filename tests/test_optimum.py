@@ -59,7 +59,7 @@ def test_a_dp_grid_that_does_not_fit_is_refused_by_name_and_the_ceiling_scales()
     ring = ring_scenario(6)  # six gantries: 41^6 states do not fit
     task = Task(ring, np.zeros((6, 3)), v_max=1.0)
     with pytest.raises(ValueError, match=r"DP: a grid of 41 x 41 x 41 x 41 x 41 x 41 .* use fewer "
-                                         r"points \(about \d+ per stroke fit\)"):
+                                         r"points \(about \d+ on the longest axis fit"):
         rollout(make_planner_on_grid("dp", 41), task)
     c = velocity_free_ceiling(task)  # lattices capped for six variables
     assert max(c.levels) ** 6 <= 4e5 and c.mean_tf <= 1.0 and np.all(np.diff(c.level_means) >= 0)

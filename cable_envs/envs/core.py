@@ -271,8 +271,9 @@ class TransportCore:
 
     # ------------------------------------------------------------- the step
     def _evaluate(self, idx: NDArray) -> None:
-        parts.evaluate(idx, self.traj, self.k, self.l1, self.wmap, self.attach, self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
-                       self.angles, self.closure_reward, self.tf_reward)
+        parts.evaluate(idx, self.traj, self.k, self.l1, self.wmap, self.attach, self.inv_lc,
+                       self.tf, self.status, self.tensions, self.lengths, self.angles,
+                       self.closure_reward, self.tf_reward)
 
     def _observe(self) -> None:
         parts.features(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.lengths,

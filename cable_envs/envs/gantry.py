@@ -1,61 +1,20 @@
 """``cable_envs/GantryTransport-v0``: gantries keep a moving payload in wrench closure.
 
 The env is documented in :class:`GantryTransportEnv`'s docstring (laid out as Gymnasium's
-own, ``classic_control/cartpole.py``).
+own, ``classic_control/cartpole.py``). It is the gantry-only case of
+:class:`cable_envs.envs.transport.CableTransportEnv` (one core serves both).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
-import numpy as np
-from gymnasium import spaces
-
-from ..model.kernels import CLOSED
-from .core import EnvConfig, GantryCore
-from .parts import copy_finite, observation
+from .transport import CableTransportEnv, check_action, read_action
 
 __all__ = ["GantryTransportEnv", "check_action", "read_action"]
 
 
-def check_action(action: Any, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
-    """An action as float64 of exactly ``shape`` (the action space's).
-
-    Real numbers only: a bool or complex dtype, or anything not numeric, is a
-    ``TypeError``; another shape, NaN or inf a ``ValueError`` that names the bad entries
-    (by row for a batch)."""
-    try:
-        raw = np.asarray(action)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{what} must be an array of real numbers: {exc}") from None
-    if raw.dtype.kind not in "fiu":
-        raise TypeError(f"{what} must be real numbers (float or int), got dtype {raw.dtype}"
-                        + (f" of {raw.dtype.type.__name__} objects" if raw.dtype.kind == "O" else ""))
-    if raw.shape != shape:
-        raise ValueError(f"{what} must have shape {shape} (the action space's), got {raw.shape}")
-    a = raw.astype(np.float64)
-    bad = ~np.isfinite(a)
-    if bad.any():
-        if a.ndim == 2 and a.shape[0] > 1:
-            rows = np.flatnonzero(bad.any(axis=1))
-            raise ValueError(f"{what}: row(s) {rows[:10].tolist()}{' ...' if len(rows) > 10 else ''} "
-                             "contain NaN or inf")
-        raise ValueError(f"{what} contains NaN or inf at index {np.argwhere(bad)[0].tolist()}")
-    return a
-
-
-def read_action(action: Any, out: np.ndarray, what: str = "action") -> np.ndarray:
-    """An action of ``out``'s shape as float64: the common case (a float32 or float64 array
-    of that shape) is copied into the buffer ``out`` in one compiled call, anything else
-    goes through :func:`check_action` (a fresh array, or the error that names what is wrong)."""
-    if (type(action) is np.ndarray and action.shape == out.shape and action.dtype.char in "fd"
-            and copy_finite(action, out)):
-        return out
-    return check_action(action, out.shape, what)
-
-
-class GantryTransportEnv(gym.Env):
+class GantryTransportEnv(CableTransportEnv):
     """
     ## Description
 
@@ -173,78 +132,10 @@ class GantryTransportEnv(gym.Env):
       only (``initial_positions`` used to stay); ``info`` gained ``q`` and ``pose``.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
-
-    def __init__(self, render_mode: str | None = None, **config: Any):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                             f"got {render_mode!r}")
-        self.config = EnvConfig.from_kwargs(config)
-        self.core = GantryCore(self.config, 1)
-        self.render_mode = render_mode
-        m = self.core.m
-        self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
-        self.observation_space = self.core.observation_box()
-        self._obs_lo, self._obs_hi = self.observation_space.low, self.observation_space.high
-        self.observation_names = self.core.observation_names()
-        self._renderer = None
-        self._has_reset = False
-        self._row = np.zeros(m)  # the action buffer; the core steps it as one row
-        self._action = self._row.reshape(1, m)
-
-    @property
-    def scenario(self):
-        return self.core.scenario
-
-    @property
-    def trajectory(self) -> np.ndarray:
-        """The current episode's poses ``(T, 3)`` (a copy)."""
-        return self.core.traj[0, : self.core.t_len[0]].copy()
-
-    def _obs(self) -> np.ndarray:
-        return observation(self.core.features, 0, self.core.obs_index, self._obs_lo, self._obs_hi)
+    _who = "GantryTransport"
+    _gantry_only = True
 
     def _info(self) -> dict[str, Any]:
-        c = self.core
-        return {
-            "tf": float(c.tf[0]),
-            "closed": bool(c.status[0] == CLOSED),
-            "tensions": c.tensions[0].copy(),
-            "cable_lengths": c.lengths[0].copy(),
-            "cable_angles": c.angles[0].copy(),
-            "q": c.l1[0].copy(),
-            "pose": c.traj[0, c.k[0]].copy(),
-            "gantry_positions": c.l1[0].copy(),
-            "motion": float(c.motion[0]),
-            "step": int(c.k[0]),
-        }
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        self.core.reset_one(self.np_random, options)
-        self._has_reset = True
-        return self._obs(), self._info()
-
-    def step(self, action):
-        if not self._has_reset:
-            raise gym.error.ResetNeeded("call reset() before step()")
-        a = read_action(action, self._row)
-        terminated = bool(self.core.step(self._action if a is self._row else a.reshape(1, -1))[0])
-        if self.render_mode == "human":
-            self.render()
-        return self._obs(), float(self.core.reward[0]), terminated, False, self._info()
-
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode to make()")
-            return None
-        if self._renderer is None:
-            from .rendering import Renderer
-
-            self._renderer = Renderer(self.core.scenario, self.render_mode)
-        return self._renderer.draw_env(self.core)
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        info = super()._info()
+        info["gantry_positions"] = info["q"].copy()
+        return info

@@ -40,7 +40,7 @@ class Renderer:
         return None
 
     def draw_env(self, core, i: int = 0):
-        """Draw environment ``i`` of a :class:`~cable_envs.envs.core.GantryCore`."""
+        """Draw environment ``i`` of a :class:`~cable_envs.envs.core.TransportCore`."""
         k = int(core.k[i])
         path = core.traj[i, k: core.t_len[i]]
         return self.draw(path[0], core.l1[i], path, k, float(core.tf[i]))

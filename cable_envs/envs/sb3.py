@@ -50,7 +50,7 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = check_action(actions, (self.num_envs, self.venv.core.m), "actions")
+        self._actions = check_action(actions, (self.num_envs, self.venv.core.d), "actions")
 
     def step_wait(self):
         core = self.venv.core

@@ -1,7 +1,10 @@
-"""A natively batched ``VectorEnv`` of :class:`GantryTransportEnv` (one compiled step).
+"""A natively batched ``VectorEnv`` of :class:`CableTransportEnv` (one compiled step), for
+any team; :class:`GantryTransportVectorEnv` is its gantry-only case.
 
 ``gymnasium.make_vec("cable_envs/GantryTransport-v0", num_envs=1024,
-vectorization_mode="vector_entry_point")`` builds it. It follows Gymnasium's own vector envs:
+vectorization_mode="vector_entry_point")`` builds the latter, and
+``make_vec("cable_envs/CableTransport-v0", ..., scenario="mixed")`` the former. It follows
+Gymnasium's own vector envs:
 
 * ``autoreset_mode`` (an attribute and in ``metadata``; pass it to ``make_vec`` as a keyword
   argument) is one of :class:`gymnasium.vector.AutoresetMode`: ``NEXT_STEP`` (the default:
@@ -29,11 +32,11 @@ from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..model.kernels import CLOSED
-from .core import EnvConfig, GantryCore
-from .gantry import read_action
+from .core import EnvConfig, TransportCore
 from .parts import observations
+from .transport import read_action
 
-__all__ = ["GantryTransportVectorEnv"]
+__all__ = ["CableTransportVectorEnv", "GantryTransportVectorEnv"]
 
 from gymnasium.vector import AutoresetMode
 
@@ -50,8 +53,11 @@ def _autoreset_mode(mode: Any) -> AutoresetMode:
                      f"{[m.name for m in AutoresetMode]}, got {mode!r}")
 
 
-class GantryTransportVectorEnv(VectorEnv):
-    """``num_envs`` gantry-transport environments stepped as arrays."""
+class CableTransportVectorEnv(VectorEnv):
+    """``num_envs`` cable-transport environments (any team) stepped as arrays."""
+
+    _who = "CableTransport"
+    _gantry_only = False
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10,
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -71,11 +77,15 @@ class GantryTransportVectorEnv(VectorEnv):
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.config = EnvConfig.from_kwargs(config)
+        self.config = EnvConfig.from_kwargs(config, self._who)
+        s = self.config.problem.load_scenario()
+        if self._gantry_only and not s.is_gantry_only:
+            raise ValueError(f"{self._who}-v0 needs a scenario whose robots are all gantries, "
+                             f"got {[a.kind for a in s.robots]}: use cable_envs/CableTransport-v0")
         self.num_envs = int(num_envs)
-        self.core = GantryCore(self.config, self.num_envs)
+        self.core = TransportCore(self.config, self.num_envs)
         self.render_mode = render_mode
-        self.single_action_space = spaces.Box(-1.0, 1.0, (self.core.m,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.core.d,), np.float32)
         self.single_observation_space = self.core.observation_box()
         self.observation_names = self.core.observation_names()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -86,7 +96,7 @@ class GantryTransportVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
         self._renderer = None
-        self._action = np.zeros((self.num_envs, self.core.m))
+        self._action = np.zeros((self.num_envs, self.core.d))
 
     def observations(self) -> np.ndarray:
         """Every sub-env's current observation, a fresh ``(num_envs, d)`` float32 array."""
@@ -97,8 +107,11 @@ class GantryTransportVectorEnv(VectorEnv):
         q = c.l1.copy()  # one copy under both names
         return {"tf": c.tf.copy(), "closed": c.status == CLOSED, "tensions": c.tensions.copy(),
                 "cable_lengths": c.lengths.copy(), "cable_angles": c.angles.copy(),
-                "q": q, "pose": c.poses(), "gantry_positions": q, "motion": c.motion.copy(),
+                "q": q, "pose": c.poses(), **self._q_aliases(q), "motion": c.motion.copy(),
                 "step": c.k.copy()}
+
+    def _q_aliases(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        return {}
 
     def trajectories_for(self, idx: np.ndarray, fixed: np.ndarray | None = None):
         """Trajectories for sub-envs ``idx``: ``fixed`` (a reset option), else the configured
@@ -186,3 +199,13 @@ class GantryTransportVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         self._renderer = None
+
+
+class GantryTransportVectorEnv(CableTransportVectorEnv):
+    """``num_envs`` gantry-transport environments stepped as arrays (gantry teams only)."""
+
+    _who = "GantryTransport"
+    _gantry_only = True
+
+    def _q_aliases(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        return {"gantry_positions": q}

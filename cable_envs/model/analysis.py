@@ -144,6 +144,7 @@ def optimise_design(
         lo, hi = scenario.base_bounds
 
         def batch(x: NDArray) -> NDArray:
+            x = scenario.project(x)  # a mobile base's polygon region: its nearest point
             tf = scenario.tension_factor(np.tile(poses, (len(x), 1)), np.repeat(x, n_p, axis=0))
             return tf.reshape(len(x), n_p).mean(axis=1)
     else:
@@ -166,6 +167,8 @@ def optimise_design(
         count += res.nfev
         if -res.fun > best_tf:
             best_tf, best_x = float(-res.fun), np.clip(res.x, lo, hi)
+    if over == "base":
+        best_x = scenario.project(best_x)
     att = (scenario.attachments if over == "base"
            else scenario.payload.perimeter_points(best_x))
     return DesignResult(best_tf, best_x, over, best_x if over == "base" else fixed_base, att,

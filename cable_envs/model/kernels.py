@@ -178,6 +178,79 @@ def closure_of_rails4(poses, rail_s, origin, direction, lo, hi, attach, inv_lc, 
     return n_bad
 
 
+@nb.njit(inline="always", fastmath=_FAST, error_model="numpy")
+def _winch_column(x, y, s, c, wx, wy, px, py, inv_lc):
+    """:func:`_rail_column` for a winch already placed at ``(wx, wy)``."""
+    rx = c * px - s * py
+    ry = s * px + c * py
+    vx = wx - x - rx
+    vy = wy - y - ry
+    return vx, vy, (rx * vy - ry * vx) * inv_lc, vx * vx + vy * vy
+
+
+@nb.njit(cache=True, fastmath=_FAST, error_model="numpy")
+def closure_of_team4(poses, q, origin, cols, coef, ncol, lo, hi, attach, inv_lc, tf, status):
+    """Closed-form TF for any team of four cables (gantries, mobile bases, fixed winches),
+    straight from configurations: :func:`closure_of_rails4` with the winches placed by the
+    affine winch map (:func:`winch_at`) in a first pass over each block.
+
+    ``q (N, dof)`` within ``[lo, hi] (dof,)`` (box bounds only: a polygon region is the
+    caller's check). Returns the number of configurations with a non-finite value or a
+    coordinate out of range."""
+    min_len2 = (LENGTH_TOL / inv_lc) ** 2
+    px0, py0, px1, py1 = attach[0, 0], attach[0, 1], attach[1, 0], attach[1, 1]
+    px2, py2, px3, py3 = attach[2, 0], attach[2, 1], attach[3, 0], attach[3, 1]
+    d = q.shape[1]
+    tol = 1e-9
+    buf = np.empty((12, _BLOCK))
+    X, Y, PH, OK = buf[0], buf[1], buf[2], buf[3]
+    W = buf[4:]  # the four winches' x, y
+    n_bad = 0
+    n_cfg = q.shape[0]
+    one_pose = poses.shape[0] == 1 and n_cfg > 1
+    for start in range(0, n_cfg, _BLOCK):
+        nb_ = min(_BLOCK, n_cfg - start)
+        for i in range(nb_):
+            k = start + i
+            kp = 0 if one_pose else k
+            X[i] = poses[kp, 0]
+            Y[i] = poses[kp, 1]
+            PH[i] = poses[kp, 2]
+            inb = True
+            for j in range(d):
+                v = q[k, j]
+                inb = inb & (v >= lo[j] - tol) & (v <= hi[j] + tol)  # False for NaN
+            OK[i] = 1.0 if inb else 0.0
+            for j in range(4):
+                wx, wy = winch_at(j, q[k], origin, cols, coef, ncol)
+                W[2 * j, i] = wx
+                W[2 * j + 1, i] = wy
+        for i in range(nb_):
+            x = X[i]
+            y = Y[i]
+            ph = PH[i]
+            fin = (x - x == 0.0) & (y - y == 0.0) & (ph - ph == 0.0) & (OK[i] == 1.0)
+            n_bad += 0 if fin else 1
+            s, c = sincos(ph)
+            a0, b0, c0, q0 = _winch_column(x, y, s, c, W[0, i], W[1, i], px0, py0, inv_lc)
+            a1, b1, c1, q1 = _winch_column(x, y, s, c, W[2, i], W[3, i], px1, py1, inv_lc)
+            a2, b2, c2, q2 = _winch_column(x, y, s, c, W[4, i], W[5, i], px2, py2, inv_lc)
+            a3, b3, c3, q3 = _winch_column(x, y, s, c, W[6, i], W[7, i], px3, py3, inv_lc)
+            n0, n1, n2, n3 = np.sqrt(q0), np.sqrt(q1), np.sqrt(q2), np.sqrt(q3)
+            h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
+            e0, e1, e2, e3 = abs(h0) * n0, abs(h1) * n1, abs(h2) * n2, abs(h3) * n3
+            amax = max(max(e0, e1), max(e2, e3))
+            amin = min(min(e0, e1), min(e2, e3))
+            pos = (h0 > 0.0) & (h1 > 0.0) & (h2 > 0.0) & (h3 > 0.0)
+            neg = (h0 < 0.0) & (h1 < 0.0) & (h2 < 0.0) & (h3 < 0.0)
+            short = (q0 <= min_len2) | (q1 <= min_len2) | (q2 <= min_len2) | (q3 <= min_len2)
+            degenerate = short | (amax <= RANK_TOL * (n0 * n1 * n2 * n3))
+            closed = (pos | neg) & (amin > SIGN_TOL * amax) & ~degenerate
+            tf[start + i] = amin / max(amax, 1e-300) if closed else -1.0
+            status[start + i] = CLOSED if closed else (DEGENERATE if degenerate else OPEN)
+    return n_bad
+
+
 @nb.njit(cache=True)
 def _scale_rows(P, out):
     """Copy ``P`` into ``out`` with each row scaled to max-abs 1 (null space unchanged).

@@ -435,21 +435,26 @@ class Scenario:
         return self.closure(poses, base, method)[0]
 
     def _closure_rails4(self, poses: ArrayLike, base: ArrayLike):
-        """``(tf, status)`` by the four-rail closed-form kernel, or None where it does not
-        apply (other robots, other shapes) or an input is bad (the caller's checks then
-        raise with the position of the bad value)."""
-        if self._rails is None or self.num_agents != 4:
+        """``(tf, status)`` by a four-cable closed-form kernel (four rails, or any team of
+        four cables with box regions), or None where it does not apply (other shapes, a
+        polygon region) or an input is bad (the caller's checks then raise with the
+        position of the bad value)."""
+        if self.num_agents != 4 or self.dof == 0 or np.any(self._motion[2] > 0):
             return None
         p = np.ascontiguousarray(poses, dtype=float)
         b = np.ascontiguousarray(base, dtype=float)
-        if not (p.ndim == 2 and p.shape[1] == 3 and b.ndim == 2 and b.shape[1] == 4
+        if not (p.ndim == 2 and p.shape[1] == 3 and b.ndim == 2 and b.shape[1] == self.dof
                 and len(p) in (1, len(b))):
             return None
         tf = np.empty(len(b))
         status = np.empty(len(b), dtype=np.int8)
-        origin, direction = self._rails
-        n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
-                                          self._attach, self._inv_lc, tf, status)
+        if self._rails is not None:
+            origin, direction = self._rails
+            n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
+                                              self._attach, self._inv_lc, tf, status)
+        else:
+            n_bad = kernels.closure_of_team4(p, b, *self._wmap, self._lo, self._hi,
+                                             self._attach, self._inv_lc, tf, status)
         return (tf, status) if n_bad == 0 else None
 
     def tf_and_closure(self, pose: ArrayLike, base: ArrayLike) -> tuple[float, Closure]:

@@ -1,0 +1,271 @@
+"""``transport_v0``: one PettingZoo agent per movable robot of any team, a shared team
+reward (the TF).
+
+====================  ====================================================================
+Import                ``from cable_envs.multi import transport_v0``
+Actions               Continuous
+Parallel API          Yes
+Manual Control        No
+Agents                ``<kind>_<n>`` per movable robot, ``n`` counting robots of that kind
+                      (``mixed``: ``['gantry_0', 'mobile_0', 'gantry_1']``)
+Agents                one per gantry or mobile base (a fixed winch is part of the world)
+Action Shape          a gantry ``(1,)``, a mobile base ``(2,)`` (``action_space(agent)``)
+Action Values         ``[-1, 1]`` (the target in its stroke or region's box; 0 its middle)
+Observation Shape     local: pose, path, own coordinates, own cable, agent id; global:
+                      the single-agent env's observation
+Observation Values    finite bounds per element (``observation_space(agent)``)
+State Shape           the single-agent env's observation (``state_space``)
+Observation Values    finite bounds per element
+====================  ====================================================================
+
+The dynamics, trajectories and seeding are those of ``cable_envs/CableTransport-v0``
+(the same compiled core), so for the same seed and actions both give identical rewards.
+``gantry_v0`` is this env's gantry-only case.
+
+Observation modes:
+
+``"global"``
+    Every agent sees the single-agent env's full observation.
+``"local"``
+    What one robot could sense: the payload pose and path ahead, its own coordinates
+    (a gantry's carriage, a mobile base's ``x`` and ``y``, scaled to [-1, 1]), its own
+    cable angle and length, and a one-hot agent id (so one shared policy can tell the
+    robots apart). The optional parts of ``obs_include`` add, where named: ``"probe"``,
+    the team's TF at the next pose and its change when this robot alone moves;
+    ``"ahead"``, the team's TF at the poses ahead.
+
+``max_cycles`` truncates an episode after that many steps (default: the trajectory).
+Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec, wrappers
+
+from ..envs.core import OBS_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII, EnvConfig, TransportCore
+from ..envs.parts import observation
+from ..envs.transport import check_action
+from ..model.kernels import CLOSED
+
+__all__ = ["TransportParallelEnv", "agent_names", "env", "parallel_env", "raw_env"]
+
+OBS_MODES = ("global", "local")
+
+
+def agent_names(scenario) -> list[str]:
+    """PettingZoo's ``<kind>_<n>`` names of the scenario's movable robots, in robot order
+    (``n`` counts robots of that kind; fixed winches are not agents)."""
+    count: dict[str, int] = {}
+    names = []
+    for r in scenario.movable_robots:
+        names.append(f"{r.kind}_{count.get(r.kind, 0)}")
+        count[r.kind] = count.get(r.kind, 0) + 1
+    return names
+
+
+class TransportParallelEnv(ParallelEnv):
+    """Parallel cable transport, one agent per movable robot (see the module docs)."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "name": "transport_v0",
+                "render_fps": 10, "is_parallelizable": True}
+    _gantry_only = False
+
+    def __init__(self, obs_mode: str = "local", max_cycles: int | None = None,
+                 render_mode: str | None = None, **config: Any) -> None:
+        self._name = self.metadata["name"]
+        if obs_mode not in OBS_MODES:
+            raise ValueError(f"{self._name}: obs_mode must be one of {OBS_MODES}, got {obs_mode!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"{self._name}: render_mode must be one of "
+                             f"{self.metadata['render_modes']} or None, got {render_mode!r}")
+        if max_cycles is not None and (isinstance(max_cycles, bool) or not isinstance(
+                max_cycles, (int, np.integer)) or max_cycles < 1):
+            raise ValueError(f"{self._name}: max_cycles must be a positive integer, got {max_cycles!r}")
+        self.config = EnvConfig.from_kwargs(config, self._name)
+        s = self.config.problem.load_scenario()
+        if self._gantry_only and not s.is_gantry_only:
+            raise ValueError(f"{self._name} needs a scenario whose robots are all gantries, got "
+                             f"{[a.kind for a in s.robots]}: use cable_envs.multi.transport_v0")
+        self.core = TransportCore(self.config, 1)
+        self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
+        # PettingZoo's <kind>_<n> names: one policy per kind can be shared (TorchRL groups
+        # agents by that prefix); the scenario's robot names stay in the observation names
+        scen = self.core.scenario
+        self.possible_agents = agent_names(scen)
+        self.agents: list[str] = []
+        # each agent's robot: its coordinates in q and its cable
+        self._robots = [(j, sl) for j, sl in enumerate(scen.robot_slices) if sl.stop > sl.start]
+        m = len(self.possible_agents)
+        lo, hi = self.core.feature_bounds()
+        names = self.core.feature_names()
+        if obs_mode == "global":
+            idx = [self.core.obs_index] * m
+        else:
+            idx = self._local_index()
+        self._index = idx
+        self._obs_spaces = {}
+        self.observation_names = {}
+        for i, a in enumerate(self.possible_agents):
+            extra = m if obs_mode == "local" else 0
+            low = np.concatenate([lo[idx[i]], np.zeros(extra)]).astype(np.float32)
+            high = np.concatenate([hi[idx[i]], np.ones(extra)]).astype(np.float32)
+            self._obs_spaces[a] = spaces.Box(low, high, dtype=np.float32)
+            self.observation_names[a] = [names[j] for j in idx[i]] + (
+                [f"is_{b.name}" for b in scen.movable_robots] if extra else [])
+        self._act_spaces = {a: spaces.Box(-1.0, 1.0, (sl.stop - sl.start,), np.float32)
+                            for a, (_, sl) in zip(self.possible_agents, self._robots)}
+        #: PettingZoo's dicts of every agent's spaces (MARL libraries read these)
+        self.observation_spaces = dict(self._obs_spaces)
+        self.action_spaces = dict(self._act_spaces)
+        lo_s, hi_s = lo[self.core.obs_index], hi[self.core.obs_index]
+        #: the global state for centralised critics: the single-agent env's observation
+        self.state_space = spaces.Box(lo_s.astype(np.float32), hi_s.astype(np.float32),
+                                      dtype=np.float32)
+        self._onehot = np.eye(m, dtype=np.float32)
+        self._rng, _ = seeding.np_random(None)
+        self._renderer = None
+        self._cycles = 0
+        self._has_reset = False
+
+    def _local_index(self) -> list[np.ndarray]:
+        """Per agent, the core features a local observation holds (see the module docs)."""
+        core, inc = self.core, self.config.obs_include
+        dropped = [p for p in OBS_PARTS if p not in inc]
+        if dropped:
+            raise ValueError(f"{self._name}: a local observation always holds the pose, the path "
+                             f"and the agent's own gantry and cable, so obs_include can only add "
+                             f"{list(OPTIONAL_OBS_PARTS)} to {list(OBS_PARTS)}; it leaves out "
+                             f"{dropped}")
+        m, d, c = core.m, core.d, 3 + 3 * core.K
+        out = []
+        for j, sl in self._robots:
+            own = list(range(sl.start, sl.stop))
+            parts = [np.arange(c), [c + i for i in own] + [c + d + j, c + d + m + j]]
+            if core.probe_col >= 0:  # its base, then this robot's +r and -r per radius
+                parts.append([core.probe_col] + [core.probe_col + 1 + 2 * (r * d + i) + s
+                                                 for r in range(len(PROBE_RADII)) for i in own
+                                                 for s in (0, 1)])
+            if core.ahead_col >= 0:
+                parts.append(np.arange(core.ahead_col, core.ahead_col + len(core.ahead_steps)))
+            out.append(np.concatenate([np.asarray(p, dtype=np.int64) for p in parts]))
+        return out
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._act_spaces[agent]
+
+    @property
+    def scenario(self):
+        return self.core.scenario
+
+    def state(self) -> np.ndarray:
+        """The global observation (for centralised critics), within :attr:`state_space`."""
+        sp = self.state_space
+        return observation(self.core.features, 0, self.core.obs_index, sp.low, sp.high)
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        f = self.core.features[0]
+        out = {}
+        for i, a in enumerate(self.possible_agents):
+            o = f[self._index[i]].astype(np.float32)
+            if self.obs_mode == "local":
+                o = np.concatenate([o, self._onehot[i]])
+            sp = self._obs_spaces[a]
+            out[a] = np.clip(o, sp.low, sp.high)
+        return out
+
+    def _infos(self) -> dict[str, dict[str, Any]]:
+        c = self.core
+        tf, closed = float(c.tf[0]), bool(c.status[0] == CLOSED)
+        out = {}
+        for a, (j, sl) in zip(self.possible_agents, self._robots):
+            out[a] = {"tf": tf, "closed": closed, "tension": float(c.tensions[0, j]),
+                      "cable_length": float(c.lengths[0, j]), "cable_angle": float(c.angles[0, j]),
+                      "q": c.l1[0, sl].copy(), "step": int(c.k[0])}
+            if sl.stop - sl.start == 1:
+                out[a]["gantry_position"] = float(c.l1[0, sl.start])
+        return out
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self._rng, _ = seeding.np_random(seed)
+        # an unknown option is an error, as in the Gymnasium env; PettingZoo's own api tests
+        # pass the probe {"options": 1} and require reset to accept it: that key is ignored
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"{self._name}: reset options must be a dict, got {type(options).__name__}")
+        opts = {k: v for k, v in (options or {}).items() if k != "options"}
+        self.core.reset_one(self._rng, opts)
+        self.agents = list(self.possible_agents)
+        self._has_reset = True
+        self._cycles = 0
+        return self._observations(), self._infos()
+
+    def step(self, actions: dict[str, Any]):
+        if not self._has_reset:
+            raise RuntimeError(f"{self._name}: call reset() before step()")
+        if not self.agents:
+            raise RuntimeError(f"{self._name}: step() after the episode ended; call reset()")
+        if not isinstance(actions, dict):
+            raise TypeError(f"{self._name}: step() takes a dict of agent name to action "
+                            f"{{{self.possible_agents[0]!r}: ...}}, got {type(actions).__name__}")
+        unknown = sorted(set(actions) - set(self.possible_agents), key=str)
+        if unknown:
+            raise ValueError(f"{self._name}: unknown agent(s) {unknown}; agents: {self.possible_agents}")
+        missing = [a for a in self.agents if a not in actions or actions[a] is None]
+        if missing:
+            raise ValueError(f"{self._name}: no action for agent(s) {missing}")
+        a = np.empty((1, self.core.d))
+        for name, (_, sl) in zip(self.possible_agents, self._robots):
+            a[0, sl] = check_action(actions[name], (sl.stop - sl.start,),
+                                    f"action of agent {name!r}")
+        terminated = bool(self.core.step(a)[0])
+        self._cycles += 1
+        truncated = (not terminated and self.max_cycles is not None
+                     and self._cycles >= self.max_cycles)
+        r = float(self.core.reward[0])
+        obs, infos = self._observations(), self._infos()
+        rewards = {n: r for n in self.agents}
+        terms = {n: terminated for n in self.agents}
+        truncs = {n: truncated for n in self.agents}
+        if terminated or truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terms, truncs, infos
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from ..envs.rendering import Renderer
+
+            self._renderer = Renderer(self.core.scenario, self.render_mode)
+        return self._renderer.draw_env(self.core)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(**kwargs: Any) -> TransportParallelEnv:
+    """The Parallel API environment (keyword arguments as in :class:`TransportParallelEnv`)."""
+    return TransportParallelEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any):
+    """The AEC environment without wrappers (``parallel_to_aec`` of :func:`parallel_env`)."""
+    return parallel_to_aec(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any):
+    """The AEC environment with PettingZoo's order-enforcing wrapper."""
+    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
