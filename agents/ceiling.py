@@ -7,11 +7,12 @@ decided and not counted, as in :func:`agents.metrics.path_metrics`).
 
 The per-pose best is found by search: a lattice of ``n`` points per axis over the whole box
 of configurations (one batched TF call per pose), then the pattern search of
-:mod:`agents.search` from the best lattice point (with more than four variables also
+:mod:`agents.search` from the best lattice point (with more than four variables, also
 from the previous pose's best, as the best moves continuously along a path). It runs at
-lattices of increasing ``n`` (``levels``) and reports each level's mean: the search has converged when the last levels
-agree (``converged``: within ``tol``). Each level's per-pose value is the best found so far
-(a finer lattice can only add candidates), so the sequence never falls.
+lattices of increasing ``n`` (``levels``) and reports each level's mean: the search has
+converged when the last levels agree (``converged``: within ``tol``). Each level's per-pose
+value is the best found so far (a finer lattice can only add candidates), so the sequence
+never falls.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     best[0] = float(task.tf(0, task.l1_start[None])[0])
     arg = np.tile(task.l1_start, (T, 1))
     means = []
-    many = len(lo) > 4
+    many = len(lo) > 4 or not task.box_moves  # (a mobile base: a narrow, long region)
     for n in levels:
         cand = lattice_points(lo, hi, n)
         for t in range(1, T):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from cable_envs.envs.core import GantryCore
+from cable_envs.envs.core import TransportCore
 
 from .base import Planner
 from .task import Task
@@ -18,14 +18,14 @@ from .task import Task
 __all__ = ["action_for", "run_in_env", "run_in_parallel_env", "task_of_core"]
 
 
-def task_of_core(core: GantryCore, name: str = "env") -> Task:
-    """The :class:`Task` of environment 0 of a (reset) :class:`GantryCore`."""
+def task_of_core(core: TransportCore, name: str = "env") -> Task:
+    """The :class:`Task` of environment 0 of a (reset) :class:`TransportCore`."""
     c = core.config
     traj = core.traj[0, : core.t_len[0]].copy()
     return Task(core.scenario, traj, c.dt, c.v_max, core.l1_init.copy(), name)
 
 
-def action_for(core: GantryCore, l1_next: NDArray) -> NDArray[np.float64]:
+def action_for(core: TransportCore, l1_next: NDArray) -> NDArray[np.float64]:
     """The action ``(m,)`` that moves env 0 of ``core`` to ``l1_next``."""
     if core.config.action_mode == "velocity":
         return np.clip((l1_next - core.l1[0]) / core.vstep, -1.0, 1.0)
@@ -55,8 +55,9 @@ def run_in_env(planner: Planner, env, seed: int | None = None,
 def run_in_parallel_env(planner: Planner, env, seed: int | None = None,
                         options: dict | None = None
                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """One episode of the PettingZoo ``gantry_v0`` parallel env: each gantry (agent) gets
-    its own coordinate of the planned positions. Returns shared rewards and positions."""
+    """One episode of a PettingZoo ``transport_v0`` (or ``gantry_v0``) parallel env: each
+    robot (agent) gets its own coordinates of the planned configuration. Returns shared
+    rewards and positions."""
     env.reset(seed=seed, options=options)
     core = env.unwrapped.core if hasattr(env, "unwrapped") else env.core
     planner.reset(task_of_core(core))
@@ -64,7 +65,8 @@ def run_in_parallel_env(planner: Planner, env, seed: int | None = None,
     t = 0
     while env.agents:
         a = action_for(core, planner.act(t, core.l1[0].copy()))
-        _, r, *_ = env.step({name: a[i: i + 1] for i, name in enumerate(env.possible_agents)})
+        sl = env.unwrapped.agent_slices if hasattr(env, "unwrapped") else env.agent_slices
+        _, r, *_ = env.step({name: a[sl[name]] for name in env.possible_agents})
         rewards.append(next(iter(r.values())))
         l1.append(core.l1[0].copy())
         t += 1

@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from cable_envs.multi.transport_v0 import pad
+
 from .actor_kernel import PackedMLP
 from .base import Plan, Planner
 from .task import Task
@@ -152,14 +154,14 @@ class LearnedPlanner(Planner):
         super().reset(task)
         options = {"trajectory": task.trajectory, "initial_positions": task.l1_start}
         if self.mode == "single":
-            from cable_envs.envs import GantryTransportEnv
+            from cable_envs.envs import CableTransportEnv
 
-            self.env = GantryTransportEnv(**self._env_kwargs(task))
+            self.env = CableTransportEnv(**self._env_kwargs(task))
             self._obs, _ = self.env.reset(seed=0, options=options)
         else:
-            from cable_envs.multi import gantry_v0
+            from cable_envs.multi import transport_v0
 
-            self.env = gantry_v0.parallel_env(obs_mode="local", **self._env_kwargs(task))
+            self.env = transport_v0.parallel_env(obs_mode="local", **self._env_kwargs(task))
             self._obs, _ = self.env.reset(seed=0, options=options)
             n = len(self.env.possible_agents)
             if self.mode == "independent" and len(self._policies) != n:
@@ -177,7 +179,7 @@ class LearnedPlanner(Planner):
         return plan
 
     def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
-        core = self.env.core  # both envs it builds expose their GantryCore
+        core = self.env.core  # both envs it builds expose their TransportCore
         if t != self._t or not np.allclose(core.l1[0], l1, atol=1e-9):
             raise RuntimeError(f"{self.name}: a learned policy must be driven step by step from "
                                "its own reset (it keeps its environment's state)")
@@ -190,12 +192,14 @@ class LearnedPlanner(Planner):
         else:
             agents = self.env.possible_agents
             t0 = time.perf_counter()
-            if self.mode == "shared":
-                acts = self._policies["shared"].packed(np.stack([self._obs[a] for a in agents]))
+            sizes = [self.env.action_space(a).shape[0] for a in agents]
+            if self.mode == "shared":  # one policy for every size: padded (multi.sb3.pad)
+                shared = self._policies["shared"].packed
+                acts = shared(np.stack([pad(self._obs[a], shared.obs_dim) for a in agents]))
             else:  # one actor per agent, in the agents' order (files name them as trained)
-                acts = np.stack([actor.packed(self._obs[a][None])[0]
-                                 for actor, a in zip(self._policies.values(), agents)])
+                acts = [actor.packed(self._obs[a][None])[0]
+                        for actor, a in zip(self._policies.values(), agents)]
             self._decisions.append(time.perf_counter() - t0)
-            self._obs, *_ = self.env.step({a: acts[i] for i, a in enumerate(agents)})
+            self._obs, *_ = self.env.step({a: acts[i][: sizes[i]] for i, a in enumerate(agents)})
         self._t += 1
         return core.l1[0].copy()

@@ -22,6 +22,7 @@ import numpy as np
 
 from agents import make_planner, make_planner_on_grid
 from agents.drive import action_for, task_of_core
+from cable_envs.multi.transport_v0 import pad
 from cable_envs.trajectories import (
     NAMED,
     make_trajectory,
@@ -75,12 +76,12 @@ def _demo_paths(cfg, core) -> list[tuple[str, int, np.ndarray]]:
 
 
 def _demo_env(cfg):
-    from cable_envs.envs import GantryTransportEnv
-    from cable_envs.multi import gantry_v0
+    from cable_envs.envs import CableTransportEnv
+    from cable_envs.multi import transport_v0
 
     env_kw = dict(cfg.env)
-    return (GantryTransportEnv(**env_kw) if cfg.mode == "single"
-            else gantry_v0.parallel_env(obs_mode="local", **env_kw))
+    return (CableTransportEnv(**env_kw) if cfg.mode == "single"
+            else transport_v0.parallel_env(obs_mode="local", **env_kw))
 
 
 def plan_demo(job: tuple) -> tuple[dict, np.ndarray]:
@@ -211,11 +212,18 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
             data["shared"][1].append(a)
             obs, *_ = env.step(a)
         else:
-            for i, ag in enumerate(env.possible_agents):
+            sl = env.agent_slices
+            if cfg.mode == "shared":  # one policy for every size: padded (multi.sb3)
+                n_obs = max(env.observation_space(ag).shape[0] for ag in env.possible_agents)
+                n_act = max(s.stop - s.start for s in sl.values())
+            for ag in env.possible_agents:
+                o, act = obs[ag], a[sl[ag]]
+                if cfg.mode == "shared":
+                    o, act = pad(o, n_obs), pad(act, n_act)
                 key = "shared" if cfg.mode == "shared" else ag
-                data.setdefault(key, ([], []))[0].append(obs[ag])
-                data[key][1].append(a[i: i + 1])
-            obs, *_ = env.step({ag: a[i: i + 1] for i, ag in enumerate(env.possible_agents)})
+                data.setdefault(key, ([], []))[0].append(o)
+                data[key][1].append(act)
+            obs, *_ = env.step({ag: a[sl[ag]] for ag in env.possible_agents})
         track.append(core.l1[0].copy())
     if cache is not None and cached is None:
         cache.put(seed, traj, np.array(track))
@@ -230,12 +238,12 @@ def dagger_round(cfg, model, vecnorm, plans: list
     positions), and the policy's own action there.
 
     Single-agent runs only (the config check says so)."""
-    from cable_envs.envs import GantryTransportEnv
+    from cable_envs.envs import CableTransportEnv
 
     from .algos import actor_of
     from .policy_file import obs_norm_stats
 
-    env = GantryTransportEnv(**dict(cfg.env))
+    env = CableTransportEnv(**dict(cfg.env))
     core = env.core
     # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
     actor = actor_of(model, obs_norm_stats(vecnorm)).packed

@@ -72,9 +72,9 @@ class IndependentRunner(Runner):
     mode = "independent"
 
     def keys(self, cfg) -> list[str]:
-        from cable_envs.multi import gantry_v0
+        from cable_envs.multi import transport_v0
 
-        return list(gantry_v0.parallel_env(**cfg.env).possible_agents)
+        return list(transport_v0.parallel_env(**cfg.env).possible_agents)
 
     def raw_env(self, cfg, key: str, run) -> Any:
         from .vec_envs import AgentViewVecEnv, make_parallel_envs

@@ -48,12 +48,13 @@ class AgentViewVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         n, m = len(self.team.envs), self.team.m
-        full = np.empty((n, m, 1))
+        full = np.zeros((n, m, max(self.team.sizes)))
         for i, a in enumerate(self.team.agents):
+            k = self.team.sizes[i]
             if a == self.agent:
-                full[:, i] = np.asarray(actions, dtype=np.float64).reshape(n, 1)
+                full[:, i, :k] = np.asarray(actions, dtype=np.float64).reshape(n, k)
             else:
-                full[:, i] = np.asarray(self.others(a, self.team.obs_of(a))).reshape(n, 1)
+                full[:, i, :k] = np.asarray(self.others(a, self.team.obs_of(a))).reshape(n, k)
         self._actions = full
 
     def step_wait(self):

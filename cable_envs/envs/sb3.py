@@ -2,7 +2,7 @@
 
 SB3 resets finished sub-environments within the same step and hands the last
 observation over in ``infos[i]["terminal_observation"]``; this adapter does exactly that
-on top of :class:`GantryTransportVectorEnv`'s compiled core, so SB3 trains on
+on top of :class:`CableTransportVectorEnv`'s compiled core, so SB3 trains on
 thousands of environments without one Python env object per sub-environment. A finished
 episode's statistics go in ``infos[i]["episode"] = {"r", "l", "t"}`` as SB3's ``Monitor``
 writes them, so ``model.ep_info_buffer`` fills without a ``VecMonitor``.
@@ -18,7 +18,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from .gantry import check_action
-from .vector import GantryTransportVectorEnv
+from .vector import CableTransportVectorEnv
 
 __all__ = ["SB3VecEnv"]
 
@@ -27,7 +27,7 @@ class SB3VecEnv(VecEnv):
     """``SB3VecEnv(num_envs, **make_kwargs)``: SB3's VecEnv API over the batched env."""
 
     def __init__(self, num_envs: int = 8, **kwargs: Any) -> None:
-        self.venv = GantryTransportVectorEnv(num_envs, **kwargs)
+        self.venv = CableTransportVectorEnv(num_envs, **kwargs)
         super().__init__(num_envs, self.venv.single_observation_space,
                          self.venv.single_action_space)
         self._actions: np.ndarray | None = None

@@ -32,10 +32,10 @@ def inside_polygon(px, py, verts, nv, tol):
 @nb.njit(cache=True)
 def project_planar(px, py, lo_x, hi_x, lo_y, hi_y, verts, nv):
     """The point of the region nearest to ``(px, py)``: the box ``[lo, hi]``, or (``nv >
-    0``) the convex CCW polygon ``verts[:nv]`` inside that box."""
-    px = min(max(px, lo_x), hi_x)
-    py = min(max(py, lo_y), hi_y)
-    if nv == 0 or inside_polygon(px, py, verts, nv, 0.0):
+    0``) the convex CCW polygon ``verts[:nv]`` (whose bounding box that is)."""
+    if nv == 0:
+        return min(max(px, lo_x), hi_x), min(max(py, lo_y), hi_y)
+    if inside_polygon(px, py, verts, nv, 0.0):
         return px, py
     best, bx, by = np.inf, px, py
     for k in range(nv):

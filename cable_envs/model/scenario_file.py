@@ -18,6 +18,9 @@ Schema (every length in metres, angles in degrees)::
     position = [x, y]                      # fixed: winch position
     x_range = [lo, hi]                     # mobile: box of the vehicle
     y_range = [lo, hi]
+    region = [[x, y], ...]                 # mobile: or a convex polygon (>= 3 vertices)
+    v_max = 0.3                            # gantry, mobile: own speed limit, m/s (optional;
+                                           #   default the problem's v_max)
     attachment = { vertex = 1 }            # or { edge = 1, fraction = 0.5 }
                                            # or { point = [x, y] }
 """
@@ -144,15 +147,32 @@ def _agent(table: Any, i: int, source: str, n_vertices: int,
     f = _Fields(table, where, source)
     name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
     kind = f.string("kind", default="gantry")
+    v_max = f.number("v_max", positive=True) if "v_max" in f.table and kind != "fixed" else None
     if kind == "gantry":
         x0, y0 = f.pair("start")
         agent: Robot = Gantry(name, x0, y0, math.radians(f.number("angle_deg")),
-                              f.number("stroke", positive=True))
+                              f.number("stroke", positive=True), v_max)
     elif kind == "fixed":
         agent = FixedWinch(name, *f.pair("position"))
     elif kind == "mobile":
-        agent = MobileBase(name, f.pair("x_range", increasing=True),
-                           f.pair("y_range", increasing=True))
+        if "region" in f.table:
+            if "x_range" in f.table or "y_range" in f.table:
+                raise f.fail("region", "give a region or x_range and y_range, not both")
+            v = f.get("region")
+            if not (isinstance(v, list) and len(v) >= 3 and all(
+                    isinstance(p, list) and len(p) == 2 and all(
+                        isinstance(c, (int, float)) and not isinstance(c, bool)
+                        and math.isfinite(c) and abs(c) <= MAX_COORD for c in p) for p in v)):
+                raise f.fail("region", "must be a list of at least 3 [x, y] pairs of finite "
+                             f"numbers (a convex polygon), got {v!r}")
+            try:
+                agent = MobileBase(name, region=tuple(tuple(float(c) for c in p) for p in v),
+                                   v_max=v_max)
+            except ValueError as exc:
+                raise f.fail("region", str(exc).split(": region ", 1)[-1]) from None
+        else:
+            agent = MobileBase(name, f.pair("x_range", increasing=True),
+                               f.pair("y_range", increasing=True), v_max=v_max)
     else:
         raise f.fail("kind", f"unknown robot kind {kind!r} (gantry, fixed or mobile)")
     att = _attachment(f.get("attachment"), f"{where}.attachment", source, n_vertices)

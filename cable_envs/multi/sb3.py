@@ -10,7 +10,13 @@ SB3 needs from them:
 * truncation (``max_cycles``) reaches SB3 as ``info["TimeLimit.truncated"] = True``, so its
   value bootstrap is right; the episode's end is ``done`` either way;
 * episode statistics ``info["episode"] = {"r", "l", "t"}`` as SB3's ``Monitor`` writes them,
-  so ``model.ep_info_buffer`` fills without a ``VecMonitor``.
+  so ``model.ep_info_buffer`` fills without a ``VecMonitor``;
+* agents whose spaces differ (``transport_v0`` on a mixed team: a gantry acts with one
+  number, a mobile base with two) share **one policy for every size**: observations are
+  zero-padded to the longest and actions cut to each agent's own size (a gantry ignores
+  the second output). The local observation's one-hot agent id tells the policy whose
+  turn it is. One policy rather than one per kind, because every robot's data then
+  trains the shared part of the task (reading the path and the team's TF).
 
 >>> from stable_baselines3 import PPO
 >>> from cable_envs.multi.sb3 import SB3ParallelVecEnv
@@ -28,14 +34,17 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-__all__ = ["SB3ParallelVecEnv", "TeamCopies", "make_parallel_envs"]
+from .transport_v0 import pad
+
+__all__ = ["SB3ParallelVecEnv", "TeamCopies", "make_parallel_envs", "pad"]
 
 
 def make_parallel_envs(n: int, env_kwargs: dict, obs_mode: str = "local") -> list:
-    """``n`` copies of ``gantry_v0.parallel_env(obs_mode=obs_mode, **env_kwargs)``."""
-    from . import gantry_v0
+    """``n`` copies of ``transport_v0.parallel_env(obs_mode=obs_mode, **env_kwargs)`` (any
+    team; for a gantry team the same env as ``gantry_v0``)."""
+    from . import transport_v0
 
-    return [gantry_v0.parallel_env(obs_mode=obs_mode, **env_kwargs) for _ in range(n)]
+    return [transport_v0.parallel_env(obs_mode=obs_mode, **env_kwargs) for _ in range(n)]
 
 
 class TeamCopies:
@@ -49,6 +58,8 @@ class TeamCopies:
         self.envs = envs
         self.agents = list(envs[0].possible_agents)
         self.m = len(self.agents)
+        #: each agent's action size (a team action row holds the longest)
+        self.sizes = [int(envs[0].action_space(a).shape[0]) for a in self.agents]
         self._seed: int | None = None
         self.obs: list = [None] * len(envs)
         self.ret = np.zeros(len(envs))
@@ -64,15 +75,17 @@ class TeamCopies:
         self.length[:] = 0
 
     def step(self, actions: np.ndarray):
-        """``actions (copies, m, 1)``: per-copy rewards, done and truncated flags, the
-        terminal observations and the finished episodes' statistics."""
+        """``actions (copies, m, k)`` (agent ``i`` takes its first ``sizes[i]``): per-copy
+        rewards, done and truncated flags, the terminal observations and the finished
+        episodes' statistics."""
         n = len(self.envs)
         rewards, dones, truncs = np.zeros(n, np.float32), np.zeros(n, bool), np.zeros(n, bool)
         terminal: list[dict | None] = [None] * n
         episodes: list[dict | None] = [None] * n
         a0 = self.agents[0]
         for c, e in enumerate(self.envs):
-            obs, r, term, trunc, _ = e.step({a: actions[c, i] for i, a in enumerate(self.agents)})
+            obs, r, term, trunc, _ = e.step({a: actions[c, i, : self.sizes[i]]
+                                             for i, a in enumerate(self.agents)})
             rewards[c] = r[a0]
             self.ret[c] += r[a0]
             self.length[c] += 1
@@ -97,18 +110,23 @@ class SB3ParallelVecEnv(VecEnv):
     Parameters
     ----------
     envs : list of ParallelEnv
-        Copies of one env whose agents share observation and action spaces.
+        Copies of one env. Agents with other spaces share one policy through padding
+        (see the module docs).
     """
 
     def __init__(self, envs: list) -> None:
+        from gymnasium import spaces
+
         self.team = TeamCopies(envs)
         e = envs[0]
-        a0 = self.team.agents[0]
-        o0, act0 = e.observation_space(a0), e.action_space(a0)
-        if any(e.observation_space(a) != o0 or e.action_space(a) != act0 for a in self.team.agents):
-            raise ValueError("SB3ParallelVecEnv: parameter sharing needs every agent to have "
-                             "the same observation and action spaces")
-        super().__init__(len(envs) * self.team.m, e.observation_space(a0), e.action_space(a0))
+        obs = [e.observation_space(a) for a in self.team.agents]
+        self.obs_dim = max(o.shape[0] for o in obs)
+        self.act_dim = max(self.team.sizes)
+        low = np.min([pad(o.low, self.obs_dim) for o in obs], axis=0)
+        high = np.max([pad(o.high, self.obs_dim) for o in obs], axis=0)
+        obs_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        act_space = spaces.Box(-1.0, 1.0, (self.act_dim,), np.float32)
+        super().__init__(len(envs) * self.team.m, obs_space, act_space)
         self._actions = None
 
     @classmethod
@@ -124,7 +142,7 @@ class SB3ParallelVecEnv(VecEnv):
         return [None if seed is None else seed + c // self.team.m for c in range(self.num_envs)]
 
     def _flat_obs(self) -> np.ndarray:
-        return np.stack([o[a] for o in self.team.obs for a in self.team.agents])
+        return np.stack([pad(o[a], self.obs_dim) for o in self.team.obs for a in self.team.agents])
 
     def reset(self) -> np.ndarray:
         self.team.reset()
@@ -141,7 +159,7 @@ class SB3ParallelVecEnv(VecEnv):
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for c in np.flatnonzero(dones):
             for i, a in enumerate(self.team.agents):
-                infos[c * m + i] = {"terminal_observation": terminal[c][a],
+                infos[c * m + i] = {"terminal_observation": pad(terminal[c][a], self.obs_dim),
                                     "TimeLimit.truncated": bool(truncs[c]),
                                     "episode": dict(episodes[c])}
         return self._flat_obs(), np.repeat(rewards, m), np.repeat(dones, m), infos

@@ -53,9 +53,19 @@ from ..envs.parts import observation
 from ..envs.transport import check_action
 from ..model.kernels import CLOSED
 
-__all__ = ["TransportParallelEnv", "agent_names", "env", "parallel_env", "raw_env"]
+__all__ = ["TransportParallelEnv", "agent_names", "env", "pad", "parallel_env", "raw_env"]
 
 OBS_MODES = ("global", "local")
+
+
+def pad(x: np.ndarray, n: int) -> np.ndarray:
+    """``x`` zero-padded on its last axis to length ``n`` (float32 stays float32)."""
+    x = np.asarray(x)
+    if x.shape[-1] == n:
+        return x
+    out = np.zeros((*x.shape[:-1], n), dtype=x.dtype)
+    out[..., : x.shape[-1]] = x
+    return out
 
 
 def agent_names(scenario) -> list[str]:
@@ -101,6 +111,8 @@ class TransportParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         # each agent's robot: its coordinates in q and its cable
         self._robots = [(j, sl) for j, sl in enumerate(scen.robot_slices) if sl.stop > sl.start]
+        #: each agent's coordinates in the team's configuration ``q`` (and in a team action)
+        self.agent_slices = {a: sl for a, (_, sl) in zip(self.possible_agents, self._robots)}
         m = len(self.possible_agents)
         lo, hi = self.core.feature_bounds()
         names = self.core.feature_names()
