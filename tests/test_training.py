@@ -923,3 +923,46 @@ def test_a_users_own_scenario_file_end_to_end(tmp_path, capsys, monkeypatch):
     assert "| wide_ppo |" in md and "| dp |" in md and "| paper_ppo |" not in md
     assert "skipping paper_ppo.zip: trained on scenario 'paper'" in out.out
     assert "skipping wide_ppo.zip" not in out.out
+
+
+@pytest.mark.parametrize("config", ["mixed_ppo_bc", "mixed_ma_shared_bc"])
+def test_a_users_own_team_end_to_end(tmp_path, capsys, monkeypatch, config):
+    """A scenario file of the user's own with another team (mixed.toml with a 1.4 m rail
+    for A and a triangular region for the mobile base B): plan, train a few hundred steps
+    (centralised, and decentralised with one shared policy for both action sizes), draw
+    Fig. 8 and benchmark on it, the policy just trained included."""
+    from cable_cli.main import main
+    from cable_envs.model.scenario_file import BUILTIN_DIR
+    from cable_envs.trajectories import make_trajectory
+
+    text = (BUILTIN_DIR / "mixed.toml").read_text().replace('name = "mixed"', 'name = "mine"')
+    text = text.replace('start = [-0.5, -1.0]\nangle_deg = 0.0\nstroke = 1.0',
+                        'start = [-0.7, -1.0]\nangle_deg = 0.0\nstroke = 1.4')
+    text = text.replace('x_range = [0.8, 1.0]\ny_range = [-0.6, 0.6]',
+                        'region = [[0.7, -0.7], [1.0, -0.7], [1.0, 0.7]]')
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.toml").write_text(text)
+    np.save(tmp_path / "short.npy", make_trajectory("sprint_eight", 10))
+    assert main(["plan", "--method", "cascaded", "dp", "--scenario", "mine.toml",
+                 "--trajectory", "short.npy"]) == 0
+    cfg = tiny(config, total_timesteps=300)
+    cfg.env["scenario"] = "mine.toml"
+    cfg.pretrain.demos = 3
+    pol = train(cfg, tmp_path / "run", progress=False, log=lambda *a: None)
+    (tmp_path / "pols").mkdir()
+    (tmp_path / "pols" / "mine.zip").write_bytes(pol.read_bytes())
+    assert main(["figures", "--out", "figs", "--only", "8", "--scenario", "mine.toml",
+                 "--trajectory", "short.npy"]) == 0
+    rc = main(["benchmark", "--scenario", "mine.toml", "--policies", "pols", "--out", "res",
+               "--trajectories", "short.npy", "--seeds", "1"])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    md = (tmp_path / "res" / "benchmark.md").read_text()
+    assert "| mine |" in md and "| dp |" in md and "| cascaded |" in md
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "res" / "benchmark.csv")))
+    assert {r["method"] for r in rows} >= {"mine", "dp", "cascaded", "static"}
+    v = [float(r["velocity_violations"]) for r in rows if r.get("velocity_violations")]
+    v = [x for x in v if x == x]  # the ceiling has none (NaN): it is not a plan
+    assert v and all(x == 0 for x in v)
