@@ -8,11 +8,15 @@ decided and not counted, as in :func:`agents.metrics.path_metrics`).
 The per-pose best is found by search: a lattice of ``n`` points per axis over the whole box
 of configurations (one batched TF call per pose), then the pattern search of
 :mod:`agents.search` from the best lattice point (with more than four variables, also
-from the previous pose's best, as the best moves continuously along a path). It runs at
+from the neighbouring poses' bests, forward and back, as the best moves continuously
+along a path). It runs at
 lattices of increasing ``n`` (``levels``) and reports each level's mean: the search has
 converged when the last levels agree (``converged``: within ``tol``). Each level's per-pose
 value is the best found so far (a finer lattice can only add candidates), so the sequence
-never falls.
+never falls. With more than four variables the lattices are coarse (5 points per axis for
+eight) and can stay apart; the last level's sweeps are then repeated until one gains less
+than ``tol / 2`` (each repeat is listed in ``levels`` again), so ``converged`` there says
+the search is stationary, a weaker statement than lattices that agree.
 """
 
 from __future__ import annotations
@@ -78,6 +82,24 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
                 x, v, _ = maximise_in_box(f, lo, hi, x0=arg[t - 1], per_axis=2, tol=1e-5)
                 if v > best[t]:
                     best[t], arg[t] = v, x
+        if many:  # and back along the path, from the next pose's best
+            for t in range(T - 2, 0, -1):
+                x, v, _ = maximise_in_box(lambda c, t=t: task.tf(t, c), lo, hi, x0=arg[t + 1],
+                                          per_axis=2, tol=1e-5)
+                if v > best[t]:
+                    best[t], arg[t] = v, x
         means.append(float(best[1:].mean()))
+    done = list(levels)
+    while many and len(done) < len(levels) + 6 and abs(means[-1] - means[-2]) > tol / 2:
+        # a coarse lattice in many variables leaves the levels apart: more sweeps from the
+        # neighbours' bests at the last level, until one gains less than tol / 2
+        for t in list(range(1, T)) + list(range(T - 2, 0, -1)):
+            for x0 in (arg[t - 1], arg[min(t + 1, T - 1)]):
+                x, v, _ = maximise_in_box(lambda c, t=t: task.tf(t, c), lo, hi, x0=x0,
+                                          per_axis=2, tol=1e-5)
+                if v > best[t]:
+                    best[t], arg[t] = v, x
+        means.append(float(best[1:].mean()))
+        done.append(done[-1])
     converged = len(means) >= 2 and abs(means[-1] - means[-2]) <= tol
-    return Ceiling(best, means, tuple(levels), converged)
+    return Ceiling(best, means, tuple(done), converged)

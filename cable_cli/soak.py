@@ -1,7 +1,7 @@
 """A soak of the envs: many random steps with random options, resets and (some bad)
-actions, across the single, vector and multi-agent envs and every built-in scenario the
-envs serve. It counts NaN or inf in what the envs return and exceptions other than the
-documented ``ValueError`` / ``TypeError`` of bad input: both must stay 0.
+actions, across the single, vector and multi-agent envs (``CableTransport-v0``,
+``transport_v0``) and every built-in scenario (every team). It counts NaN or inf in what
+the envs return and exceptions other than the documented ``ValueError`` / ``TypeError`` of bad input: both must stay 0.
 
 ``cable-envs speed --only soak`` runs 10^6 steps; the test suite a small one.
 """
@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cable_envs.envs import GantryTransportEnv, GantryTransportVectorEnv
+from cable_envs.envs import CableTransportEnv, CableTransportVectorEnv
 from cable_envs.envs.config import OBS_PARTS, OPTIONAL_OBS_PARTS
 from cable_envs.model.scenario_file import BUILTIN_SCENARIOS, load_scenario
-from cable_envs.multi import gantry_v0
+from cable_envs.multi import transport_v0
 from cable_envs.trajectories import NAMED
 
 __all__ = ["SoakReport", "soak"]
@@ -67,15 +67,17 @@ def _action(rng: np.random.Generator, shape: tuple[int, ...]):
     return rng.uniform(-1, 1, shape) > 0
 
 
-def _reset_options(rng: np.random.Generator, m: int) -> dict | None:
+def _reset_options(rng: np.random.Generator, scenario) -> dict | None:
     u = rng.random()
     if u < 0.6:
         return None
     if u < 0.8:
         return {"trajectory": str(rng.choice(sorted(NAMED)))}
+    lo, hi = scenario.q_bounds
     if u < 0.95:
-        return {"initial_positions": rng.uniform(0.0, 1.0, m).tolist()}
-    return {"initial_positions": rng.uniform(-1.0, 2.0, m).tolist()}  # may be refused
+        return {"initial_positions": rng.uniform(lo, hi).tolist()}
+    w = hi - lo
+    return {"initial_positions": rng.uniform(lo - w, hi + w).tolist()}  # may be refused
 
 
 def _finite(*xs) -> bool:
@@ -95,36 +97,33 @@ def soak(steps: int = 1_000_000, seed: int = 0, log=None) -> SoakReport:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for name in BUILTIN_SCENARIOS:
-            s = load_scenario(name)
-            if s.is_gantry_only:
-                scenarios.append(s)
+            scenarios.append(load_scenario(name))
     t0 = time.perf_counter()
     next_log = 0.1
     while report.steps < steps:
         kind = str(rng.choice(["single", "vector", "parallel"]))
         kw = {"scenario": scenarios[int(rng.integers(len(scenarios)))], **_options(rng)}
-        m = kw["scenario"].num_cables
+        m = kw["scenario"].dof
         n = int(rng.integers(2, 64))
         try:
             if kind == "single":
-                env = GantryTransportEnv(**kw)
+                env = CableTransportEnv(**kw)
                 shape, stepper = (m,), env.step
             elif kind == "vector":
-                env = GantryTransportVectorEnv(n, **kw)
+                env = CableTransportVectorEnv(n, **kw)
                 shape, stepper = (n, m), env.step
             else:
-                env = gantry_v0.parallel_env(**kw)
-                shape = (1,)
-                stepper = None
+                env = transport_v0.parallel_env(**kw)
+                shape, stepper = None, None
             for _ in range(int(rng.integers(1, 5))):
                 try:
                     obs, info = env.reset(seed=int(rng.integers(1 << 30)),
-                                          options=_reset_options(rng, m))
+                                          options=_reset_options(rng, kw["scenario"]))
                 except (ValueError, TypeError):
                     report.refused += 1
                     obs, info = env.reset(seed=0)
                 report.resets += 1
-                obs = np.stack(list(obs.values())) if isinstance(obs, dict) else obs
+                obs = np.concatenate(list(obs.values())) if isinstance(obs, dict) else obs
                 report.non_finite += not _finite(obs)
                 for _ in range(int(rng.integers(1, 80))):
                     try:
@@ -132,9 +131,9 @@ def soak(steps: int = 1_000_000, seed: int = 0, log=None) -> SoakReport:
                             if not env.agents:
                                 break
                             obs, r, term, trunc, info = env.step(
-                                {a: _action(rng, shape) for a in env.agents})
+                                {a: _action(rng, env.action_space(a).shape) for a in env.agents})
                             tf = [i["tf"] for i in info.values()]
-                            obs = np.stack(list(obs.values())) if obs else np.zeros(1)
+                            obs = np.concatenate(list(obs.values())) if obs else np.zeros(1)
                         else:
                             obs, r, term, trunc, info = stepper(_action(rng, shape))
                             tf = info["tf"]
@@ -147,7 +146,7 @@ def soak(steps: int = 1_000_000, seed: int = 0, log=None) -> SoakReport:
                         break
         except (ValueError, TypeError) as exc:  # an option combination refused by name
             report.refused += 1
-            if "GantryTransport" not in str(exc) and "gantry_v0" not in str(exc):
+            if "CableTransport" not in str(exc) and "transport_v0" not in str(exc):
                 report.unexpected.append(f"{type(exc).__name__}: {exc}")
         except Exception as exc:  # noqa: BLE001  (counted: must stay 0)
             report.unexpected.append(f"{type(exc).__name__}: {exc}")

@@ -136,28 +136,30 @@ def bench_envs(n: int) -> list[tuple[str, str, str]]:
 def bench_teams(steps: int, k: int, cart_rate: float) -> list[tuple[str, str, str]]:
     """``CableTransport-v0`` on the "mixed" and "mobile" teams: the single step (against
     CartPole-v1's in the same run), the 1024-env VectorEnv and the PettingZoo env."""
+    return [row for name in ("mixed", "mobile") for row in _bench_team(name, steps, k, cart_rate)]
+
+
+def _bench_team(name: str, steps: int, k: int, cart_rate: float) -> list[tuple[str, str, str]]:
     from cable_envs.envs import CableTransportEnv, CableTransportVectorEnv
     from cable_envs.multi import transport_v0
 
-    rows = []
-    for name in ("mixed", "mobile"):
-        env = CableTransportEnv(scenario=name)
-        a = np.zeros(env.action_space.shape, np.float32)
-        rate = _steps_per_second(lambda: env.step(a)[2], lambda: env.reset(seed=0), steps)
-        rows.append((f"CableTransport-v0 step, {name!r} (no wrappers)", f"{rate:,.0f} steps/s",
-                     f"{rate / cart_rate:.2f}x CartPole-v1 raw step"))
-        vec = CableTransportVectorEnv(1024, scenario=name)
-        vec.reset(seed=0)
-        va = np.zeros((1024, *env.action_space.shape), np.float32)
-        t = _best(lambda: [vec.step(va) for _ in range(k)], 3)
-        rows.append((f"batched VectorEnv, 1024 envs, {name!r}", f"{1024 * k / t / 1e6:.2f} M steps/s",
-                     ""))
-        par = transport_v0.parallel_env(scenario=name, obs_mode="local")
-        acts = {ag: np.zeros(par.action_space(ag).shape, np.float32) for ag in par.possible_agents}
-        prate = _steps_per_second(lambda: not par.step(acts)[0] or not par.agents,
-                                  lambda: par.reset(seed=0), steps // 2)
-        rows.append((f"PettingZoo parallel transport_v0 step, {name!r} "
-                     f"({len(par.possible_agents)} agents)", f"{prate:,.0f} steps/s", ""))
+    env = CableTransportEnv(scenario=name)
+    a = np.zeros(env.action_space.shape, np.float32)
+    rate = _steps_per_second(lambda: env.step(a)[2], lambda: env.reset(seed=0), steps)
+    rows = [(f"CableTransport-v0 step, {name!r} (no wrappers)", f"{rate:,.0f} steps/s",
+             f"{rate / cart_rate:.2f}x CartPole-v1 raw step")]
+    vec = CableTransportVectorEnv(1024, scenario=name)
+    vec.reset(seed=0)
+    va = np.zeros((1024, *env.action_space.shape), np.float32)
+    t = _best(lambda: [vec.step(va) for _ in range(k)], 3)
+    rows.append((f"batched VectorEnv, 1024 envs, {name!r}", f"{1024 * k / t / 1e6:.2f} M steps/s",
+                 ""))
+    par = transport_v0.parallel_env(scenario=name, obs_mode="local")
+    acts = {ag: np.zeros(par.action_space(ag).shape, np.float32) for ag in par.possible_agents}
+    prate = _steps_per_second(lambda: not par.step(acts)[0] or not par.agents,
+                              lambda: par.reset(seed=0), steps // 2)
+    rows.append((f"PettingZoo parallel transport_v0 step, {name!r} "
+                 f"({len(par.possible_agents)} agents)", f"{prate:,.0f} steps/s", ""))
     return rows
 
 

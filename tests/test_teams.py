@@ -92,8 +92,7 @@ def test_gymnasium_and_sb3_checkers_pass_for_every_team(name):
 
 @pytest.mark.parametrize("name", TEAMS)
 def test_pettingzoo_suites_pass_for_every_team(name):
-    from pettingzoo.test import (api_test, max_cycles_test, parallel_api_test, render_test,
-                                 seed_test)
+    from pettingzoo.test import api_test, max_cycles_test, parallel_api_test, render_test, seed_test
 
     from cable_envs.multi import transport_v0
 

@@ -76,7 +76,12 @@ class EnvConfig:
         if unknown:
             raise UnknownOptionError(f"{who}.__init__() got an unexpected keyword argument "
                                      f"{unknown[0]!r}; known options: {known}")
-        return cls(**kwargs)
+        try:
+            return cls(**kwargs)
+        except ValueError as exc:  # the errors name the env they came from
+            if who == "GantryTransport" or not str(exc).startswith("GantryTransport:"):
+                raise
+            raise ValueError(who + str(exc)[len("GantryTransport"):]) from None
 
     def __post_init__(self) -> None:
         def bad(name: str, msg: str) -> ValueError:

@@ -74,6 +74,7 @@ class TransportCore:
         self.d = s.dof
         self.lo, self.hi = s.q_bounds
         self.wmap = s.winch_map
+        self.rails = s.rail_frames  # a gantry team: the evaluation takes the rail kernel
         self.attach, self.inv_lc = s.attachments, s.inverse_length_scale
         self.vstep = self.problem.step_limits()
         self.planar, self.verts, self.nv = s.motion_layout
@@ -271,6 +272,11 @@ class TransportCore:
 
     # ------------------------------------------------------------- the step
     def _evaluate(self, idx: NDArray) -> None:
+        if self.rails is not None:
+            parts.evaluate_rails(idx, self.traj, self.k, self.l1, *self.rails, self.attach,
+                                 self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
+                                 self.angles, self.closure_reward, self.tf_reward)
+            return
         parts.evaluate(idx, self.traj, self.k, self.l1, self.wmap, self.attach, self.inv_lc,
                        self.tf, self.status, self.tensions, self.lengths, self.angles,
                        self.closure_reward, self.tf_reward)

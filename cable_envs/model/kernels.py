@@ -461,6 +461,32 @@ def closure_of_matrices(P, use_lp, tf, status, tensions):
         status[b] = st
 
 
+@nb.njit(cache=True)
+def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles):
+    """World-frame pulling map of one rail configuration into ``P (3, m)``, with each
+    cable's length and world angle (winch to attachment). Returns True when a cable is
+    too short to have a direction (degenerate)."""
+    m = origin.shape[0]
+    s, c = sincos(pose[2])
+    min_len2 = (LENGTH_TOL / inv_lc) ** 2
+    short = False
+    for j in range(m):
+        rx = c * attach[j, 0] - s * attach[j, 1]
+        ry = s * attach[j, 0] + c * attach[j, 1]
+        vx = origin[j, 0] + rail_s[j] * direction[j, 0] - pose[0] - rx
+        vy = origin[j, 1] + rail_s[j] * direction[j, 1] - pose[1] - ry
+        len2 = vx * vx + vy * vy
+        short = short or len2 <= min_len2
+        length = np.sqrt(len2)
+        lengths[j] = length
+        angles[j] = np.arctan2(-vy, -vx)
+        inv = 1.0 / max(length, np.sqrt(min_len2))
+        P[0, j] = vx * inv
+        P[1, j] = vy * inv
+        P[2, j] = (rx * vy - ry * vx) * inv * inv_lc
+    return short
+
+
 @nb.njit(inline="always")
 def winch_at(j, q, origin, cols, coef, ncol):
     """World position of cable ``j``'s winch for the team configuration ``q``: the affine
