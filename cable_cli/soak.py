@@ -1,7 +1,8 @@
 """A soak of the envs: many random steps with random options, resets and (some bad)
 actions, across the single, vector and multi-agent envs (``CableTransport-v0``,
 ``transport_v0``) and every built-in scenario (every team). It counts NaN or inf in what
-the envs return and exceptions other than the documented ``ValueError`` / ``TypeError`` of bad input: both must stay 0.
+the envs return and exceptions other than the documented ``ValueError`` / ``TypeError`` of
+bad input: both must stay 0.
 
 ``cable-envs speed --only soak`` runs 10^6 steps; the test suite a small one.
 """
