@@ -165,19 +165,22 @@ def move_velocity(q, fraction, vstep, lo, hi, dq):
             q[i, j] = new
 
 
-@nb.njit(cache=True)
-def _planar_toward(q, i, j, tx, ty, v, lo, hi, verts, nv, dq):
+@nb.njit(inline="always")
+def _planar_toward(x, y, tx, ty, v, lo_x, hi_x, lo_y, hi_y, verts, r, nv):
     # head for the target projected into the region, at most v in the plane; the straight
     # move stays inside a convex region, and the final projection only absorbs rounding
-    tx, ty = project_planar(tx, ty, lo[j], hi[j], lo[j + 1], hi[j + 1], verts, nv)
-    dx, dy = tx - q[i, j], ty - q[i, j + 1]
-    n = np.sqrt(dx * dx + dy * dy)
-    if n > v:
-        dx, dy = dx * (v / n), dy * (v / n)
-    nx, ny = project_planar(q[i, j] + dx, q[i, j + 1] + dy, lo[j], hi[j], lo[j + 1],
-                            hi[j + 1], verts, nv)
-    dq[i, j], dq[i, j + 1] = nx - q[i, j], ny - q[i, j + 1]
-    q[i, j], q[i, j + 1] = nx, ny
+    if nv == 0:  # a box: clipping is the projection
+        tx, ty = min(max(tx, lo_x), hi_x), min(max(ty, lo_y), hi_y)
+    else:
+        tx, ty = project_planar(tx, ty, lo_x, hi_x, lo_y, hi_y, verts[r], nv)
+    dx, dy = tx - x, ty - y
+    n2 = dx * dx + dy * dy
+    if n2 > v * v:
+        s = v / np.sqrt(n2)
+        dx, dy = dx * s, dy * s
+    if nv == 0:
+        return min(max(x + dx, lo_x), hi_x), min(max(y + dy, lo_y), hi_y)
+    return project_planar(x + dx, y + dy, lo_x, hi_x, lo_y, hi_y, verts[r], nv)
 
 
 @nb.njit(cache=True)
@@ -198,8 +201,11 @@ def team_toward(q, target, vstep, lo, hi, planar, verts, nv, dq):
                 dq[i, j] = new - q[i, j]
                 q[i, j] = new
             elif r >= 0:
-                _planar_toward(q, i, j, target[i, j], target[i, j + 1], vstep[j], lo, hi,
-                               verts[r], nv[r], dq)
+                x, y = q[i, j], q[i, j + 1]
+                nx, ny = _planar_toward(x, y, target[i, j], target[i, j + 1], vstep[j], lo[j],
+                                        hi[j], lo[j + 1], hi[j + 1], verts, r, nv[r])
+                dq[i, j], dq[i, j + 1] = nx - x, ny - y
+                q[i, j], q[i, j + 1] = nx, ny
 
 
 @nb.njit(cache=True)
