@@ -301,9 +301,14 @@ class TransportCore:
     def step(self, actions: NDArray) -> NDArray[np.bool_]:
         """Advance every env one step (move, advance, evaluate, observe, reward); returns
         ``terminated`` (the end of the trajectory)."""
-        parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.planar,
-                        self.verts, self.nv, self.l1, self._target, self.dq, self.dl_prev,
-                        self.motion, self.accel)
+        if self.rails is not None:
+            parts.team_move_gantries(actions, self._velocity, self.vstep, self.lo, self.hi,
+                                     self.l1, self._target, self.dq, self.dl_prev, self.motion,
+                                     self.accel)
+        else:
+            parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.planar,
+                            self.verts, self.nv, self.l1, self._target, self.dq, self.dl_prev,
+                            self.motion, self.accel)
         parts.advance(self.k, self.t_len, self.done)
         self._evaluate(self._all)
         self._observe()

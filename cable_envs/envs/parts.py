@@ -27,11 +27,11 @@ from ..model.kernels import (
     rail_map,
     winch_map_of,
 )
-from ..problem import team_toward, team_velocity
+from ..problem import move_toward, move_velocity, team_toward, team_velocity
 
 __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "features", "observation",
            "evaluate_rails", "observations", "probe",
-           "team_move"]
+           "team_move", "team_move_gantries"]
 
 
 @nb.njit(cache=True)
@@ -52,6 +52,32 @@ def team_move(action, velocity_mode, vstep, lo, hi, planar, verts, nv, q, target
                 a = min(max(action[i, j], -1.0), 1.0)
                 target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
         team_toward(q, target, vstep, lo, hi, planar, verts, nv, dq)
+    for i in range(N):
+        mo = 0.0
+        ac = 0.0
+        for j in range(m):
+            mo += abs(dq[i, j])
+            ac += abs(dq[i, j] - dq_prev[i, j])
+            dq_prev[i, j] = dq[i, j]
+        motion[i] = mo
+        accel[i] = ac
+
+
+@nb.njit(cache=True)
+def team_move_gantries(action, velocity_mode, vstep, lo, hi, q, target, dq, dq_prev, motion,
+                       accel):
+    """:func:`team_move` for a team whose every coordinate moves on its own (a gantry
+    team): the same move with three arguments fewer to dispatch, which the single env's
+    step notices."""
+    N, m = q.shape
+    if velocity_mode:
+        move_velocity(q, action, vstep, lo, hi, dq)
+    else:
+        for i in range(N):
+            for j in range(m):
+                a = min(max(action[i, j], -1.0), 1.0)
+                target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
+        move_toward(q, target, vstep, lo, hi, dq)
     for i in range(N):
         mo = 0.0
         ac = 0.0

@@ -49,7 +49,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
 from ..envs.core import OBS_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII, EnvConfig, TransportCore
-from ..envs.parts import observation
+from ..envs.parts import copy_finite, observation
 from ..envs.transport import check_action
 from ..model.kernels import CLOSED
 
@@ -113,6 +113,9 @@ class TransportParallelEnv(ParallelEnv):
         self._robots = [(j, sl) for j, sl in enumerate(scen.robot_slices) if sl.stop > sl.start]
         #: each agent's coordinates in the team's configuration ``q`` (and in a team action)
         self.agent_slices = {a: sl for a, (_, sl) in zip(self.possible_agents, self._robots)}
+        # (agent, its slice of q, a buffer of its action's shape) for the step
+        self._act_rows = [(a, sl, np.empty(sl.stop - sl.start))
+                          for a, (_, sl) in zip(self.possible_agents, self._robots)]
         m = len(self.possible_agents)
         lo, hi = self.core.feature_bounds()
         names = self.core.feature_names()
@@ -235,9 +238,13 @@ class TransportParallelEnv(ParallelEnv):
         if missing:
             raise ValueError(f"{self._name}: no action for agent(s) {missing}")
         a = np.empty((1, self.core.d))
-        for name, (_, sl) in zip(self.possible_agents, self._robots):
-            a[0, sl] = check_action(actions[name], (sl.stop - sl.start,),
-                                    f"action of agent {name!r}")
+        for name, sl, row in self._act_rows:
+            x = actions[name]
+            # the common case (a float array of the right shape) in one compiled call
+            if not (type(x) is np.ndarray and x.shape == row.shape and x.dtype.char in "fd"
+                    and copy_finite(x, row)):
+                row[:] = check_action(x, row.shape, f"action of agent {name!r}")
+            a[0, sl] = row
         terminated = bool(self.core.step(a)[0])
         self._cycles += 1
         truncated = (not terminated and self.max_cycles is not None
