@@ -43,3 +43,24 @@ def test_no_training_config_can_choose_checkpoints_on_report_sets(tmp_path, spec
                  .replace('trajectories = ["validation:0"', f'trajectories = ["{spec}", "validation:0"'))
     with pytest.raises(ConfigError, match="final report's held-out family"):
         load_config(p)
+
+
+def test_the_validation_family_has_the_kinds_on_other_seeds():
+    from training.heldout import FAMILY_VALIDATION_SEED_BASE, family_path
+
+    assert SEED_BASES["validation_family"] == FAMILY_VALIDATION_SEED_BASE
+    assert SEED_BASES["validation_family"] + 1_000 < SEED_BASES["test"]
+    val = [family_path(k, FAMILY_VALIDATION_SEED_BASE) for k in range(8)]
+    held = [heldout_path(k) for k in range(8)]
+    assert all(40 <= len(p) <= 200 for p in val)
+    assert not any(len(a) == len(b) and np.allclose(a, b) for a in val for b in held)
+    sweeps = [p for k, p in enumerate(val) if HELDOUT_KINDS[k % 4] == "sweep"]
+    assert all(np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1).max() / 0.1 <= 0.16 for p in sweeps)
+    tasks = make_eval_tasks(["validation_family:2"], {})
+    np.testing.assert_array_equal(tasks[0].trajectory, val[2])
+
+def test_a_training_config_may_choose_checkpoints_on_the_validation_family(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text(open(load_config("ppo").source).read()
+                 .replace('trajectories = ["validation:0"', 'trajectories = ["validation_family:0"'))
+    assert "validation_family:0" in load_config(p).eval.trajectories

@@ -333,8 +333,9 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     overall = _summary(rows, methods, lambda rs: rs)
     hard = _summary(rows, methods, lambda rs: [r for r in rs if r["hard"]])
     parts = ["# cable-envs benchmark", "",
-             f"Scenario `{scen.name}`; {len(trajectories)} held-out trajectories x {seeds} starts "
-             f"(seed 0: mid-stroke). DP: the lattice DP on a {dp_points}-point grid per stroke, "
+             f"Scenario `{scen.name}`; {len(trajectories)} trajectories x {seeds} starts "
+             f"(seed 0: mid-stroke). DP: the lattice DP on a grid of (at least) {dp_points} "
+             "points on the longest stroke or region side, one spacing on every axis, "
              "refined, then the best of its plan and every other planner's, polished "
              "continuously (the best plan found, not a proven optimum); ceiling: the best TF "
              "at each pose with no speed limit, an upper bound on every method. Mean TF counts "
@@ -343,7 +344,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
              "theirs > 0); 'full closure': the share of cases with closure at every step. "
              "ms / decision: wall time of one decision on one core (plan-ahead methods: "
              "their planning time spread over the steps; policies: the forward pass of "
-             "their compiled actor, every gantry together). Per-trajectory tables: std over "
+             "their compiled actor, every robot together). Per-trajectory tables: std over "
              "the starts.", "",
              "## Overall", "", _md_table(overall), "",
              f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",

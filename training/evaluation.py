@@ -30,9 +30,12 @@ __all__ = ["SEED_BASES", "SLOW_LENGTH", "SLOW_PACE", "evaluate", "make_eval_task
 #: ``"validation_slow:k"`` is a random path of :data:`SLOW_PACE` over :data:`SLOW_LENGTH`
 #: poses, whatever the env's pace: as slow as the benchmark's named paths, where TF = 1
 #: holds on a wide plateau and precision decides.
+#: ``"validation_family:k"`` is a path of the held-out family's kinds (corners, spirals,
+#: sweeps, fast; :mod:`training.heldout`) from the validation seeds: recipes that must hold
+#: on that family are chosen on it, never on ``heldout:k``.
 SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000,
-              "validation_hard": 1_700_000, "validation_slow": 1_800_000, "test": 2_000_000,
-              "heldout": 5_000_000}
+              "validation_hard": 1_700_000, "validation_slow": 1_800_000,
+              "validation_family": 1_900_000, "test": 2_000_000, "heldout": 5_000_000}
 #: specs a training config's [eval] may not use: the final report's family
 REPORT_ONLY = ("heldout", "test")
 #: ``validation_slow``'s (max speed m/s, max turn rate rad/s, tempo) and its length
@@ -69,10 +72,10 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
     tasks = []
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
-        if kind == "heldout":
-            from .heldout import heldout_path
+        if kind in ("heldout", "validation_family"):
+            from .heldout import family_path
 
-            traj = validate_trajectory(heldout_path(k), scen.arena, spec)
+            traj = validate_trajectory(family_path(k, SEED_BASES[kind], kind), scen.arena, spec)
         elif kind == "validation_hard":
             traj = validate_trajectory(random_hard(SEED_BASES[kind] + k), scen.arena)
         elif kind == "validation_slow":

@@ -26,9 +26,13 @@ from numpy.typing import NDArray
 
 from cable_envs.trajectories import random_smooth
 
-__all__ = ["HELDOUT_KINDS", "HELDOUT_SEED_BASE", "heldout_path"]
+__all__ = ["FAMILY_VALIDATION_SEED_BASE", "HELDOUT_KINDS", "HELDOUT_SEED_BASE", "family_path",
+           "heldout_path"]
 
 HELDOUT_SEED_BASE = 5_000_000
+#: ``validation_family:<k>``: paths of the same four kinds from the validation seed range,
+#: for choosing recipes that must hold on the family without looking at it
+FAMILY_VALIDATION_SEED_BASE = 1_900_000
 HELDOUT_KINDS = ("corners", "spiral", "sweep", "fast")
 DT = 0.1
 
@@ -44,9 +48,15 @@ def _along(points: NDArray, speed: float, dt: float = DT) -> NDArray:
 
 def heldout_path(k: int) -> NDArray[np.float64]:
     """Path ``k`` of the held-out family ``(T, 3)``, 40 <= T <= 200 (see the module)."""
+    return family_path(k, HELDOUT_SEED_BASE, "heldout")
+
+
+def family_path(k: int, seed_base: int, what: str = "family") -> NDArray[np.float64]:
+    """Path ``k`` of the family's kinds drawn from ``seed_base + k`` (:func:`heldout_path`
+    is the held-out draw; ``validation_family:<k>`` the validation one)."""
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 0:
-        raise ValueError(f"heldout: k must be an integer >= 0, got {k!r}")
-    rng = np.random.default_rng(HELDOUT_SEED_BASE + int(k))
+        raise ValueError(f"{what}: k must be an integer >= 0, got {k!r}")
+    rng = np.random.default_rng(seed_base + int(k))
     kind = HELDOUT_KINDS[k % 4]
     T = int(rng.integers(40, 201)) if kind != "sweep" else int(rng.integers(150, 201))  # long
     if kind == "fast":
