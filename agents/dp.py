@@ -10,13 +10,31 @@ from numpy.typing import NDArray
 from .base import Planner
 from .grid import StrokeGrid
 from .lattice import refine_repeatedly, solve_lattice_dp
+from .metrics import velocity_violations
 from .polish import plan_value, polish_plan
 from .task import Task
 
 #: the planners whose plans the DP also starts its polish from (it keeps the best)
 RIVALS = ("cascaded", "receding", "greedy", "best_static", "static")
 
-__all__ = ["RIVALS", "DPPlanner"]
+__all__ = ["RIVALS", "DPPlanner", "dp_refusal"]
+
+
+def dp_refusal(task: Task, points: int = 41, memory_mb: float = 1024.0) -> str | None:
+    """Why the DP would refuse ``task`` (its grid does not fit in ``memory_mb``), or None."""
+    grid = StrokeGrid.for_task(task, points)
+    states = int(np.prod(grid.shape, dtype=np.float64))
+    # a few value arrays live at once (the DP's, its running maxima, the TF batch)
+    need_mb = 4 * states * 8 / 2**20
+    if need_mb <= max(memory_mb, 1.0) * 4:
+        return None
+    shrink = (memory_mb * 4 / need_mb) ** (1 / task.m)
+    fit = max(2, int(np.floor(max(grid.shape) * shrink)))
+    return (f"DP: a grid of {' x '.join(map(str, grid.shape))} = {states:.3g} states for "
+            f"{task.m} decision variables needs about {need_mb / 1024:.1f} GB, more than its "
+            f"memory_mb = {memory_mb:g} allows: use fewer points (about {fit} on the longest "
+            "axis fit, if v_max * dt allows that spacing), or another planner; the "
+            "velocity-free ceiling bounds every method on any team")
 
 
 class DPPlanner(Planner):
@@ -62,27 +80,20 @@ class DPPlanner(Planner):
         self._offered: dict[int, dict[str, NDArray]] = {}
 
     def offer(self, task: Task, plans: dict[str, NDArray]) -> None:
-        """Rivals' plans for ``task`` already made elsewhere (the benchmark runs every
-        planner anyway): the next :meth:`reset` on it starts from them instead of planning
-        them again (the same plans: planners are deterministic)."""
+        """Plans for ``task`` already made elsewhere (the benchmark runs every method
+        anyway): the next :meth:`reset` on it takes the rivals' from here instead of
+        planning them again (the same plans: planners are deterministic), and any other
+        method's plan (a policy's) as one more start, so the DP's plan is at least as good
+        as every method offered."""
         self._offered[id(task)] = {k: np.asarray(v, dtype=float) for k, v in plans.items()}
 
     def reset(self, task: Task) -> None:
         super().reset(task)
         t0 = time.perf_counter()
+        why = dp_refusal(task, self.points, self.memory_mb)
+        if why is not None:
+            raise ValueError(why)
         grid = StrokeGrid.for_task(task, self.points)
-        states = int(np.prod(grid.shape, dtype=np.float64))
-        # a few value arrays live at once (the DP's, its running maxima, the TF batch)
-        need_mb = 4 * states * 8 / 2**20
-        if need_mb > max(self.memory_mb, 1.0) * 4:
-            shrink = (self.memory_mb * 4 / need_mb) ** (1 / task.m)
-            fit = max(2, int(np.floor(max(grid.shape) * shrink)))
-            raise ValueError(f"DP: a grid of {' x '.join(map(str, grid.shape))} = {states:.3g} "
-                             f"states for {task.m} decision variables needs about "
-                             f"{need_mb / 1024:.1f} GB, more than its memory_mb = "
-                             f"{self.memory_mb:g} allows: use fewer points (about {fit} on the "
-                             "longest axis fit, if v_max * dt allows that spacing), or another "
-                             "planner; the velocity-free ceiling bounds every method on any team")
         sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
                                self.memory_mb)
         l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
@@ -104,9 +115,16 @@ class DPPlanner(Planner):
         for name in self.rivals:
             starts[name] = (offered[name] if name in offered
                             else make_planner_on_grid(name, self.points).plan(task).l1)
+        for name, plan in offered.items():  # other methods' plans (a benchmark's policies)
+            if name not in starts and plan.shape == l1.shape:
+                starts[name] = plan
         values = {k: plan_value(task, p) for k, p in starts.items()}
         first = max(starts, key=lambda k: (values[k], k == "dp"))
         polished, total, n_polish = polish_plan(task, starts[first])
+        if not task.box_moves and velocity_violations(task, polished):
+            # a start off the planners' box (a policy moving a mobile base along the whole
+            # disc) can lead the box-wise polish off the disc: keep the start as it was
+            polished, total = starts[first], values[first]
         self._l1 = polished
         self.grid = grid
         self.info = {"grid_value": sol.value, "refined_value": sol.value if value is None else value,

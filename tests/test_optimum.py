@@ -63,3 +63,22 @@ def test_a_dp_grid_that_does_not_fit_is_refused_by_name_and_the_ceiling_scales()
         rollout(make_planner_on_grid("dp", 41), task)
     c = velocity_free_ceiling(task)  # lattices capped for six variables
     assert max(c.levels) ** 6 <= 4e5 and c.mean_tf <= 1.0 and np.all(np.diff(c.level_means) >= 0)
+
+
+def test_an_offered_plan_of_another_method_is_a_start_the_dp_never_falls_below():
+    """The benchmark offers every method's plan (the policies' too) to the DP, so its plan
+    is at least as good as every method's on every case."""
+    from agents import make_planner, make_task, rollout
+    from agents.dp import DPPlanner
+    from agents.polish import plan_value
+
+    task = make_task("fast_eight", T=30)
+    other = make_planner("cascaded").plan(task).l1  # stands for a policy's executed plan
+    weak = DPPlanner(points=5, refine=0, rivals=("static",))  # a lattice DP far too coarse
+    alone = rollout(weak, task).metrics.mean_tf
+    weak.offer(task, {"my_policy": other})
+    offered = rollout(weak, task)
+    assert "my_policy" in weak.info["start_values"]  # it was one of the starts
+    best_start = max(plan_value(task, other), alone * (task.T - 1))
+    assert offered.metrics.mean_tf * (task.T - 1) >= best_start - 1e-9
+    assert offered.metrics.velocity_violations == 0

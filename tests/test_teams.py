@@ -309,3 +309,25 @@ def test_planners_on_a_polygon_region_stay_inside_it(tmp_path):
     for name in ("greedy", "cascaded", "best_static"):
         r = rollout(make_planner(name), task)
         assert r.metrics.velocity_violations == 0, name
+
+
+def test_the_benchmark_reports_every_method_against_the_ceiling_where_the_dp_cannot_run(tmp_path):
+    import csv
+
+    from cable_envs.trajectories import make_trajectory
+    from training.benchmark import run_benchmark
+
+    np.save(tmp_path / "short.npy", make_trajectory("line", 6))
+    logs: list[str] = []
+    md = run_benchmark(tmp_path / "res", [str(tmp_path / "short.npy")], seeds=1,
+                       methods=["static", "cascaded", "dp"], policies={}, scenario="mobile",
+                       log=logs.append)
+    assert any("no DP on 'mobile': DP: a grid of" in line for line in logs)
+    rows = list(csv.DictReader(open(tmp_path / "res" / "benchmark.csv")))
+    assert {r["method"] for r in rows} == {"static", "cascaded", "ceiling"}
+    ceil = next(float(r["mean_tf"]) for r in rows if r["method"] == "ceiling")
+    for r in rows:
+        assert float(r["mean_tf"]) <= ceil + 1e-12
+        assert float(r["ceiling_fraction"]) == pytest.approx(float(r["mean_tf"]) / ceil)
+    assert "| cascaded |" in md.read_text()
+    assert (tmp_path / "res" / "plots" / "overall_fraction_of_dp.png").exists()

@@ -178,12 +178,13 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         fig, axes = plt.subplots(1, len(groups), figsize=(5.6 * len(groups), 4.6), sharey=True,
                                  squeeze=False)
         for ax, (group, ms) in zip(axes[0], groups):
-            for m in dict.fromkeys([*ms, "dp"]):
+            for m in dict.fromkeys([*ms, *(["dp"] if "dp" in by_method else [])]):
                 r = by_method[m]
                 ax.plot(np.arange(r.task.T) * r.task.dt, r.tf, label=m, **_style(m, list(by_method)))
             if traj in ceilings:
                 c = ceilings[traj]
-                ax.plot(np.arange(len(c.tf)) * by_method["dp"].task.dt, c.tf, ":", color="0.3",
+                ax.plot(np.arange(len(c.tf)) * next(iter(by_method.values())).task.dt, c.tf, ":",
+                        color="0.3",
                         lw=1.2, label="ceiling")
             ax.set_title(group, fontsize=10)
             ax.set_xlabel("t [s]")
@@ -199,7 +200,9 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
                                       if policies else [])
         shown = [m for m in shown if m in by_method]
         any_r = next(iter(by_method.values()))
-        names = any_r.task.scenario.robot_names
+        from cable_envs.envs.core import coordinate_names
+
+        names = coordinate_names(any_r.task.scenario)  # l1_A, x_B, y_B, ...
         fig, axes = plt.subplots(1, len(names), figsize=(3.6 * len(names), 3.4), sharey=True,
                                  squeeze=False)
         for j, (ax, n) in enumerate(zip(axes[0], names)):
@@ -207,23 +210,32 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
                 r = by_method[m]
                 ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.l1[:, j], label=m,
                         **_style(m, list(by_method)))
-            ax.set_title(f"gantry {n}", fontsize=9)
+            ax.set_title(n, fontsize=9)
             ax.set_xlabel("t [s]")
-        axes[0][0].set_ylabel("l1 [m]")
+        axes[0][0].set_ylabel("q [m]")
         axes[0][-1].legend(fontsize=7, loc="best")
-        fig.suptitle(f"gantry positions, '{traj}' (seed 0)", fontsize=11)
+        fig.suptitle(f"the team's configuration, '{traj}' (seed 0)", fontsize=11)
         fig.tight_layout()
         paths.append(save_figure(fig, out / "plots" / f"positions_{_stem(traj)}.png"))
         plt.close(fig)
     fig, ax = plt.subplots(figsize=(9, 4.2))
     names = [r[0] for r in summary]
-    vals = [float(r[2].rstrip("%")) / 100 if r[2] != "n/a" else np.nan for r in summary]
+    def frac(cell: str) -> float:
+        try:
+            return float(cell.rstrip("%")) / 100
+        except ValueError:
+            return np.nan
+
+    vals = [frac(r[2]) for r in summary]
+    ref = "the DP"
+    if np.all(np.isnan(vals)):  # no DP on this team: the fraction of the ceiling
+        vals, ref = [frac(r[3]) for r in summary], "the ceiling"
     colours = ["0.25" if n == CEILING else "0.6" if n in PLANNER_METHODS else "tab:blue" for n in names]
     ax.bar(names, vals, color=colours)
     ax.axhline(1.0, color="k", lw=0.8)
-    ax.set_ylabel("mean TF / the DP's")
-    ax.set_title("fraction of the DP, over all cases (grey: planners, dark: ceiling, blue: policies)",
-                 fontsize=10)
+    ax.set_ylabel(f"mean TF / {ref}'s")
+    ax.set_title(f"fraction of {ref}, over all cases (grey: planners, dark: ceiling, blue: "
+                 "policies)", fontsize=10)
     ax.tick_params(axis="x", rotation=35)
     for label in ax.get_xticklabels():
         label.set_ha("right")
@@ -259,9 +271,13 @@ def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -
     """Every method on ``task``; the DP last, starting its polish from the others' plans;
     and the velocity-free ceiling (under ``"ceiling"``)."""
     res: dict = {m: rollout(planners[m], task) for m in methods if m != "dp"}
+    if "dp" not in methods:  # a team whose DP grid does not fit: the ceiling is the bound
+        out = dict(res)
+        out["ceiling"] = velocity_free_ceiling(task)
+        return out
     dp = planners["dp"]
     if hasattr(dp, "offer"):
-        dp.offer(task, {m: r.plan.l1 for m, r in res.items() if m in (dp.rivals or ())})
+        dp.offer(task, {m: r.plan.l1 for m, r in res.items()})  # policies' plans too
     res["dp"] = rollout(dp, task)
     out = {m: res[m] for m in ["dp"] + [m for m in methods if m != "dp"]}
     out["ceiling"] = velocity_free_ceiling(task)
@@ -283,10 +299,16 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     if unknown:
         raise ValueError(f"benchmark: unknown method(s) {unknown}; planners: "
                          f"{list(PLANNER_METHODS)}, policies found: {list(pol)}")
-    if "dp" not in methods:
+    cases = make_cases(trajectories, seeds, scen)
+    from agents.dp import dp_refusal
+
+    why = dp_refusal(cases[0].task, dp_points) if cases else None
+    if why is not None:  # every method is still reported against the ceiling
+        log(f"  no DP on {scen.name!r}: {why}")
+        methods = [m for m in methods if m != "dp"]
+    elif "dp" not in methods:
         methods.append("dp")  # every ratio needs it
     planners = _planners(methods, dp_points, pol)
-    cases = make_cases(trajectories, seeds, scen)
     rows: list[dict] = []
     seed0: dict[str, dict[str, Result]] = {}
     ceilings: dict = {}
@@ -300,7 +322,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
             res = every[k - 1]
         else:
             res = _run_methods(planners, methods, case.task)
-        dp_tf = res["dp"].metrics.mean_tf
+        dp_tf = res["dp"].metrics.mean_tf if "dp" in res else float("nan")
         ceil = res.pop("ceiling")
         if not ceil.converged:
             log(f"  note: the ceiling's search on {case.trajectory} seed {case.seed} moved by more "
@@ -324,7 +346,8 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
             seed0[case.trajectory] = {m: res[m] for m in methods}
             ceilings[case.trajectory] = ceil
         best = max((m for m in methods if m != "dp"), key=lambda m: res[m].metrics.mean_tf)
-        log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed}: DP {dp_tf:.3f}, best other "
+        dp_part = f"DP {dp_tf:.3f}, best other" if why is None else "best"
+        log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed}: {dp_part} "
             f"{best} {res[best].metrics.mean_tf:.3f}, ceiling {ceil.mean_tf:.3f} "
             f"({time.perf_counter() - t0:.1f} s)")
     cols = list(rows[0])
