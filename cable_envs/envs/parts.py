@@ -34,6 +34,21 @@ __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "feat
            "team_move", "team_move_gantries"]
 
 
+@nb.njit(inline="always")
+def _motion_sums(dq, dq_prev, motion, accel):
+    """``motion = sum |dq|``, ``accel = sum |dq - dq_prev|`` per env; then ``dq_prev = dq``."""
+    N, m = dq.shape
+    for i in range(N):
+        mo = 0.0
+        ac = 0.0
+        for j in range(m):
+            mo += abs(dq[i, j])
+            ac += abs(dq[i, j] - dq_prev[i, j])
+            dq_prev[i, j] = dq[i, j]
+        motion[i] = mo
+        accel[i] = ac
+
+
 @nb.njit(cache=True)
 def team_move(action, velocity_mode, vstep, lo, hi, planar, verts, nv, q, target, dq, dq_prev,
               motion, accel):
@@ -52,15 +67,7 @@ def team_move(action, velocity_mode, vstep, lo, hi, planar, verts, nv, q, target
                 a = min(max(action[i, j], -1.0), 1.0)
                 target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
         team_toward(q, target, vstep, lo, hi, planar, verts, nv, dq)
-    for i in range(N):
-        mo = 0.0
-        ac = 0.0
-        for j in range(m):
-            mo += abs(dq[i, j])
-            ac += abs(dq[i, j] - dq_prev[i, j])
-            dq_prev[i, j] = dq[i, j]
-        motion[i] = mo
-        accel[i] = ac
+    _motion_sums(dq, dq_prev, motion, accel)
 
 
 @nb.njit(cache=True)
@@ -78,15 +85,7 @@ def team_move_gantries(action, velocity_mode, vstep, lo, hi, q, target, dq, dq_p
                 a = min(max(action[i, j], -1.0), 1.0)
                 target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
         move_toward(q, target, vstep, lo, hi, dq)
-    for i in range(N):
-        mo = 0.0
-        ac = 0.0
-        for j in range(m):
-            mo += abs(dq[i, j])
-            ac += abs(dq[i, j] - dq_prev[i, j])
-            dq_prev[i, j] = dq[i, j]
-        motion[i] = mo
-        accel[i] = ac
+    _motion_sums(dq, dq_prev, motion, accel)
 
 
 @nb.njit(cache=True)

@@ -100,6 +100,24 @@ def _rail_column(x, y, s, c, ox, oy, dx, dy, px, py, l1, inv_lc):
     return vx, vy, (rx * vy - ry * vx) * inv_lc, vx * vx + vy * vy
 
 
+@nb.njit(inline="always", fastmath=_FAST, error_model="numpy")
+def _closed_form4(a0, b0, c0, q0, a1, b1, c1, q1, a2, b2, c2, q2, a3, b3, c3, q3, min_len2):
+    """``(TF, status)`` of four unnormalised columns ``(a, b, c)`` with squared lengths
+    ``q`` (see :func:`_rail_column`): branch-free, so the calling loop vectorises."""
+    n0, n1, n2, n3 = np.sqrt(q0), np.sqrt(q1), np.sqrt(q2), np.sqrt(q3)
+    h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
+    e0, e1, e2, e3 = abs(h0) * n0, abs(h1) * n1, abs(h2) * n2, abs(h3) * n3
+    amax = max(max(e0, e1), max(e2, e3))
+    amin = min(min(e0, e1), min(e2, e3))
+    pos = (h0 > 0.0) & (h1 > 0.0) & (h2 > 0.0) & (h3 > 0.0)
+    neg = (h0 < 0.0) & (h1 < 0.0) & (h2 < 0.0) & (h3 < 0.0)
+    short = (q0 <= min_len2) | (q1 <= min_len2) | (q2 <= min_len2) | (q3 <= min_len2)
+    degenerate = short | (amax <= RANK_TOL * (n0 * n1 * n2 * n3))
+    closed = (pos | neg) & (amin > SIGN_TOL * amax) & ~degenerate
+    tf = amin / max(amax, 1e-300) if closed else -1.0
+    return tf, CLOSED if closed else (DEGENERATE if degenerate else OPEN)
+
+
 _BLOCK = 512
 
 
@@ -163,18 +181,8 @@ def closure_of_rails4(poses, rail_s, origin, direction, lo, hi, attach, inv_lc, 
             a1, b1, c1, q1 = _rail_column(x, y, s, c, ox1, oy1, dx1, dy1, px1, py1, l1, inv_lc)
             a2, b2, c2, q2 = _rail_column(x, y, s, c, ox2, oy2, dx2, dy2, px2, py2, l2, inv_lc)
             a3, b3, c3, q3 = _rail_column(x, y, s, c, ox3, oy3, dx3, dy3, px3, py3, l3, inv_lc)
-            n0, n1, n2, n3 = np.sqrt(q0), np.sqrt(q1), np.sqrt(q2), np.sqrt(q3)
-            h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
-            e0, e1, e2, e3 = abs(h0) * n0, abs(h1) * n1, abs(h2) * n2, abs(h3) * n3
-            amax = max(max(e0, e1), max(e2, e3))
-            amin = min(min(e0, e1), min(e2, e3))
-            pos = (h0 > 0.0) & (h1 > 0.0) & (h2 > 0.0) & (h3 > 0.0)
-            neg = (h0 < 0.0) & (h1 < 0.0) & (h2 < 0.0) & (h3 < 0.0)
-            short = (q0 <= min_len2) | (q1 <= min_len2) | (q2 <= min_len2) | (q3 <= min_len2)
-            degenerate = short | (amax <= RANK_TOL * (n0 * n1 * n2 * n3))
-            closed = (pos | neg) & (amin > SIGN_TOL * amax) & ~degenerate
-            tf[start + i] = amin / max(amax, 1e-300) if closed else -1.0
-            status[start + i] = CLOSED if closed else (DEGENERATE if degenerate else OPEN)
+            tf[start + i], status[start + i] = _closed_form4(a0, b0, c0, q0, a1, b1, c1, q1, a2,
+                                                             b2, c2, q2, a3, b3, c3, q3, min_len2)
     return n_bad
 
 
@@ -236,18 +244,8 @@ def closure_of_team4(poses, q, origin, cols, coef, ncol, lo, hi, attach, inv_lc,
             a1, b1, c1, q1 = _winch_column(x, y, s, c, W[2, i], W[3, i], px1, py1, inv_lc)
             a2, b2, c2, q2 = _winch_column(x, y, s, c, W[4, i], W[5, i], px2, py2, inv_lc)
             a3, b3, c3, q3 = _winch_column(x, y, s, c, W[6, i], W[7, i], px3, py3, inv_lc)
-            n0, n1, n2, n3 = np.sqrt(q0), np.sqrt(q1), np.sqrt(q2), np.sqrt(q3)
-            h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
-            e0, e1, e2, e3 = abs(h0) * n0, abs(h1) * n1, abs(h2) * n2, abs(h3) * n3
-            amax = max(max(e0, e1), max(e2, e3))
-            amin = min(min(e0, e1), min(e2, e3))
-            pos = (h0 > 0.0) & (h1 > 0.0) & (h2 > 0.0) & (h3 > 0.0)
-            neg = (h0 < 0.0) & (h1 < 0.0) & (h2 < 0.0) & (h3 < 0.0)
-            short = (q0 <= min_len2) | (q1 <= min_len2) | (q2 <= min_len2) | (q3 <= min_len2)
-            degenerate = short | (amax <= RANK_TOL * (n0 * n1 * n2 * n3))
-            closed = (pos | neg) & (amin > SIGN_TOL * amax) & ~degenerate
-            tf[start + i] = amin / max(amax, 1e-300) if closed else -1.0
-            status[start + i] = CLOSED if closed else (DEGENERATE if degenerate else OPEN)
+            tf[start + i], status[start + i] = _closed_form4(a0, b0, c0, q0, a1, b1, c1, q1, a2,
+                                                             b2, c2, q2, a3, b3, c3, q3, min_len2)
     return n_bad
 
 
