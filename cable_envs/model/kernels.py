@@ -459,29 +459,40 @@ def closure_of_matrices(P, use_lp, tf, status, tensions):
         status[b] = st
 
 
+@nb.njit(inline="always")
+def _cable_column(j, wx, wy, pose, s, c, attach, inv_lc, min_len2, P, lengths, angles):
+    """Column ``j`` of the world-frame pulling map for a winch at ``(wx, wy)``, with the
+    cable's length and world angle; True when the cable is too short to have a direction."""
+    rx = c * attach[j, 0] - s * attach[j, 1]
+    ry = s * attach[j, 0] + c * attach[j, 1]
+    vx = wx - pose[0] - rx
+    vy = wy - pose[1] - ry
+    len2 = vx * vx + vy * vy
+    length = np.sqrt(len2)
+    lengths[j] = length
+    angles[j] = np.arctan2(-vy, -vx)
+    inv = 1.0 / max(length, np.sqrt(min_len2))
+    P[0, j] = vx * inv
+    P[1, j] = vy * inv
+    P[2, j] = (rx * vy - ry * vx) * inv * inv_lc
+    return len2 <= min_len2
+
+
 @nb.njit(cache=True)
 def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles):
     """World-frame pulling map of one rail configuration into ``P (3, m)``, with each
     cable's length and world angle (winch to attachment). Returns True when a cable is
-    too short to have a direction (degenerate)."""
+    too short to have a direction (degenerate). (:func:`winch_map_of` for any team; this
+    one, for rails only, is what keeps a gantry team's env step fast.)"""
     m = origin.shape[0]
     s, c = sincos(pose[2])
     min_len2 = (LENGTH_TOL / inv_lc) ** 2
     short = False
     for j in range(m):
-        rx = c * attach[j, 0] - s * attach[j, 1]
-        ry = s * attach[j, 0] + c * attach[j, 1]
-        vx = origin[j, 0] + rail_s[j] * direction[j, 0] - pose[0] - rx
-        vy = origin[j, 1] + rail_s[j] * direction[j, 1] - pose[1] - ry
-        len2 = vx * vx + vy * vy
-        short = short or len2 <= min_len2
-        length = np.sqrt(len2)
-        lengths[j] = length
-        angles[j] = np.arctan2(-vy, -vx)
-        inv = 1.0 / max(length, np.sqrt(min_len2))
-        P[0, j] = vx * inv
-        P[1, j] = vy * inv
-        P[2, j] = (rx * vy - ry * vx) * inv * inv_lc
+        wx = origin[j, 0] + rail_s[j] * direction[j, 0]
+        wy = origin[j, 1] + rail_s[j] * direction[j, 1]
+        short = _cable_column(j, wx, wy, pose, s, c, attach, inv_lc, min_len2, P, lengths,
+                              angles) or short
     return short
 
 
@@ -510,20 +521,9 @@ def winch_map_of(pose, q, origin, cols, coef, ncol, attach, inv_lc, P, lengths, 
     min_len2 = (LENGTH_TOL / inv_lc) ** 2
     short = False
     for j in range(m):
-        rx = c * attach[j, 0] - s * attach[j, 1]
-        ry = s * attach[j, 0] + c * attach[j, 1]
         wx, wy = winch_at(j, q, origin, cols, coef, ncol)
-        vx = wx - pose[0] - rx
-        vy = wy - pose[1] - ry
-        len2 = vx * vx + vy * vy
-        short = short or len2 <= min_len2
-        length = np.sqrt(len2)
-        lengths[j] = length
-        angles[j] = np.arctan2(-vy, -vx)
-        inv = 1.0 / max(length, np.sqrt(min_len2))
-        P[0, j] = vx * inv
-        P[1, j] = vy * inv
-        P[2, j] = (rx * vy - ry * vx) * inv * inv_lc
+        short = _cable_column(j, wx, wy, pose, s, c, attach, inv_lc, min_len2, P, lengths,
+                              angles) or short
     return short
 
 
