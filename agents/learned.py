@@ -164,6 +164,7 @@ class LearnedPlanner(Planner):
             self.env = transport_v0.parallel_env(obs_mode="local", **self._env_kwargs(task))
             self._obs, _ = self.env.reset(seed=0, options=options)
             n = len(self.env.possible_agents)
+            self._sizes = [sl.stop - sl.start for sl in self.env.agent_slices.values()]
             if self.mode == "independent" and len(self._policies) != n:
                 raise ValueError(f"{self.name}: {len(self._policies)} actors for {n} agents")
         self._t = 0
@@ -192,7 +193,6 @@ class LearnedPlanner(Planner):
         else:
             agents = self.env.possible_agents
             t0 = time.perf_counter()
-            sizes = [self.env.action_space(a).shape[0] for a in agents]
             if self.mode == "shared":  # one policy for every size: padded (multi.sb3.pad)
                 shared = self._policies["shared"].packed
                 acts = shared(np.stack([pad(self._obs[a], shared.obs_dim) for a in agents]))
@@ -200,6 +200,7 @@ class LearnedPlanner(Planner):
                 acts = [actor.packed(self._obs[a][None])[0]
                         for actor, a in zip(self._policies.values(), agents)]
             self._decisions.append(time.perf_counter() - t0)
-            self._obs, *_ = self.env.step({a: acts[i][: sizes[i]] for i, a in enumerate(agents)})
+            self._obs, *_ = self.env.step({a: acts[i][: self._sizes[i]]
+                                           for i, a in enumerate(agents)})
         self._t += 1
         return core.l1[0].copy()

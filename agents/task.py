@@ -96,7 +96,7 @@ class Task:
     @property
     def has_polygons(self) -> bool:
         """Whether a mobile base's region is a polygon (candidates need projecting)."""
-        return bool(np.any(self.scenario.motion_layout[2] > 0))
+        return self.scenario.has_polygons
 
     @property
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -883,15 +883,38 @@ def test_a_new_algorithm_is_one_registry_entry_a2c(tmp_path, capsys):
         load_config(toml)
 
 
+def _plan_train_draw_benchmark(tmp_path, capsys, scenario: str, cfg, policy: str,
+                               others: dict | None = None):
+    """In ``tmp_path`` (the cwd): plan, train ``cfg`` on ``scenario``, draw Fig. 8 and
+    benchmark with the new policy (saved as ``pols/<policy>.zip``, beside ``others``:
+    name -> bytes); returns the benchmark's exit code and the captured output."""
+    from cable_cli.main import main
+    from cable_envs.trajectories import make_trajectory
+
+    np.save(tmp_path / "short.npy", make_trajectory("sprint_eight", 10))
+    assert main(["plan", "--method", "cascaded", "dp", "--scenario", scenario,
+                 "--trajectory", "short.npy"]) == 0
+    cfg.env["scenario"] = scenario
+    pol = train(cfg, tmp_path / "run", progress=False, log=lambda *a: None)
+    (tmp_path / "pols").mkdir()
+    (tmp_path / "pols" / f"{policy}.zip").write_bytes(pol.read_bytes())
+    for name, data in (others or {}).items():
+        (tmp_path / "pols" / f"{name}.zip").write_bytes(data)
+    assert main(["figures", "--out", "figs", "--only", "8", "--scenario", scenario,
+                 "--trajectory", "short.npy"]) == 0
+    rc = main(["benchmark", "--scenario", scenario, "--policies", "pols", "--out", "res",
+               "--trajectories", "short.npy", "--seeds", "1"])
+    return rc, capsys.readouterr()
+
+
 def test_a_users_own_scenario_file_end_to_end(tmp_path, capsys, monkeypatch):
     """A copy of paper.toml with 1.6 m horizontal rails (wide.toml): plan, train, draw and
     benchmark on it, the policy just trained included (matched by the scenario's content,
     not its name; the default grid follows the longer strokes)."""
     import warnings
 
-    from cable_cli.main import main
     from cable_envs.model.scenario_file import BUILTIN_DIR, ScenarioWarning
-    from cable_envs.trajectories import make_trajectory
+    from training.policy_file import POLICY_DIR
 
     text = (BUILTIN_DIR / "paper.toml").read_text()
     text = text.replace('start = [-0.5, -1.0]\nangle_deg = 0.0\nstroke = 1.0',
@@ -900,24 +923,11 @@ def test_a_users_own_scenario_file_end_to_end(tmp_path, capsys, monkeypatch):
                         'start = [0.8, 1.0]\nangle_deg = 180.0\nstroke = 1.6')
     monkeypatch.chdir(tmp_path)
     (tmp_path / "wide.toml").write_text(text)
-    np.save(tmp_path / "short.npy", make_trajectory("sprint_eight", 10))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ScenarioWarning)
-        assert main(["plan", "--method", "cascaded", "dp", "--scenario", "wide.toml",
-                     "--trajectory", "short.npy"]) == 0
-        cfg = tiny("ppo", total_timesteps=200)
-        cfg.env["scenario"] = "wide.toml"
-        pol = train(cfg, tmp_path / "run", progress=False, log=lambda *a: None)
-        (tmp_path / "pols").mkdir()
-        (tmp_path / "pols" / "wide_ppo.zip").write_bytes(pol.read_bytes())
-        from training.policy_file import POLICY_DIR
-
-        (tmp_path / "pols" / "paper_ppo.zip").write_bytes((POLICY_DIR / "ppo.zip").read_bytes())
-        assert main(["figures", "--out", "figs", "--only", "8", "--scenario", "wide.toml",
-                     "--trajectory", "short.npy"]) == 0
-        rc = main(["benchmark", "--scenario", "wide.toml", "--policies", "pols", "--out", "res",
-                   "--trajectories", "short.npy", "--seeds", "1"])
-    out = capsys.readouterr()
+        rc, out = _plan_train_draw_benchmark(
+            tmp_path, capsys, "wide.toml", tiny("ppo", total_timesteps=200), "wide_ppo",
+            {"paper_ppo": (POLICY_DIR / "ppo.zip").read_bytes()})
     assert rc == 0, out.err
     md = (tmp_path / "res" / "benchmark.md").read_text()
     assert "| wide_ppo |" in md and "| dp |" in md and "| paper_ppo |" not in md
@@ -931,9 +941,7 @@ def test_a_users_own_team_end_to_end(tmp_path, capsys, monkeypatch, config):
     for A and a triangular region for the mobile base B): plan, train a few hundred steps
     (centralised, and decentralised with one shared policy for both action sizes), draw
     Fig. 8 and benchmark on it, the policy just trained included."""
-    from cable_cli.main import main
     from cable_envs.model.scenario_file import BUILTIN_DIR
-    from cable_envs.trajectories import make_trajectory
 
     text = (BUILTIN_DIR / "mixed.toml").read_text().replace('name = "mixed"', 'name = "mine"')
     text = text.replace('start = [-0.5, -1.0]\nangle_deg = 0.0\nstroke = 1.0',
@@ -942,20 +950,9 @@ def test_a_users_own_team_end_to_end(tmp_path, capsys, monkeypatch, config):
                         'region = [[0.7, -0.7], [1.0, -0.7], [1.0, 0.7]]')
     monkeypatch.chdir(tmp_path)
     (tmp_path / "mine.toml").write_text(text)
-    np.save(tmp_path / "short.npy", make_trajectory("sprint_eight", 10))
-    assert main(["plan", "--method", "cascaded", "dp", "--scenario", "mine.toml",
-                 "--trajectory", "short.npy"]) == 0
     cfg = tiny(config, total_timesteps=300)
-    cfg.env["scenario"] = "mine.toml"
     cfg.pretrain.demos = 3
-    pol = train(cfg, tmp_path / "run", progress=False, log=lambda *a: None)
-    (tmp_path / "pols").mkdir()
-    (tmp_path / "pols" / "mine.zip").write_bytes(pol.read_bytes())
-    assert main(["figures", "--out", "figs", "--only", "8", "--scenario", "mine.toml",
-                 "--trajectory", "short.npy"]) == 0
-    rc = main(["benchmark", "--scenario", "mine.toml", "--policies", "pols", "--out", "res",
-               "--trajectories", "short.npy", "--seeds", "1"])
-    out = capsys.readouterr()
+    rc, out = _plan_train_draw_benchmark(tmp_path, capsys, "mine.toml", cfg, "mine")
     assert rc == 0, out.err
     md = (tmp_path / "res" / "benchmark.md").read_text()
     assert "| mine |" in md and "| dp |" in md and "| cascaded |" in md

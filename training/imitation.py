@@ -204,6 +204,9 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
         raise ValueError(f"plan cache {cache.path}: demonstration {seed} starts elsewhere "
                          "than this environment does; delete the cache to re-plan")
     track = [core.l1[0].copy()]
+    if not single:
+        sl = env.agent_slices
+        n_obs, n_act = env.padded_sizes  # one policy for every size: padded (multi.sb3)
     for t in range(len(traj) - 1):
         target = planner.act(t, core.l1[0].copy()) if cached is None else cached[1][t + 1]
         a = action_for(core, target)
@@ -212,10 +215,6 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
             data["shared"][1].append(a)
             obs, *_ = env.step(a)
         else:
-            sl = env.agent_slices
-            if cfg.mode == "shared":  # one policy for every size: padded (multi.sb3)
-                n_obs = max(env.observation_space(ag).shape[0] for ag in env.possible_agents)
-                n_act = max(s.stop - s.start for s in sl.values())
             for ag in env.possible_agents:
                 o, act = obs[ag], a[sl[ag]]
                 if cfg.mode == "shared":

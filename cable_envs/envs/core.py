@@ -48,7 +48,16 @@ from .config import (
 from .rewards import REWARD_TERMS
 
 __all__ = ["AHEAD_STEPS", "OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII", "RESET_OPTIONS", "EnvConfig",
-           "GantryCore", "TransportCore", "coordinate_names"]
+           "GantryCore", "TransportCore", "check_gantry_team", "coordinate_names"]
+
+
+def check_gantry_team(config: EnvConfig, env: str, instead: str) -> None:
+    """A ValueError naming ``instead`` unless every robot of ``config``'s scenario is a
+    gantry (what the gantry-only envs serve)."""
+    s = config.problem.load_scenario()
+    if not s.is_gantry_only:
+        raise ValueError(f"{env} needs a scenario whose robots are all gantries, got "
+                         f"{[a.kind for a in s.robots]}: use {instead}")
 
 
 def coordinate_names(scenario) -> list[str]:

@@ -35,6 +35,17 @@ __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "feat
 
 
 @nb.njit(inline="always")
+def _targets(action, lo, hi, target):
+    """Position-mode targets: each action clipped to [-1, 1], -1 and 1 the ends of each
+    coordinate's range."""
+    N, m = action.shape
+    for i in range(N):
+        for j in range(m):
+            a = min(max(action[i, j], -1.0), 1.0)
+            target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
+
+
+@nb.njit(inline="always")
 def _motion_sums(dq, dq_prev, motion, accel):
     """``motion = sum |dq|``, ``accel = sum |dq - dq_prev|`` per env; then ``dq_prev = dq``."""
     N, m = dq.shape
@@ -58,14 +69,10 @@ def team_move(action, velocity_mode, vstep, lo, hi, planar, verts, nv, q, target
     is :attr:`cable_envs.model.Scenario.motion_layout`. ``dq`` gets the move, ``motion``
     its size ``sum |dq|``, ``accel`` the change ``sum |dq - dq_prev|``; then ``dq_prev``
     becomes ``dq``."""
-    N, m = q.shape
     if velocity_mode:
         team_velocity(q, action, vstep, lo, hi, planar, verts, nv, dq)
     else:
-        for i in range(N):
-            for j in range(m):
-                a = min(max(action[i, j], -1.0), 1.0)
-                target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
+        _targets(action, lo, hi, target)
         team_toward(q, target, vstep, lo, hi, planar, verts, nv, dq)
     _motion_sums(dq, dq_prev, motion, accel)
 
@@ -76,14 +83,10 @@ def team_move_gantries(action, velocity_mode, vstep, lo, hi, q, target, dq, dq_p
     """:func:`team_move` for a team whose every coordinate moves on its own (a gantry
     team): the same move with three arguments fewer to dispatch, which the single env's
     step notices."""
-    N, m = q.shape
     if velocity_mode:
         move_velocity(q, action, vstep, lo, hi, dq)
     else:
-        for i in range(N):
-            for j in range(m):
-                a = min(max(action[i, j], -1.0), 1.0)
-                target[i, j] = lo[j] + 0.5 * (a + 1.0) * (hi[j] - lo[j])
+        _targets(action, lo, hi, target)
         move_toward(q, target, vstep, lo, hi, dq)
     _motion_sums(dq, dq_prev, motion, accel)
 

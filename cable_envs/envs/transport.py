@@ -15,7 +15,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..model.kernels import CLOSED
-from .core import EnvConfig, TransportCore
+from .core import EnvConfig, TransportCore, check_gantry_team
 from .parts import copy_finite, observation
 
 __all__ = ["CableTransportEnv", "check_action", "read_action"]
@@ -122,10 +122,8 @@ class CableTransportEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
         self.config = EnvConfig.from_kwargs(config, self._who)
-        s = self.config.problem.load_scenario()
-        if self._gantry_only and not s.is_gantry_only:
-            raise ValueError(f"{self._who}-v0 needs a scenario whose robots are all gantries, "
-                             f"got {[a.kind for a in s.robots]}: use cable_envs/CableTransport-v0")
+        if self._gantry_only:
+            check_gantry_team(self.config, f"{self._who}-v0", "cable_envs/CableTransport-v0")
         self.core = TransportCore(self.config, 1)
         self.render_mode = render_mode
         m = self.core.d

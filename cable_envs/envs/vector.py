@@ -32,7 +32,7 @@ from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ..model.kernels import CLOSED
-from .core import EnvConfig, TransportCore
+from .core import EnvConfig, TransportCore, check_gantry_team
 from .parts import observations
 from .transport import read_action
 
@@ -78,10 +78,8 @@ class CableTransportVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.config = EnvConfig.from_kwargs(config, self._who)
-        s = self.config.problem.load_scenario()
-        if self._gantry_only and not s.is_gantry_only:
-            raise ValueError(f"{self._who}-v0 needs a scenario whose robots are all gantries, "
-                             f"got {[a.kind for a in s.robots]}: use cable_envs/CableTransport-v0")
+        if self._gantry_only:
+            check_gantry_team(self.config, f"{self._who}-v0", "cable_envs/CableTransport-v0")
         self.num_envs = int(num_envs)
         self.core = TransportCore(self.config, self.num_envs)
         self.render_mode = render_mode

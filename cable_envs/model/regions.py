@@ -12,7 +12,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["inside_polygon", "project_planar"]
+__all__ = ["first_outside", "inside_polygon", "project_planar", "project_rows"]
 
 
 @nb.njit(cache=True)
@@ -49,3 +49,21 @@ def project_planar(px, py, lo_x, hi_x, lo_y, hi_y, verts, nv):
         if d < best:
             best, bx, by = d, cx, cy
     return bx, by
+
+
+@nb.njit(cache=True)
+def project_rows(q, j, lo_x, hi_x, lo_y, hi_y, verts, nv):
+    """Every row's ``(q[:, j], q[:, j + 1])`` projected into the region, in place."""
+    for i in range(q.shape[0]):
+        q[i, j], q[i, j + 1] = project_planar(q[i, j], q[i, j + 1], lo_x, hi_x, lo_y, hi_y,
+                                              verts, nv)
+
+
+@nb.njit(cache=True)
+def first_outside(q, j, verts, nv, tol):
+    """The first row whose ``(q[:, j], q[:, j + 1])`` lies outside the polygon (by more
+    than ``tol``), or -1."""
+    for i in range(q.shape[0]):
+        if not inside_polygon(q[i, j], q[i, j + 1], verts, nv, tol):
+            return i
+    return -1

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import kernels
 from .closure import Closure
 from .payload import Payload
-from .regions import inside_polygon, project_planar
+from .regions import first_outside, project_rows
 from .robots import Gantry, Robot
 from .validation import as_finite_array
 
@@ -154,6 +154,9 @@ class Scenario:
                 v = a.vertices()
                 verts[r, : len(v)], nv[r] = v, len(v)
         self._motion = (planar, verts, nv)
+        #: (x coordinate j, region r) of each mobile base whose region is a polygon
+        self._polygons = [(int(j), int(planar[j])) for j in np.flatnonzero(planar >= 0)
+                          if nv[planar[j]] > 0]
 
     # ------------------------------------------------------------------ names
     @property
@@ -230,20 +233,20 @@ class Scenario:
             out[sl] = float(v_max if a.v_max is None else a.v_max)
         return out
 
+    @property
+    def has_polygons(self) -> bool:
+        """Whether a mobile base's region is a polygon (not just its box)."""
+        return bool(self._polygons)
+
     def project(self, q: ArrayLike) -> NDArray[np.float64]:
         """``q (..., dof)`` with every coordinate in its bounds and every mobile base in
         its region (the nearest point of it): a planner's candidate made admissible."""
         out = np.clip(np.array(q, dtype=float), self._lo, self._hi)
-        planar, verts, nv = self._motion
-        for j in np.flatnonzero(planar >= 0):
-            r = planar[j]
-            if nv[r] == 0:
-                continue
-            flat = out.reshape(-1, self.dof)
-            for row in flat:
-                row[j], row[j + 1] = project_planar(row[j], row[j + 1], self._lo[j],
-                                                    self._hi[j], self._lo[j + 1],
-                                                    self._hi[j + 1], verts[r], nv[r])
+        _, verts, nv = self._motion
+        flat = out.reshape(-1, self.dof)
+        for j, r in self._polygons:
+            project_rows(flat, j, self._lo[j], self._hi[j], self._lo[j + 1], self._hi[j + 1],
+                         verts[r], nv[r])
         return out
 
     @property
@@ -323,18 +326,15 @@ class Scenario:
                 f"the range [{self._lo[j]:.6g}, {self._hi[j]:.6g}] of "
                 f"{self._coordinate_name(j)}"
             )
-        planar, verts, nv = self._motion
-        for j in np.flatnonzero(planar >= 0):
-            r = planar[j]
-            if nv[r] == 0:
-                continue
-            flat = b.reshape(-1, self.dof)
-            for i, row in enumerate(flat):
-                if not inside_polygon(row[j], row[j + 1], verts[r], nv[r], 1e-9):
-                    raise ValueError(
-                        f"{what}: ({row[j]:.6g}, {row[j + 1]:.6g}) (row {i}) is outside the "
-                        f"region of {self._coordinate_name(j).rsplit(' coordinate', 1)[0]}"
-                    )
+        _, verts, nv = self._motion
+        flat = np.ascontiguousarray(b.reshape(-1, self.dof))
+        for j, r in self._polygons:
+            i = first_outside(flat, j, verts[r], nv[r], 1e-9)
+            if i >= 0:
+                raise ValueError(
+                    f"{what}: ({flat[i, j]:.6g}, {flat[i, j + 1]:.6g}) (row {i}) is outside the "
+                    f"region of {self._coordinate_name(j).rsplit(' coordinate', 1)[0]}"
+                )
         return b
 
     def _coordinate_name(self, j: int) -> str:
@@ -439,7 +439,7 @@ class Scenario:
         four cables with box regions), or None where it does not apply (other shapes, a
         polygon region) or an input is bad (the caller's checks then raise with the
         position of the bad value)."""
-        if self.num_agents != 4 or self.dof == 0 or np.any(self._motion[2] > 0):
+        if self.num_agents != 4 or self.dof == 0 or self._polygons:
             return None
         p = np.ascontiguousarray(poses, dtype=float)
         b = np.ascontiguousarray(base, dtype=float)

@@ -120,8 +120,7 @@ class SB3ParallelVecEnv(VecEnv):
         self.team = TeamCopies(envs)
         e = envs[0]
         obs = [e.observation_space(a) for a in self.team.agents]
-        self.obs_dim = max(o.shape[0] for o in obs)
-        self.act_dim = max(self.team.sizes)
+        self.obs_dim, self.act_dim = e.padded_sizes
         low = np.min([pad(o.low, self.obs_dim) for o in obs], axis=0)
         high = np.max([pad(o.high, self.obs_dim) for o in obs], axis=0)
         obs_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)

@@ -48,7 +48,14 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
-from ..envs.core import OBS_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII, EnvConfig, TransportCore
+from ..envs.core import (
+    OBS_PARTS,
+    OPTIONAL_OBS_PARTS,
+    PROBE_RADII,
+    EnvConfig,
+    TransportCore,
+    check_gantry_team,
+)
 from ..envs.parts import copy_finite, observation
 from ..envs.transport import check_action
 from ..model.kernels import CLOSED
@@ -98,10 +105,8 @@ class TransportParallelEnv(ParallelEnv):
                 max_cycles, (int, np.integer)) or max_cycles < 1):
             raise ValueError(f"{self._name}: max_cycles must be a positive integer, got {max_cycles!r}")
         self.config = EnvConfig.from_kwargs(config, self._name)
-        s = self.config.problem.load_scenario()
-        if self._gantry_only and not s.is_gantry_only:
-            raise ValueError(f"{self._name} needs a scenario whose robots are all gantries, got "
-                             f"{[a.kind for a in s.robots]}: use cable_envs.multi.transport_v0")
+        if self._gantry_only:
+            check_gantry_team(self.config, self._name, "cable_envs.multi.transport_v0")
         self.core = TransportCore(self.config, 1)
         self.obs_mode, self.max_cycles, self.render_mode = obs_mode, max_cycles, render_mode
         # PettingZoo's <kind>_<n> names: one policy per kind can be shared (TorchRL groups
@@ -135,6 +140,10 @@ class TransportParallelEnv(ParallelEnv):
                 [f"is_{b.name}" for b in scen.movable_robots] if extra else [])
         self._act_spaces = {a: spaces.Box(-1.0, 1.0, (sl.stop - sl.start,), np.float32)
                             for a, (_, sl) in zip(self.possible_agents, self._robots)}
+        #: (longest observation, longest action): what one policy shared by every agent
+        #: pads to (:func:`pad`; :class:`cable_envs.multi.sb3.SB3ParallelVecEnv`)
+        self.padded_sizes = (max(sp.shape[0] for sp in self._obs_spaces.values()),
+                             max(sp.shape[0] for sp in self._act_spaces.values()))
         #: PettingZoo's dicts of every agent's spaces (MARL libraries read these)
         self.observation_spaces = dict(self._obs_spaces)
         self.action_spaces = dict(self._act_spaces)
