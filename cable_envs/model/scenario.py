@@ -242,6 +242,8 @@ class Scenario:
         """``q (..., dof)`` with every coordinate in its bounds and every mobile base in
         its region (the nearest point of it): a planner's candidate made admissible."""
         out = np.clip(np.array(q, dtype=float), self._lo, self._hi)
+        if not self._polygons:
+            return out
         _, verts, nv = self._motion
         flat = out.reshape(-1, self.dof)
         for j, r in self._polygons:
@@ -326,6 +328,8 @@ class Scenario:
                 f"the range [{self._lo[j]:.6g}, {self._hi[j]:.6g}] of "
                 f"{self._coordinate_name(j)}"
             )
+        if not self._polygons:
+            return b
         _, verts, nv = self._motion
         flat = np.ascontiguousarray(b.reshape(-1, self.dof))
         for j, r in self._polygons:
