@@ -80,5 +80,54 @@ def rollouts() -> dict[str, np.ndarray]:
     return out
 
 
+#: the teams of other robot kinds, stored before robot kinds became plug-ins
+TEAMS = ("mixed", "mobile")
+
+
+def team_rollouts() -> dict[str, np.ndarray]:
+    """Observations and rewards of the general envs on :data:`TEAMS`, and the planners'
+    plans there (``rollout_teams.npz``)."""
+    from agents import make_planner, make_task
+    from cable_envs.multi import transport_v0
+
+    out = {}
+    for team in TEAMS:
+        for name, kw in (("default", {}), ("velocity", {"action_mode": "velocity"}),
+                         ("probe_ahead", CASES["probe_ahead"])):
+            kw = {"scenario": team, **kw}
+            vec = gym.make_vec("cable_envs/CableTransport-v0", num_envs=4,
+                               vectorization_mode="vector_entry_point", **kw)
+            d = vec.single_action_space.shape[0]
+            rng = np.random.default_rng(2)
+            obs, _ = vec.reset(seed=5)
+            o, r = [obs], []
+            for _ in range(STEPS):
+                obs, rew, *_ = vec.step(rng.uniform(-1.2, 1.2, (4, d)).astype(np.float32))
+                o.append(obs)
+                r.append(rew)
+            out[f"{team}_vector_{name}_obs"], out[f"{team}_vector_{name}_rew"] = np.array(o), np.array(r)
+            par = transport_v0.parallel_env(**kw)
+            rng = np.random.default_rng(4)
+            obs, _ = par.reset(seed=7)
+            o, r = [np.concatenate([obs[a] for a in par.possible_agents])], []
+            for _ in range(STEPS):
+                if not par.agents:
+                    obs, _ = par.reset()
+                    o.append(np.concatenate([obs[a] for a in par.possible_agents]))
+                act = {a: rng.uniform(-1.2, 1.2, par.action_space(a).shape).astype(np.float32)
+                       for a in par.agents}
+                obs, rew, *_ = par.step(act)
+                o.append(np.concatenate([obs[a] for a in par.possible_agents]))
+                r.append(rew[par.possible_agents[0]] if rew else np.nan)
+            out[f"{team}_parallel_{name}_obs"] = np.array(o)
+            out[f"{team}_parallel_{name}_rew"] = np.array(r)
+        methods = ("static", "greedy", "cascaded", "receding") + (("dp",) if team == "mixed" else ())
+        for method in methods:
+            task = make_task("figure_eight", T=30, scenario=team)
+            out[f"{team}_plan_{method}"] = make_planner(method).plan(task).q
+    return out
+
+
 if __name__ == "__main__":
     np.savez_compressed(Path(__file__).with_name("rollout_paper.npz"), **rollouts())
+    np.savez_compressed(Path(__file__).with_name("rollout_teams.npz"), **team_rollouts())
