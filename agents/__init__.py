@@ -1,10 +1,10 @@
-"""Planners: every method that chooses gantry positions along a payload trajectory.
+"""Planners: every method that chooses team configurations along a payload trajectory.
 
 All of them implement :class:`Planner` and run on a :class:`Task` (scenario, trajectory,
 limits), so the single-agent env, the multi-agent env and the benchmark drive them alike:
 
 ========================  ==========================================================
-``static``                gantries stay at mid-stroke (conventional cable robot)
+``static``                robots stay at mid-stroke  (conventional cable robot)
 ``best_static``           the design optimiser's best fixed configuration for the path
 ``greedy``                best neighbouring grid configuration one step ahead
 ``cascaded``              the paper's cascaded optimisation, with its recoveries

@@ -1,4 +1,4 @@
-"""One interface for every method that chooses gantry positions along a trajectory.
+"""One interface for every method that chooses team configurations along a trajectory.
 
 A :class:`Planner` is driven step by step (:meth:`Planner.act`, what the environments'
 drivers call) or over a whole task (:meth:`Planner.plan`, what the benchmark calls).
@@ -23,9 +23,9 @@ __all__ = ["Plan", "Planner", "Result", "rollout"]
 
 @dataclass
 class Plan:
-    """Gantry positions ``l1 (T, m)`` at every pose and the wall time of each decision."""
+    """Team configurations ``q (T, m)`` at every pose and the wall time of each decision."""
 
-    l1: NDArray[np.float64]
+    q: NDArray[np.float64]
     decision_seconds: NDArray[np.float64]
     info: dict = field(default_factory=dict)
 
@@ -42,7 +42,7 @@ class Result:
 
 
 class Planner(ABC):
-    """Chooses the gantry positions for pose ``t + 1`` from those at pose ``t``."""
+    """Chooses the team configuration for pose ``t + 1`` from those at pose ``t``."""
 
     #: short name used by the CLI, the benchmark tables and the plots
     name: str = "planner"
@@ -52,8 +52,8 @@ class Planner(ABC):
         self.task = task
 
     @abstractmethod
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Positions ``(m,)`` for pose ``t + 1``, within ``v_max * dt`` of ``l1`` (pose ``t``)."""
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The configuration ``q (m,)`` for pose ``t + 1``, within ``v_max * dt`` of ``q`` (pose ``t``)."""
 
     def plan(self, task: Task) -> Plan:
         """Run the planner along ``task``; times every decision (``reset`` is spread over
@@ -61,17 +61,17 @@ class Planner(ABC):
         t0 = time.perf_counter()
         self.reset(task)
         setup = time.perf_counter() - t0
-        l1 = np.empty((task.T, task.m))
-        l1[0] = task.l1_start
+        q = np.empty((task.T, task.m))
+        q[0] = task.q_start
         secs = np.empty(task.T - 1)
         for t in range(task.T - 1):
             a = time.perf_counter()
-            l1[t + 1] = self.act(t, l1[t].copy())
+            q[t + 1] = self.act(t, q[t].copy())
             if task.has_polygons:  # a candidate off a polygon region: its nearest point
-                l1[t + 1] = task.admissible(l1[t + 1])
+                q[t + 1] = task.admissible(q[t + 1])
             secs[t] = time.perf_counter() - a
         secs += setup / max(task.T - 1, 1)
-        return Plan(l1, secs, dict(getattr(self, "info", {})))
+        return Plan(q, secs, dict(getattr(self, "info", {})))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r})"
@@ -80,5 +80,5 @@ class Planner(ABC):
 def rollout(planner: Planner, task: Task) -> Result:
     """Plan ``task`` with ``planner`` and score the plan."""
     plan = planner.plan(task)
-    metrics, tf = path_metrics(task, plan.l1, plan.decision_seconds)
+    metrics, tf = path_metrics(task, plan.q, plan.decision_seconds)
     return Result(planner.name, task, plan, tf, metrics)

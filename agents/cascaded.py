@@ -15,7 +15,7 @@ RECOVERIES = ("explore", "global", "none")
 
 
 class CascadedPlanner(Planner):
-    """Outer: the gantry positions for the next pose, within the strokes and ``v_max * dt``
+    """Outer: the team configurations for the next pose, within the strokes and ``v_max * dt``
     of the current ones; inner: their TF (the model's closed form or LP). One step ahead.
 
     The outer optimiser is :func:`agents.search.maximise_in_box` (a batched lattice then
@@ -53,27 +53,27 @@ class CascadedPlanner(Planner):
         self.info["evaluations"] += n
         return x, v
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         task = self.task
-        lo, hi = task.reachable_box(l1)
-        x, v = self._search(t + 1, lo, hi, l1, self.per_axis)
+        lo, hi = task.reachable_box(q)
+        x, v = self._search(t + 1, lo, hi, q, self.per_axis)
         if v > -1.0 or self.recovery == "none":
             self._target = None
             return x
         self.info["recovery_steps"] += 1
         if self._target is None:
-            self._target = self._recovery_target(t, l1)
+            self._target = self._recovery_target(t, q)
         if self._target is None:
-            return l1  # no closed configuration anywhere at the next pose: wait
-        return task.toward(l1, self._target)
+            return q  # no closed configuration anywhere at the next pose: wait
+        return task.toward(q, self._target)
 
-    def _recovery_target(self, t: int, l1: NDArray) -> NDArray | None:
+    def _recovery_target(self, t: int, q: NDArray) -> NDArray | None:
         task = self.task
         s_lo, s_hi = task.bounds
         if self.recovery == "explore":
             k = 2
             while True:
-                lo, hi = task.reachable_box(l1, k)
+                lo, hi = task.reachable_box(q, k)
                 x, v = self._search(min(t + k, task.T - 1), lo, hi, None, self.per_axis)
                 if v > -1.0:
                     return x

@@ -61,8 +61,8 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     if len(levels) < 2:  # many variables: two lattices still, so convergence can show
         levels = tuple(range(max(2, cap - 2), cap + 1))
     best = np.full(T, -1.0)
-    best[0] = float(task.tf(0, task.l1_start[None])[0])
-    arg = np.tile(task.l1_start, (T, 1))
+    best[0] = float(task.tf(0, task.q_start[None])[0])
+    arg = np.tile(task.q_start, (T, 1))
     means = []
     many = len(lo) > 4 or not task.box_moves  # (a mobile base: a narrow, long region)
     for n in levels:

@@ -42,7 +42,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
     p.add_argument("--T", type=int, default=None, help="poses (named trajectories only)")
     p.add_argument("--dt", type=float, default=DEFAULTS["dt"], help="time step, s")
-    p.add_argument("--v-max", type=float, default=DEFAULTS["v_max"], help="maximum gantry velocity, m/s")
+    p.add_argument("--v-max", type=float, default=DEFAULTS["v_max"], help="maximum robot (winch) speed, m/s")
     p.add_argument("--dp-points", type=int, default=41, help="DP and greedy grid points")
     p.add_argument("--horizon", type=int, default=5, help="receding-horizon steps")
     p.add_argument("--out", default=None, help="folder for metrics.json and positions.csv")
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
              "methods": {n: m.as_dict() for n, m in rows}}, indent=2))
         names = task.scenario.robot_names
         write_csv(out / "positions.csv", ["method", "step", *[f"l1_{n}" for n in names], "tf"],
-                  [(r.method, t, *map(float, r.plan.l1[t]), float(r.tf[t]))
+                  [(r.method, t, *map(float, r.plan.q[t]), float(r.tf[t]))
                    for r in results for t in range(task.T)])
         print(f"wrote {out / 'metrics.json'} and {out / 'positions.csv'}")
     return 0

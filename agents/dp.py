@@ -96,27 +96,27 @@ class DPPlanner(Planner):
         grid = StrokeGrid.for_task(task, self.points)
         sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
                                self.memory_mb)
-        l1, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
+        q, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
                                              task.box_vstep, *task.bounds, self.refine)
         self.grid = grid
         self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,
                      "evaluations": sol.evaluations + evals,
                      "configs_per_s": sol.evaluations / max(sol.tf_seconds, 1e-12),
                      "seconds": time.perf_counter() - t0, "grid_shape": grid.shape}
-        self._l1 = l1
+        self._q = q
         if self.rivals is None:  # the lattice DP alone (the training expert)
             return
         # the best of its own plan and every rival's, polished continuously: a plan no
         # other planner beats, and one no longer held to the lattice
         from . import make_planner_on_grid
 
-        starts = {"dp": l1}
+        starts = {"dp": q}
         offered = self._offered.pop(id(task), {})
         for name in self.rivals:
             starts[name] = (offered[name] if name in offered
-                            else make_planner_on_grid(name, self.points).plan(task).l1)
+                            else make_planner_on_grid(name, self.points).plan(task).q)
         for name, plan in offered.items():  # other methods' plans (a benchmark's policies)
-            if name not in starts and plan.shape == l1.shape:
+            if name not in starts and plan.shape == q.shape:
                 starts[name] = plan
         values = {k: plan_value(task, p) for k, p in starts.items()}
         first = max(starts, key=lambda k: (values[k], k == "dp"))
@@ -125,7 +125,7 @@ class DPPlanner(Planner):
             # a start off the planners' box (a policy moving a mobile base along the whole
             # disc) can lead the box-wise polish off the disc: keep the start as it was
             polished, total = starts[first], values[first]
-        self._l1 = polished
+        self._q = polished
         self.grid = grid
         self.info = {"grid_value": sol.value, "refined_value": sol.value if value is None else value,
                      "value": total, "polished_from": first, "start_values": values,
@@ -133,6 +133,6 @@ class DPPlanner(Planner):
                      "configs_per_s": sol.evaluations / max(sol.tf_seconds, 1e-12),
                      "seconds": time.perf_counter() - t0, "grid_shape": grid.shape}
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         # replay the optimal plan; if a driver put the gantries elsewhere, head for it
-        return self.task.toward(l1, self._l1[t + 1])
+        return self.task.toward(q, self._q[t + 1])

@@ -22,13 +22,13 @@ def task_of_core(core: TransportCore, name: str = "env") -> Task:
     """The :class:`Task` of environment 0 of a (reset) :class:`TransportCore`."""
     c = core.config
     traj = core.traj[0, : core.t_len[0]].copy()
-    return Task(core.scenario, traj, c.dt, c.v_max, core.l1_init.copy(), name)
+    return Task(core.scenario, traj, c.dt, c.v_max, core.q_init.copy(), name)
 
 
 def action_for(core: TransportCore, l1_next: NDArray) -> NDArray[np.float64]:
     """The action ``(m,)`` that moves env 0 of ``core`` to ``l1_next``."""
     if core.config.action_mode == "velocity":
-        return np.clip((l1_next - core.l1[0]) / core.vstep, -1.0, 1.0)
+        return np.clip((l1_next - core.q[0]) / core.vstep, -1.0, 1.0)
     return np.clip(2.0 * (l1_next - core.lo) / (core.hi - core.lo) - 1.0, -1.0, 1.0)
 
 
@@ -36,20 +36,20 @@ def run_in_env(planner: Planner, env, seed: int | None = None,
                options: dict | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One episode of a Gymnasium ``GantryTransport`` env driven by ``planner``.
 
-    Returns the rewards ``(T-1,)`` and the gantry positions ``(T, m)`` the env reports.
+    Returns the rewards ``(T-1,)`` and the team configurations ``(T, m)`` the env reports.
     """
     env.reset(seed=seed, options=options)
     core = env.unwrapped.core
     planner.reset(task_of_core(core))
-    rewards, l1 = [], [core.l1[0].copy()]
+    rewards, q = [], [core.q[0].copy()]
     done, t = False, 0
     while not done:
-        nxt = planner.act(t, core.l1[0].copy())
+        nxt = planner.act(t, core.q[0].copy())
         _, r, term, trunc, _ = env.step(action_for(core, nxt))
         rewards.append(r)
-        l1.append(core.l1[0].copy())
+        q.append(core.q[0].copy())
         done, t = term or trunc, t + 1
-    return np.array(rewards), np.array(l1)
+    return np.array(rewards), np.array(q)
 
 
 def run_in_parallel_env(planner: Planner, env, seed: int | None = None,
@@ -61,13 +61,13 @@ def run_in_parallel_env(planner: Planner, env, seed: int | None = None,
     env.reset(seed=seed, options=options)
     core = env.unwrapped.core if hasattr(env, "unwrapped") else env.core
     planner.reset(task_of_core(core))
-    rewards, l1 = [], [core.l1[0].copy()]
+    rewards, q = [], [core.q[0].copy()]
     t = 0
     while env.agents:
-        a = action_for(core, planner.act(t, core.l1[0].copy()))
+        a = action_for(core, planner.act(t, core.q[0].copy()))
         sl = env.unwrapped.agent_slices if hasattr(env, "unwrapped") else env.agent_slices
         _, r, *_ = env.step({name: a[sl[name]] for name in env.possible_agents})
         rewards.append(next(iter(r.values())))
-        l1.append(core.l1[0].copy())
+        q.append(core.q[0].copy())
         t += 1
-    return np.array(rewards), np.array(l1)
+    return np.array(rewards), np.array(q)

@@ -23,7 +23,7 @@ def profile(result: Result) -> dict[str, NDArray[np.float64]]:
     """Per-pose TF ``(T,)``, tensions ``(T, m)`` (largest 1 in closure, 0 outside) and
     cable lengths ``(T, m)`` of a result."""
     task = result.task
-    ev = [task.scenario.evaluate(p, b) for p, b in zip(task.trajectory, result.plan.l1)]
+    ev = [task.scenario.evaluate(p, b) for p, b in zip(task.trajectory, result.plan.q)]
     tens = np.array([e.tensions if e.closed else np.zeros(task.m) for e in ev])
     return {"tf": np.array([e.tf for e in ev]), "tensions": tens,
             "lengths": np.array([e.cable_lengths for e in ev])}
@@ -31,7 +31,7 @@ def profile(result: Result) -> dict[str, NDArray[np.float64]]:
 
 def fig8(scenario: Scenario, out: Path, trajectory: str | Path | ArrayLike = "paper",
          dp_points: int = 41, instants: int = 4) -> list[Path]:
-    """Path with gantries and cables at a few instants, gantry positions, cable lengths,
+    """Path with gantries and cables at a few instants, team configurations, cable lengths,
     tensions and TF over time, for the cascaded optimiser (top) and the DP optimum."""
     from cable_envs.plotting import pyplot
 
@@ -47,11 +47,11 @@ def fig8(scenario: Scenario, out: Path, trajectory: str | Path | ArrayLike = "pa
         ax = row[0]
         picks = np.linspace(0, task.T - 1, instants).round().astype(int)
         for k in picks:  # earlier instants fainter
-            draw_configuration(ax, scenario, task.trajectory[k], res.plan.l1[k], show_tf=False)
+            draw_configuration(ax, scenario, task.trajectory[k], res.plan.q[k], show_tf=False)
         ax.plot(task.trajectory[:, 0], task.trajectory[:, 1], "k-", lw=1)
         ax.set_title(f"({res.method}) path, configurations at t = "
                      + ", ".join(f"{t[k]:.1f}" for k in picks) + " s", fontsize=9)
-        for ax, data, label in ((row[1], res.plan.l1, "gantry position l1 [m]"),
+        for ax, data, label in ((row[1], res.plan.q, "team configuration q"),
                                 (row[2], prof["lengths"], "cable length [m]"),
                                 (row[3], prof["tensions"], "tension (max = 1)")):
             for j, n in enumerate(names):
@@ -67,7 +67,7 @@ def fig8(scenario: Scenario, out: Path, trajectory: str | Path | ArrayLike = "pa
         row[4].set_ylabel("tension factor (-1: no closure)")
         row[4].set_xlabel("t [s]")
         for k in range(task.T):
-            rows.append((res.method, k, float(t[k]), *map(float, res.plan.l1[k]),
+            rows.append((res.method, k, float(t[k]), *map(float, res.plan.q[k]),
                          *map(float, prof["lengths"][k]), *map(float, prof["tensions"][k]),
                          float(prof["tf"][k])))
     fig.suptitle(f"Fig. 8: reconfiguration along '{task.name}' (top: cascaded optimiser, "

@@ -28,16 +28,16 @@ class GreedyPlanner(Planner):
         self._offsets = neighbour_offsets(self.grid.radius)
         self._index = self.grid.start.copy()
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         g = self.grid
-        if not np.allclose(g.positions(self._index), l1, atol=1e-9):
+        if not np.allclose(g.positions(self._index), q, atol=1e-9):
             # driven from off the grid: continue from the nearest grid point in reach
-            self._index = np.array([int(np.argmin(np.abs(a - x))) for a, x in zip(g.axes, l1)])
+            self._index = np.array([int(np.argmin(np.abs(a - x))) for a, x in zip(g.axes, q)])
         cand = self._index + self._offsets
         ok = np.all((cand >= 0) & (cand < np.array(g.shape)), axis=1)
         cand = cand[ok]
         pos = g.positions(cand)
-        lo, hi = self.task.reachable_box(l1)
+        lo, hi = self.task.reachable_box(q)
         ok = np.all((pos >= lo - 1e-9) & (pos <= hi + 1e-9), axis=1)
         cand, pos = cand[ok], pos[ok]
         best = int(np.argmax(self.task.tf(t + 1, pos)))

@@ -1,4 +1,4 @@
-"""Lattice of gantry positions shared by the DP optimum and the greedy baseline."""
+"""Lattice of team configurations shared by the DP optimum and the greedy baseline."""
 
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ class StrokeGrid:
         radius = cells_per_step(task.box_vstep, h)
         axes, start = [], []
         for j in range(task.m):
-            s = task.l1_start[j]
+            s = task.q_start[j]
             k_lo = int(np.floor((s - lo[j]) / h[j] + 1e-9))
             k_hi = int(np.floor((hi[j] - s) / h[j] + 1e-9))
             axes.append(np.clip(s + h[j] * np.arange(-k_lo, k_hi + 1), lo[j], hi[j]))
@@ -60,6 +60,6 @@ class StrokeGrid:
         return tuple(len(a) for a in self.axes)
 
     def positions(self, index: NDArray) -> NDArray[np.float64]:
-        """Gantry positions of lattice indices ``(..., m)``."""
+        """Team configurations of lattice indices ``(..., m)``."""
         index = np.asarray(index)
         return np.stack([self.axes[j][index[..., j]] for j in range(len(self.axes))], axis=-1)

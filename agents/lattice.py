@@ -1,4 +1,4 @@
-"""Dynamic programming over a lattice of gantry positions with a box velocity bound.
+"""Dynamic programming over a lattice of team configurations with a box velocity bound.
 
 The lattice has, per gantry axis ``j``, points ``start_j + h_j * k`` inside the stroke, and
 a move is allowed when it changes index ``j`` by at most ``r_j = floor(v_max dt / h_j)``:

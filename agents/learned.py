@@ -1,7 +1,7 @@
 """Trained policies as planners: acting from observations with a numpy actor.
 
 :class:`LearnedPlanner` takes the actors and the env options a policy was trained with
-(``training.policy_file`` reads both from a policy file) and drives the policy through its
+(``training.base.policy_file`` reads both from a policy file) and drives the policy through its
 own environment (the Gymnasium env, or the PettingZoo env for the decentralised modes), so
 it sees exactly the observations it was trained on and the environment enforces the
 velocity limit. Nothing here imports ``training``, SB3 or torch.
@@ -30,12 +30,12 @@ from .task import Task
 __all__ = ["POLICY_MODES", "LearnedPlanner", "NumpyPolicy"]
 
 #: how a policy's actors act: ``single`` (one actor, the Gymnasium env's observation),
-#: ``shared`` (one actor for every gantry's local observation), ``independent`` (one per gantry)
+#: ``shared`` (one actor for every robot's local observation), ``independent`` (one per robot)
 POLICY_MODES = ("single", "shared", "independent")
 
 class NumpyPolicy:
     """The deterministic action of an actor network (an SB3 actor copied out of torch by
-    ``training.algos``), without torch.
+    ``training.base.algos``), without torch.
 
     Calling it runs the compiled float32 kernel (:class:`agents.actor_kernel.PackedMLP`);
     :meth:`reference` is the same network in float64 numpy, to check the kernel against.
@@ -131,7 +131,7 @@ class LearnedPlanner(Planner):
         Shown in tables.
 
     The policy acts deterministically. Single-agent policies see the Gymnasium env's
-    observation; decentralised ones each see their own gantry's local observation.
+    observation; decentralised ones each see their own robot's local observation.
     """
 
     def __init__(self, actors: dict[str, NumpyPolicy], mode: str, env_options: dict,
@@ -152,7 +152,7 @@ class LearnedPlanner(Planner):
 
     def reset(self, task: Task) -> None:
         super().reset(task)
-        options = {"trajectory": task.trajectory, "initial_positions": task.l1_start}
+        options = {"trajectory": task.trajectory, "initial_positions": task.q_start}
         if self.mode == "single":
             from cable_envs.envs import CableTransportEnv
 
@@ -174,14 +174,14 @@ class LearnedPlanner(Planner):
 
     def plan(self, task: Task) -> Plan:
         """As :meth:`Planner.plan`, but ``decision_seconds`` times the policy's forward pass
-        only (all gantries together), not the environment step that executes it."""
+        only (all robots together), not the environment step that executes it."""
         plan = super().plan(task)
         plan.decision_seconds = np.asarray(self._decisions)
         return plan
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         core = self.env.core  # both envs it builds expose their TransportCore
-        if t != self._t or not np.allclose(core.l1[0], l1, atol=1e-9):
+        if t != self._t or not np.allclose(core.q[0], q, atol=1e-9):
             raise RuntimeError(f"{self.name}: a learned policy must be driven step by step from "
                                "its own reset (it keeps its environment's state)")
         if self.mode == "single":
@@ -203,4 +203,4 @@ class LearnedPlanner(Planner):
             self._obs, *_ = self.env.step({a: acts[i][: self._sizes[i]]
                                            for i, a in enumerate(agents)})
         self._t += 1
-        return core.l1[0].copy()
+        return core.q[0].copy()

@@ -25,8 +25,8 @@ class Metrics:
     final_tf: float
     closure_fraction: float  #: share of decided steps in wrench closure
     steps_to_closure: int | None  #: first pose index in closure (0: the start); None: never
-    total_motion: float  #: sum over gantries and steps of |dl1|, m
-    peak_speed: float  #: largest |dl1| / dt of any gantry, m/s
+    total_motion: float  #: sum over coordinates and steps of |dq|
+    peak_speed: float  #: largest |dq| / dt of any coordinate
     velocity_violations: int  #: (step, robot) pairs over v_max * dt or off a stroke or region
     ms_per_decision: float  #: wall time per decision (a plan-ahead method: total / (T-1))
 
@@ -34,33 +34,33 @@ class Metrics:
         return asdict(self)
 
 
-def velocity_violations(task: Task, l1: NDArray) -> int:
+def velocity_violations(task: Task, q: NDArray) -> int:
     """Count moves faster than ``v_max`` and positions off the strokes in a plan."""
     lo, hi = task.bounds
-    d = np.abs(np.diff(l1, axis=0))
+    d = np.abs(np.diff(q, axis=0))
     planar = task.scenario.motion_layout[0]
     for j in np.flatnonzero(planar >= 0):  # a mobile base: its planar speed
         d[:, j] = np.hypot(d[:, j], d[:, j + 1])
         d[:, j + 1] = 0.0
     fast = int((d > task.vstep + VELOCITY_TOL).sum())
-    off = int(((l1 < lo - VELOCITY_TOL) | (l1 > hi + VELOCITY_TOL)).sum())
+    off = int(((q < lo - VELOCITY_TOL) | (q > hi + VELOCITY_TOL)).sum())
     if task.has_polygons:  # off a polygon region
-        off += int((np.abs(task.admissible(l1) - l1) > VELOCITY_TOL).any(axis=-1).sum())
+        off += int((np.abs(task.admissible(q) - q) > VELOCITY_TOL).any(axis=-1).sum())
     return fast + off
 
 
-def path_metrics(task: Task, l1: NDArray, decision_seconds: NDArray | float
+def path_metrics(task: Task, q: NDArray, decision_seconds: NDArray | float
                  ) -> tuple[Metrics, NDArray[np.float64]]:
-    """Metrics of positions ``l1 (T, m)`` along ``task``, and the TF at every pose ``(T,)``."""
-    l1 = np.asarray(l1, dtype=float)
-    if l1.shape != (task.T, task.m):
-        raise ValueError(f"a plan must have shape (T, m) = {(task.T, task.m)}, got {l1.shape}")
-    if not np.isfinite(l1).all():
-        raise ValueError("a plan has non-finite gantry positions")
-    tf = task.scenario.tension_factor(task.trajectory, task.admissible(l1))
+    """Metrics of positions ``q (T, m)`` along ``task``, and the TF at every pose ``(T,)``."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (task.T, task.m):
+        raise ValueError(f"a plan must have shape (T, m) = {(task.T, task.m)}, got {q.shape}")
+    if not np.isfinite(q).all():
+        raise ValueError("a plan has non-finite values of q")
+    tf = task.scenario.tension_factor(task.trajectory, task.admissible(q))
     decided = tf[1:]
     closed = np.flatnonzero(tf > 0)
-    d = np.abs(np.diff(l1, axis=0))
+    d = np.abs(np.diff(q, axis=0))
     secs = np.asarray(decision_seconds, dtype=float)
     ms = 1e3 * (float(secs.mean()) if secs.ndim else float(secs) / max(task.T - 1, 1))
     return Metrics(
@@ -71,6 +71,6 @@ def path_metrics(task: Task, l1: NDArray, decision_seconds: NDArray | float
         steps_to_closure=int(closed[0]) if len(closed) else None,
         total_motion=float(d.sum()),
         peak_speed=float(d.max() / task.dt) if d.size else 0.0,
-        velocity_violations=velocity_violations(task, l1),
+        velocity_violations=velocity_violations(task, q),
         ms_per_decision=ms,
     ), tf

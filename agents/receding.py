@@ -15,12 +15,12 @@ __all__ = ["MAX_CONFIGS", "RecedingHorizonPlanner"]
 MAX_CONFIGS = 1_000_000
 
 
-def _cost(H: int, q: int, m: int) -> int:
-    return sum((2 * h * q + 1) ** m for h in range(1, H + 1))
+def _cost(H: int, sub: int, m: int) -> int:
+    return sum((2 * h * sub + 1) ** m for h in range(1, H + 1))
 
 
 class RecedingHorizonPlanner(Planner):
-    """At each step, the best ``H``-step sequence of gantry positions against the known
+    """At each step, the best ``H``-step sequence of team configurations against the known
     path ahead (maximum sum of TF), of which the first move is applied.
 
     The ``H``-step problem is solved exactly on a local lattice centred on the current
@@ -51,23 +51,23 @@ class RecedingHorizonPlanner(Planner):
         super().reset(task)
         self.info = {"evaluations": 0}
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         task = self.task
-        H, q = self.horizon, self.substeps
-        while _cost(H, q, task.m) > MAX_CONFIGS and (q > 1 or H > 1):
-            q, H = (q - 1, H) if q > 1 else (q, H - 1)
+        H, sub = self.horizon, self.substeps
+        while _cost(H, sub, task.m) > MAX_CONFIGS and (sub > 1 or H > 1):
+            sub, H = (sub - 1, H) if sub > 1 else (sub, H - 1)
         H = min(H, task.T - 1 - t)
         lo, hi = task.bounds
-        h = task.box_vstep / q
+        h = task.box_vstep / sub
         axes, start = [], []
         for j in range(task.m):
-            k = np.arange(-H * q, H * q + 1)
-            pts = l1[j] + h[j] * k
+            k = np.arange(-H * sub, H * sub + 1)
+            pts = q[j] + h[j] * k
             keep = (pts >= lo[j] - 1e-12) & (pts <= hi[j] + 1e-12)
             axes.append(np.clip(pts[keep], lo[j], hi[j]))
             start.append(int(np.flatnonzero(k[keep] == 0)[0]))
         stage = lambda s, c: task.tf(t + s, c)  # noqa: E731
-        sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, q), H)
+        sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, sub), H)
         path = np.stack([axes[j][sol.path[:, j]] for j in range(task.m)], axis=1)
         # finer lattices in a tube around the plan
         path, _, evals = refine_repeatedly(stage, path, h, task.box_vstep, lo, hi, self.refine,

@@ -1,4 +1,4 @@
-"""Derivative-free maximisation of TF over a box of gantry positions.
+"""Derivative-free maximisation of TF over a box of team configurations.
 
 TF is a ratio of a minimum and a maximum of determinants, and -1 off the workspace: it
 is continuous but not smooth inside, flat outside, and gradients (analytic or finite

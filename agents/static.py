@@ -1,4 +1,4 @@
-"""Fixed-base baselines: the conventional cable robot whose gantries never move."""
+"""Fixed-base baselines: the conventional cable robot whose robots never move."""
 
 from __future__ import annotations
 
@@ -14,19 +14,19 @@ __all__ = ["BestStaticPlanner", "StaticPlanner"]
 
 
 class StaticPlanner(Planner):
-    """The gantries stay where they start (mid-stroke by default)."""
+    """The robots stay where they start (mid-stroke by default)."""
 
     name = "static"
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
-        return l1
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        return q
 
 
 class BestStaticPlanner(Planner):
     """The best fixed configuration for the whole trajectory: the design optimiser's answer
     (:func:`cable_envs.model.analysis.optimise_design` on the mean TF over the poses).
 
-    The gantries start where the task says and drive to it at the velocity limit, then
+    The robots start where the task says and drive to it at the velocity limit, then
     stay: a fixed-base robot set up for this path, reached without breaking the limits.
     """
 
@@ -44,5 +44,5 @@ class BestStaticPlanner(Planner):
         self.target = res.base
         self.info = {"static_mean_tf": res.tf, "target": np.round(res.base, 4).tolist()}
 
-    def act(self, t: int, l1: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self.task.toward(l1, self.target)
+    def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.task.toward(q, self.target)

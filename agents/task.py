@@ -44,7 +44,7 @@ class Task:
     v_max: float = DEFAULTS["v_max"]
     initial_positions: NDArray[np.float64] | None = None  #: default mid-stroke
     name: str = "custom"
-    l1_start: NDArray[np.float64] = field(init=False, repr=False)
+    q_start: NDArray[np.float64] = field(init=False, repr=False)
     problem: Problem = field(init=False, repr=False)  #: the problem this task is one case of
 
     def __post_init__(self) -> None:
@@ -59,7 +59,7 @@ class Task:
         object.__setattr__(self, "problem", problem)
         traj = resolve_trajectory(self.trajectory, s.arena)
         object.__setattr__(self, "trajectory", traj)
-        object.__setattr__(self, "l1_start", problem.start())
+        object.__setattr__(self, "q_start", problem.start())
 
     @property
     def T(self) -> int:
@@ -107,26 +107,26 @@ class Task:
         bases' regions (the identity inside them)."""
         return self.scenario.project(q)
 
-    def reachable_box(self, l1: ArrayLike, steps: int = 1) -> tuple[NDArray, NDArray]:
-        """A box of configurations reachable from ``l1`` in ``steps`` steps (all of them for
+    def reachable_box(self, q: ArrayLike, steps: int = 1) -> tuple[NDArray, NDArray]:
+        """A box of configurations reachable from ``q`` in ``steps`` steps (all of them for
         a gantry team; see :attr:`box_vstep`), clipped to the bounds."""
         lo, hi = self.bounds
-        l1 = np.asarray(l1, dtype=float)
+        q = np.asarray(q, dtype=float)
         v = self.box_vstep
-        return np.maximum(lo, l1 - steps * v), np.minimum(hi, l1 + steps * v)
+        return np.maximum(lo, q - steps * v), np.minimum(hi, q + steps * v)
 
-    def toward(self, l1: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
-        """One step from ``l1`` toward ``target`` at the velocity limit: the envs' move
+    def toward(self, q: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
+        """One step from ``q`` toward ``target`` at the velocity limit: the envs' move
         (:func:`cable_envs.problem.team_toward`)."""
-        q = np.array(l1, dtype=float).reshape(1, self.m)
+        q = np.array(q, dtype=float).reshape(1, self.m)
         target = np.ascontiguousarray(np.asarray(target, dtype=float).reshape(1, self.m))
         team_toward(q, target, *self.problem.motion(), np.empty_like(q))
         return q[0]
 
-    def tf(self, t: int, l1: ArrayLike) -> NDArray[np.float64]:
-        """TF of candidate configurations ``l1 (N, m)`` at pose ``t`` (-1 outside closure;
+    def tf(self, t: int, q: ArrayLike) -> NDArray[np.float64]:
+        """TF of candidate configurations ``q (N, m)`` at pose ``t`` (-1 outside closure;
         a candidate outside a polygon region is scored at :meth:`admissible`'s point)."""
-        cand = np.ascontiguousarray(np.asarray(l1, dtype=float).reshape(-1, self.m))
+        cand = np.ascontiguousarray(np.asarray(q, dtype=float).reshape(-1, self.m))
         if self.has_polygons:
             cand = self.admissible(cand)
         return self.scenario.tension_factor(self.trajectory[t][None], cand)

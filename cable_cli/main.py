@@ -35,15 +35,37 @@ def _speed(args: argparse.Namespace) -> int:
     return speed_main((["--quick"] if args.quick else []) + (["--only", *args.only] if args.only else []))
 
 
+def _add_benchmark(sub) -> None:
+    """The benchmark's parser with ``--retrain`` (training runs first, then the benchmark
+    scores those policies: the top layer composes the two, so neither imports the other)."""
+    from training.evaluation.benchmark import add_parser
+
+    p = add_parser(sub)
+    p.add_argument("--retrain", action="store_true",
+                   help="train the shipped configs first and benchmark those policies")
+    p.add_argument("--ship", action="store_true", help="with --retrain: replace the shipped policies")
+    bench = p.get_default("func")
+
+    def run(args: argparse.Namespace) -> int:
+        if args.ship and not args.retrain:
+            raise ValueError("--ship needs --retrain")
+        if args.retrain:
+            from training.runs.retrain import retrain
+
+            args.policies = retrain(ship=args.ship)
+        return bench(args)
+
+    p.set_defaults(func=run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``cable-envs`` parser with every sub-command (SB3 is imported only when a
     training sub-command runs)."""
     from agents.cli import add_parser as add_plan
-    from training.benchmark import add_parser as add_benchmark
-    from training.compare import add_parser as add_compare
-    from training.soup import add_parser as add_soup
-    from training.sweep import add_parser as add_sweep
-    from training.train import add_parser as add_train
+    from training.evaluation.compare import add_parser as add_compare
+    from training.runs.soup import add_parser as add_soup
+    from training.runs.train import add_parser as add_train
+    from training.sweeps.sweep import add_parser as add_sweep
 
     from .speed import SECTIONS
 
@@ -63,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=_speed)
     add_plan(sub)
     add_train(sub)
-    add_benchmark(sub)
+    _add_benchmark(sub)
     add_compare(sub)
     add_soup(sub)
     add_sweep(sub)

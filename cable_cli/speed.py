@@ -202,7 +202,7 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
     and for 1024 at once; a cascaded decision is one call of its ``act`` on 'paper'.
     """
     from agents import make_task
-    from training.policy_file import POLICY_DIR
+    from training.base.policy_file import POLICY_DIR
 
     ms = _decision_ms("cascaded", make_task("paper"))
     casc = float(ms.mean()) * 1e-3
@@ -215,7 +215,7 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
 
 
 def _policy_decision_rows(path, casc: float) -> list[tuple[str, str, str]]:
-    from training.policy_file import PolicyFileError, load_bundle
+    from training.base.policy_file import PolicyFileError, load_bundle
 
     try:
         bundle = load_bundle(path)

@@ -1,11 +1,11 @@
-"""Drawing a configuration with matplotlib: rails, carriages, cables, payload, TF."""
+"""Drawing a configuration with matplotlib: each robot as its kind draws it, cables, payload, TF."""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .model import Gantry, MobileBase, Scenario
+from .model import Scenario
 from .model.closure import tension_factor
 from .model.scenario import pulling_map_from
 
@@ -43,14 +43,8 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
     xmin, xmax, ymin, ymax = scenario.arena
     ax.add_patch(plt.Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False,
                                ec="0.7", lw=0.8, ls=":"))
-    for agent in scenario.robots:
-        if isinstance(agent, Gantry):
-            o, d = agent.rail()
-            end = o + agent.stroke * d
-            ax.plot([o[0], end[0]], [o[1], end[1]], color="0.35", lw=4, solid_capstyle="butt")
-        elif isinstance(agent, MobileBase):
-            ax.add_patch(plt.Polygon(agent.vertices(), closed=True, fc="tab:green",
-                                     alpha=0.12, ec="tab:green", ls="--"))
+    for agent, sl in zip(scenario.robots, scenario.robot_slices):
+        agent.draw(ax, base[sl])  # what the kind stands on: a rail, a region, a link
     c, s = np.cos(pose[2]), np.sin(pose[2])
     R = np.array([[c, -s], [s, c]])
     att_world = att @ R.T + pose[:2]
@@ -61,10 +55,8 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
             ax.plot([e[0], a[0]], [e[1], a[1]], color=cmap(f[i]), lw=2)
         else:
             ax.plot([e[0], a[0]], [e[1], a[1]], color="0.5", lw=1.2, ls="--")
-        # each kind its own mark: a gantry's carriage, a mobile base, a fixed anchor
-        style = {"gantry": ("s", "tab:red"), "mobile": ("o", "tab:green"),
-                 "fixed": ("^", "tab:purple")}.get(agent.kind, ("s", "tab:red"))
-        ax.plot(*e, marker=style[0], color=style[1], ms=8 if agent.kind == "gantry" else 9)
+        marker, colour, size = agent.marker  # each kind its own mark
+        ax.plot(*e, marker=marker, color=colour, ms=size)
         ax.annotate(agent.name, e, textcoords="offset points", xytext=(4, 4), fontsize=8)
     outline = scenario.payload.world_outline(pose)
     ax.fill(outline[:, 0], outline[:, 1], color="tab:orange", alpha=0.45, ec="tab:brown")

@@ -342,7 +342,7 @@ def test_probe_is_the_tf_landscape_at_the_next_pose(paper):
     rng = np.random.default_rng(3)
     step = core.vstep[0]
     for _ in range(30):
-        l1, nxt = core.l1[0].copy(), core.traj[0, min(core.k[0] + 1, core.t_len[0] - 1)]
+        l1, nxt = core.q[0].copy(), core.traj[0, min(core.k[0] + 1, core.t_len[0] - 1)]
         want = [paper.tension_factor(nxt[None], l1[None])[0]]
         for r in PROBE_RADII:
             for j in range(4):
@@ -369,7 +369,7 @@ def test_ahead_is_the_tf_of_staying_put_at_later_poses(paper):
         assert names[-len(steps):] == [f"ahead_tf{h}" for h in steps]
         rng = np.random.default_rng(4)
         for _ in range(core.t_len[0] - 1):  # to the end: the lookahead clips to the last pose
-            l1 = core.l1[0].copy()
+            l1 = core.q[0].copy()
             poses = core.traj[0, np.minimum(core.k[0] + np.array(steps), core.t_len[0] - 1)]
             want = paper.tension_factor(poses, np.tile(l1, (len(poses), 1)))
             np.testing.assert_allclose(obs[-len(steps):], np.float32(want), atol=1e-6)

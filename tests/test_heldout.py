@@ -4,9 +4,10 @@ config can evaluate on it."""
 import numpy as np
 import pytest
 
-from training.config import ConfigError, load_config
-from training.evaluation import SEED_BASES, make_eval_tasks
-from training.heldout import HELDOUT_KINDS, HELDOUT_SEED_BASE, heldout_path
+from training.base.config import ConfigError, load_config
+from training.protocol.eval_sets import make_eval_tasks
+from training.protocol.heldout import HELDOUT_KINDS, heldout_path
+from training.protocol.seeds import HELDOUT_SEED_BASE, SEED_BASES
 
 
 def test_the_family_is_what_the_protocol_says():
@@ -28,7 +29,7 @@ def test_the_family_is_what_the_protocol_says():
 
 
 def test_its_seeds_are_apart_from_every_other_stream():
-    from training.imitation import DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, MAX_DEMOS
+    from training.protocol.seeds import DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, MAX_DEMOS
 
     others = [DEMO_SEED_BASE, HARD_DEMO_SEED_BASE] + [v for k, v in SEED_BASES.items() if k != "heldout"]
     assert SEED_BASES["heldout"] == HELDOUT_SEED_BASE
@@ -46,7 +47,8 @@ def test_no_training_config_can_choose_checkpoints_on_report_sets(tmp_path, spec
 
 
 def test_the_validation_family_has_the_kinds_on_other_seeds():
-    from training.heldout import FAMILY_VALIDATION_SEED_BASE, family_path
+    from training.protocol.heldout import family_path
+    from training.protocol.seeds import FAMILY_VALIDATION_SEED_BASE
 
     assert SEED_BASES["validation_family"] == FAMILY_VALIDATION_SEED_BASE
     assert SEED_BASES["validation_family"] + 1_000 < SEED_BASES["test"]

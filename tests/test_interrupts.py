@@ -13,9 +13,9 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from training.config import dump_config  # noqa: E402
-from training.policy_file import load_bundle, load_checkpoint  # noqa: E402
-from training.train import TrainingInterrupted, train  # noqa: E402
+from training.base.config import dump_config  # noqa: E402
+from training.base.policy_file import load_bundle, load_checkpoint  # noqa: E402
+from training.runs.train import TrainingInterrupted, train  # noqa: E402
 
 from .test_training import tiny  # noqa: E402
 

@@ -35,7 +35,7 @@ def test_the_dp_plan_is_at_least_every_other_planners(seed):
 def test_the_polish_never_lowers_a_plan_and_keeps_it_feasible():
     task = make_task("sprint_eight", v_max=1.0)
     for m in ("static", "cascaded", "greedy"):
-        plan = rollout(make_planner_on_grid(m, 11), task).plan.l1
+        plan = rollout(make_planner_on_grid(m, 11), task).plan.q
         q, value, _ = polish_plan(task, plan)
         assert value >= plan_value(task, plan) - 1e-12 and value == pytest.approx(plan_value(task, q))
         steps = np.abs(np.diff(q, axis=0))
@@ -73,7 +73,7 @@ def test_an_offered_plan_of_another_method_is_a_start_the_dp_never_falls_below()
     from agents.polish import plan_value
 
     task = make_task("fast_eight", T=30)
-    other = make_planner("cascaded").plan(task).l1  # stands for a policy's executed plan
+    other = make_planner("cascaded").plan(task).q  # stands for a policy's executed plan
     weak = DPPlanner(points=5, refine=0, rivals=("static",))  # a lattice DP far too coarse
     alone = rollout(weak, task).metrics.mean_tf
     weak.offer(task, {"my_policy": other})

@@ -77,7 +77,7 @@ def test_dp_checkpointing_gives_the_same_plan(paper):
     a = make_planner("dp", points=11, refine=0)
     b = make_planner("dp", points=11, refine=0, memory_mb=0.2)  # forces recomputation
     pa, pb = a.plan(task), b.plan(task)
-    np.testing.assert_array_equal(pa.l1, pb.l1)
+    np.testing.assert_array_equal(pa.q, pb.q)
     assert a.info["grid_value"] == b.info["grid_value"]
     assert b.info["evaluations"] > a.info["evaluations"]
 
@@ -87,7 +87,7 @@ def test_tube_refinement_equals_dp_on_the_fine_lattice_when_it_covers_it(paper):
     task = Task(paper, make_trajectory("paper")[:5], v_max=2.5)  # vstep 0.25
     fine = StrokeGrid.for_task(task, 5)  # spacing 0.25, radius 1
     sol = solve_lattice_dp(task.tf, list(fine.axes), fine.start, fine.radius, task.T - 1)
-    centre = np.tile(task.l1_start, (task.T, 1))  # a path staying at mid-stroke
+    centre = np.tile(task.q_start, (task.T, 1))  # a path staying at mid-stroke
     _, value, _ = refine_in_tube(task.tf, centre, fine.spacing, fine.radius, *task.bounds,
                                  half_cells=2)
     assert value == pytest.approx(sol.value, abs=1e-12)
@@ -117,18 +117,18 @@ METHOD_OPTIONS = {"dp": {"points": 21}, "greedy": {"points": 21}}
 def test_no_method_breaks_the_velocity_limit(paper, name, traj):
     task = make_task(traj, paper)
     res = rollout(make_planner(name, **METHOD_OPTIONS.get(name, {})), task)
-    d = np.abs(np.diff(res.plan.l1, axis=0))
+    d = np.abs(np.diff(res.plan.q, axis=0))
     assert d.max() <= task.v_max * task.dt + 1e-9
     lo, hi = task.bounds
-    assert np.all(res.plan.l1 >= lo) and np.all(res.plan.l1 <= hi)
+    assert np.all(res.plan.q >= lo) and np.all(res.plan.q <= hi)
     assert res.metrics.velocity_violations == 0
     assert res.metrics.ms_per_decision > 0
-    np.testing.assert_array_equal(res.plan.l1[0], task.l1_start)
+    np.testing.assert_array_equal(res.plan.q[0], task.q_start)
 
 
 def test_velocity_violations_are_counted(paper):
     task = make_task("line", paper, T=4)
-    l1 = np.tile(task.l1_start, (4, 1))
+    l1 = np.tile(task.q_start, (4, 1))
     l1[2, 1] += 0.2  # too fast in, and out again
     l1[3, 0] = 1.5  # off the stroke and too fast
     m, _ = path_metrics(task, np.clip(l1, -5, 5), 0.0)
@@ -137,7 +137,7 @@ def test_velocity_violations_are_counted(paper):
 
 def test_metrics_against_a_hand_computation(paper):
     task = make_task("paper", paper, T=10)
-    l1 = np.tile(task.l1_start, (10, 1))
+    l1 = np.tile(task.q_start, (10, 1))
     l1[1:, 0] += 0.05 * np.minimum(np.arange(1, 10), 3)[:, None].ravel()
     m, tf = path_metrics(task, l1, np.full(9, 0.002))
     want = paper.tension_factor(task.trajectory, l1)
@@ -155,14 +155,14 @@ def test_metrics_against_a_hand_computation(paper):
 def test_planners_are_deterministic(paper):
     task = make_task("sprint_eight", paper)
     for name in PLANNERS:
-        a = make_planner(name, **METHOD_OPTIONS.get(name, {})).plan(task).l1
-        b = make_planner(name, **METHOD_OPTIONS.get(name, {})).plan(task).l1
+        a = make_planner(name, **METHOD_OPTIONS.get(name, {})).plan(task).q
+        b = make_planner(name, **METHOD_OPTIONS.get(name, {})).plan(task).q
         np.testing.assert_array_equal(a, b, err_msg=name)
 
 
 def test_cascaded_recovers_from_a_start_outside_closure(paper):
     task = make_task("paper", paper)
-    assert paper.tension_factor(task.trajectory[:1], task.l1_start[None])[0] == -1.0
+    assert paper.tension_factor(task.trajectory[:1], task.q_start[None])[0] == -1.0
     for recovery in ("explore", "global"):
         p = make_planner("cascaded", recovery=recovery)
         res = rollout(p, task)
@@ -178,7 +178,7 @@ def test_best_static_beats_mid_stroke_held_still(paper):
     task = make_task("figure_eight", paper)
     p = make_planner("best_static")
     p.reset(task)
-    mid_mean = paper.tension_factor(task.trajectory, np.tile(task.l1_start, (task.T, 1))).mean()
+    mid_mean = paper.tension_factor(task.trajectory, np.tile(task.q_start, (task.T, 1))).mean()
     assert p.info["static_mean_tf"] >= mid_mean
     held = paper.tension_factor(task.trajectory, np.tile(p.target, (task.T, 1))).mean()
     assert held == pytest.approx(p.info["static_mean_tf"])
@@ -237,7 +237,7 @@ def test_planner_in_gym_env_matches_the_model_rollout(paper, mode):
                    trajectory_length=task.T, action_mode=mode)
     rewards, l1 = run_in_env(make_planner("cascaded"), env, seed=0)
     assert len(rewards) == task.T - 1
-    np.testing.assert_allclose(l1, want.plan.l1, atol=1e-9)
+    np.testing.assert_allclose(l1, want.plan.q, atol=1e-9)
     np.testing.assert_allclose(rewards, want.tf[1:], atol=1e-7)
 
 
@@ -247,7 +247,7 @@ def test_planner_in_parallel_env_matches_the_model_rollout(paper):
     env = gantry_v0.parallel_env(obs_mode="local")
     rewards, l1 = run_in_parallel_env(make_planner("dp", points=21), env, seed=0,
                                       options={"trajectory": task.trajectory})
-    np.testing.assert_allclose(l1, want.plan.l1, atol=1e-9)
+    np.testing.assert_allclose(l1, want.plan.q, atol=1e-9)
     np.testing.assert_allclose(rewards, want.tf[1:], atol=1e-7)
 
 

@@ -19,7 +19,7 @@ def test_defaults_live_in_one_place():
     for k in ("dt", "v_max", "trajectory_length", "payload_max_speed", "hard_paths"):
         assert getattr(cfg, k) == DEFAULTS[k] == getattr(Problem(), k)
     assert (task.dt, task.v_max) == (DEFAULTS["dt"], DEFAULTS["v_max"])
-    np.testing.assert_array_equal(task.l1_start, Problem().start())
+    np.testing.assert_array_equal(task.q_start, Problem().start())
 
 
 @pytest.mark.parametrize("field,value,msg", [

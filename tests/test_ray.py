@@ -10,9 +10,9 @@ pytest.importorskip("stable_baselines3")
 
 import ray  # noqa: E402
 
-from training.config import dump_config  # noqa: E402
-from training.parallel import RayExecutor, SerialExecutor  # noqa: E402
-from training.policy_file import load_bundle  # noqa: E402
+from training.base.config import dump_config  # noqa: E402
+from training.base.parallel import RayExecutor, SerialExecutor  # noqa: E402
+from training.base.policy_file import load_bundle  # noqa: E402
 
 from .test_training import tiny  # noqa: E402
 
@@ -31,7 +31,7 @@ def _actor(path):
 
 
 def test_demonstrations_as_ray_tasks_are_the_serial_ones(local_ray, tmp_path):
-    from training.imitation import collect_demos
+    from training.runs.imitation import collect_demos
 
     cfg = tiny("ppo")
     cfg.pretrain.demos, cfg.pretrain.hard_demos = 3, 1
@@ -45,13 +45,13 @@ def test_demonstrations_as_ray_tasks_are_the_serial_ones(local_ray, tmp_path):
     for (t1, k1, _), (t2, k2, _) in zip(plans_s, plans_r):
         np.testing.assert_array_equal(t1, t2)
         np.testing.assert_array_equal(k1, k2)
-    from training.plan_cache import PlanCache
+    from training.runs.plan_cache import PlanCache
 
     assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 4  # no trial plans these again
 
 
 def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path):
-    from training.benchmark import run_benchmark
+    from training.evaluation.benchmark import run_benchmark
 
     kw = dict(trajectories=["line", "sprint_eight"], seeds=2, methods=["static", "cascaded", "dp"],
               policies={}, dp_points=21, log=lambda *a: None)
@@ -68,7 +68,7 @@ def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path)
 
 
 def test_a_soups_fine_tunes_as_ray_tasks_give_the_serial_soup(local_ray, tmp_path):
-    from training.train import train
+    from training.runs.train import train
 
     cfg = tiny("ppo", total_timesteps=64)
     cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 2
@@ -87,7 +87,7 @@ def test_a_soups_fine_tunes_as_ray_tasks_give_the_serial_soup(local_ray, tmp_pat
 
 
 def test_a_sweep_on_a_local_ray(local_ray, tmp_path):
-    from training.sweep import parse_param, parse_seeds, sweep
+    from training.sweeps.sweep import parse_param, parse_seeds, sweep
 
     (tmp_path / "tiny.toml").write_text(dump_config(tiny("ppo", total_timesteps=200)))
     params = [parse_param("algo_kwargs.learning_rate=1e-4,3e-4")]
@@ -105,7 +105,7 @@ def test_a_sweep_on_a_local_ray(local_ray, tmp_path):
 
 
 def test_sweep_arguments_are_checked():
-    from training.sweep import parse_param, parse_seeds
+    from training.sweeps.sweep import parse_param, parse_seeds
 
     assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("1,5") == [1, 5]
     assert parse_param("policy.net_arch=[64, 64];[128, 128]") == ("policy.net_arch", [[64, 64], [128, 128]])
@@ -119,7 +119,7 @@ def test_sweep_arguments_are_checked():
 def test_a_sweep_on_a_simulated_two_node_cluster(tmp_path):
     from ray.cluster_utils import Cluster
 
-    from training.sweep import sweep
+    from training.sweeps.sweep import sweep
 
     if ray.is_initialized():
         ray.shutdown()

@@ -163,7 +163,7 @@ def test_a_mobile_base_moves_at_its_planar_speed_inside_its_region():
     s = env.scenario
     vstep = 0.5 * 0.1
     lo, hi = s.q_bounds
-    q = env.core.l1[0].copy()
+    q = env.core.q[0].copy()
     for a in ([1, 1] * 4, [-1, 1] * 4, [1, -1, -1, 1] * 2, [0.3, -1] * 4):
         for _ in range(8):
             *_, info = env.step(np.array(a, np.float32))
@@ -191,7 +191,7 @@ def test_a_polygon_region_holds_in_the_env_and_velocity_commands_use_the_unit_di
                        action_mode=mode).unwrapped
         env.reset(seed=0)
         v = env.scenario.robots[1].vertices()
-        prev = env.core.l1[0].copy()
+        prev = env.core.q[0].copy()
         rng = np.random.default_rng(2)
         for _ in range(60):
             *_, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
@@ -315,7 +315,7 @@ def test_the_benchmark_reports_every_method_against_the_ceiling_where_the_dp_can
     import csv
 
     from cable_envs.trajectories import make_trajectory
-    from training.benchmark import run_benchmark
+    from training.evaluation.benchmark import run_benchmark
 
     np.save(tmp_path / "short.npy", make_trajectory("line", 6))
     logs: list[str] = []

@@ -9,9 +9,9 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from agents import make_task, rollout  # noqa: E402
-from training.config import ConfigError, dump_config, load_config  # noqa: E402
-from training.policy_file import PolicyFileError, load_bundle, planner_from_file  # noqa: E402
-from training.train import Trainer, train  # noqa: E402
+from training.base.config import ConfigError, dump_config, load_config  # noqa: E402
+from training.base.policy_file import PolicyFileError, load_bundle, planner_from_file  # noqa: E402
+from training.runs.train import Trainer, train  # noqa: E402
 
 
 def tiny(name: str, **over):
@@ -186,7 +186,7 @@ def test_benchmark_unknown_method(tmp_path, capsys):
 
 # ------------------------------------------------------------------ configs
 def test_config_round_trip(tmp_path):
-    from training.benchmark import SHIPPED_CONFIGS
+    from training.runs.retrain import SHIPPED_CONFIGS
 
     for name in SHIPPED_CONFIGS:
         cfg = load_config(name)
@@ -251,7 +251,8 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
     import gymnasium as gym
 
     from agents import Task, make_planner
-    from training.imitation import DEMO_SEED_BASE, collect_demos, pretrain_policy
+    from training.protocol.seeds import DEMO_SEED_BASE
+    from training.runs.imitation import collect_demos, pretrain_policy
 
     cfg = tiny("ppo")
     cfg.env["action_mode"] = mode
@@ -268,17 +269,17 @@ def test_demonstrations_replay_the_expert_and_cloning_fits_them(mode):
                          cfg.env["payload_max_speed"], cfg.env["payload_max_turn_rate"],
                          tempo=cfg.env.get("payload_tempo", 1.0))
     env.reset(options={"trajectory": traj})
-    l1 = [core.l1[0].copy()]
+    l1 = [core.q[0].copy()]
     for a in act[: T - 1]:
         env.step(a)
-        l1.append(core.l1[0].copy())
-    want = make_planner("cascaded").plan(Task(core.scenario, traj)).l1
+        l1.append(core.q[0].copy())
+    want = make_planner("cascaded").plan(Task(core.scenario, traj)).q
     np.testing.assert_allclose(np.array(l1), want, atol=1e-6)
     # cloning brings the policy's mean action much closer to the expert's
     t = Trainer(cfg, "/nonexistent-unused", progress=False)  # only builds envs, writes nothing
     import torch
 
-    from training.algos import build_model
+    from training.base.algos import build_model
 
     venv = t.vec_env("shared")
     model = build_model(cfg, venv, None)
@@ -311,7 +312,7 @@ def test_pretrained_run_logs_the_cloned_policy_first(tmp_path):
 def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
     import gymnasium as gym
 
-    from training.imitation import collect_demos, dagger_round
+    from training.runs.imitation import collect_demos, dagger_round
 
     cfg = tiny("ppo")
     cfg.pretrain.demos, cfg.pretrain.expert = 2, "cascaded"
@@ -320,7 +321,7 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
     T = cfg.env["trajectory_length"]
     assert len(plans) == 2 and plans[0][1].shape == (T, 4)
     t = Trainer(cfg, "/nonexistent-unused", progress=False)
-    from training.algos import build_model
+    from training.base.algos import build_model
 
     venv = t.vec_env("shared")
     model = build_model(cfg, venv, None)  # untrained: it strays from the expert's plan
@@ -335,9 +336,9 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
         o, _ = env.reset(options={"trajectory": traj})
         for t_ in range(T - 1):
             np.testing.assert_allclose(got_obs[k], o, atol=1e-6)  # the policy's own state
-            want = np.clip((track[t_ + 1] - core.l1[0]) / vstep, -1, 1)  # velocity mode
+            want = np.clip((track[t_ + 1] - core.q[0]) / vstep, -1, 1)  # velocity mode
             np.testing.assert_allclose(got_act[k], want, atol=1e-5)
-            strayed = max(strayed, float(np.abs(core.l1[0] - track[t_]).max()))
+            strayed = max(strayed, float(np.abs(core.q[0] - track[t_]).max()))
             a, _ = model.predict(venv.normalize_obs(o[None]), deterministic=True)
             # what it did there (its compiled float32 actor: within 1e-5 of SB3's predict)
             np.testing.assert_allclose(got_own[k], a[0], atol=2e-5)
@@ -362,7 +363,7 @@ def test_dagger_run_logs_its_rounds(tmp_path):
 # ------------------------------------------------------------------ multi-agent VecEnv adapters
 def test_parallel_env_vec_env_matches_the_pettingzoo_env():
     from cable_envs.multi import gantry_v0
-    from training.vec_envs import AgentViewVecEnv, ParallelEnvVecEnv, make_parallel_envs
+    from training.runs.vec_envs import AgentViewVecEnv, ParallelEnvVecEnv, make_parallel_envs
 
     kw = {"trajectory_length": 6}
     venv = ParallelEnvVecEnv(make_parallel_envs(2, kw))
@@ -386,13 +387,13 @@ def test_parallel_env_vec_env_matches_the_pettingzoo_env():
     view.reset()
     view.step(np.ones((2, 1)))
     assert seen == ["gantry_0", "gantry_1", "gantry_3"]
-    assert np.all(view.team.envs[0].core.l1[0, 2] > 0.5) and view.team.envs[0].core.l1[0, 0] == 0.5
+    assert np.all(view.team.envs[0].core.q[0, 2] > 0.5) and view.team.envs[0].core.q[0, 0] == 0.5
 
 
 def test_without_tensorboard_or_tqdm_it_logs_csv_and_prints_progress(tmp_path, monkeypatch, capsys):
     import importlib.util
 
-    import training.run as tt
+    import training.runs.run as tt
 
     real = importlib.util.find_spec
     monkeypatch.setattr(tt.importlib.util, "find_spec",
@@ -414,8 +415,8 @@ def test_tensorboard_events_are_written(tmp_path):
 
 
 def test_plan_cache_replays_the_same_demonstrations_without_planning(tmp_path, monkeypatch):
-    import training.imitation as imitation
-    from training.plan_cache import PlanCache
+    import training.runs.imitation as imitation
+    from training.runs.plan_cache import PlanCache
 
     cfg = tiny("ppo")
     cfg.pretrain.demos, cfg.pretrain.expert = 3, "cascaded"
@@ -446,7 +447,7 @@ def test_plan_cache_replays_the_same_demonstrations_without_planning(tmp_path, m
 
 
 def test_a_corrupt_plan_cache_is_named(tmp_path):
-    from training.plan_cache import PlanCache
+    from training.runs.plan_cache import PlanCache
 
     cfg = tiny("ppo")
     cfg.pretrain.expert = "cascaded"
@@ -463,7 +464,7 @@ def test_actor_arch_sets_the_actor_only(tmp_path, name):
     model = Trainer(cfg, tmp_path, progress=False, log=lambda *a: None)
     model.setup(resume=False)
     sb3 = model.models["shared"]
-    from training.algos import actor_of
+    from training.base.algos import actor_of
 
     actor = actor_of(sb3)
     assert actor.packed.dims[1:-1] == [8]  # the actor's one hidden layer
@@ -488,7 +489,7 @@ def test_benchmark_names_policies_by_file_stem(tmp_path):
     import shutil
 
     from cable_envs.model import load_scenario
-    from training.benchmark import POLICY_DIR, load_policies
+    from training.evaluation.benchmark import POLICY_DIR, load_policies
 
     for stem in ("before", "after"):  # one run's two files: the same name inside
         shutil.copy(POLICY_DIR / "ppo.zip", tmp_path / f"{stem}.zip")
@@ -497,7 +498,7 @@ def test_benchmark_names_policies_by_file_stem(tmp_path):
 
 
 def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
-    from training.policy_file import load_bundle
+    from training.base.policy_file import load_bundle
 
     first = tiny("ppo")
     path = train(first, tmp_path / "a", progress=False, log=lambda *a: None)
@@ -506,8 +507,8 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     second.pretrain.init_from = str(path)
     t = Trainer(second, tmp_path / "b", progress=False, log=lambda *a: None)
     t.setup(resume=False)
-    from training.algos import actor_of
-    from training.policy_file import obs_norm_stats
+    from training.base.algos import actor_of
+    from training.base.policy_file import obs_norm_stats
 
     now = actor_of(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
     obs = np.random.default_rng(0).normal(size=(20, src.packed.obs_dim)).astype(np.float32)
@@ -550,7 +551,8 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
 
 def test_fast_validation_trajectories_take_the_top_of_the_pace_ranges():
     from cable_envs.trajectories import random_smooth
-    from training.evaluation import SEED_BASES, make_eval_tasks, parse_eval_trajectory
+    from training.protocol.eval_sets import make_eval_tasks, parse_eval_trajectory
+    from training.protocol.seeds import SEED_BASES
 
     env = {"payload_max_speed": [0.3, 1.2], "payload_max_turn_rate": [0.6, 1.2],
            "payload_tempo": [1.0, 2.5], "trajectory_length": 60}
@@ -569,7 +571,7 @@ def test_fast_validation_trajectories_take_the_top_of_the_pace_ranges():
 def test_hard_validation_paths_are_seeded_and_cost_a_myopic_method_closure():
     from agents import make_planner
     from cable_envs.trajectories import random_hard
-    from training.evaluation import evaluate, make_eval_tasks
+    from training.protocol.eval_sets import evaluate, make_eval_tasks
 
     np.testing.assert_array_equal(random_hard(5), random_hard(5))
     assert not np.array_equal(random_hard(5), random_hard(7))
@@ -586,8 +588,8 @@ def test_hard_validation_paths_are_seeded_and_cost_a_myopic_method_closure():
 
 def test_slow_validation_paths_are_as_slow_as_the_named_ones_whatever_the_env_pace():
     from cable_envs.trajectories import random_smooth
-    from training.evaluation import SEED_BASES, SLOW_LENGTH, SLOW_PACE, make_eval_tasks
-    from training.imitation import DEMO_SEED_BASE
+    from training.protocol.eval_sets import make_eval_tasks
+    from training.protocol.seeds import DEMO_SEED_BASE, SEED_BASES, SLOW_LENGTH, SLOW_PACE
 
     env = {"payload_max_speed": [0.3, 1.2], "payload_tempo": [1.0, 2.5], "trajectory_length": 60}
     a, b = make_eval_tasks(["validation_slow:2", "validation_slow:3"], env)
@@ -611,8 +613,8 @@ def test_slow_validation_paths_are_as_slow_as_the_named_ones_whatever_the_env_pa
 def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     from agents import make_planner
     from cable_cli.main import main
-    from training.compare import compare, expand_set, format_table
-    from training.evaluation import make_eval_tasks
+    from training.evaluation.compare import compare, expand_set, format_table
+    from training.protocol.eval_sets import make_eval_tasks
 
     assert expand_set("validation:2-4") == ["validation:2", "validation:3", "validation:4"]
     assert expand_set("circle") == ["circle"]
@@ -648,8 +650,8 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     from cable_envs.envs import GantryTransportEnv
     from cable_envs.trajectories import random_hard
     from training import imitation as im
-    from training.evaluation import SEED_BASES
-    from training.plan_cache import PlanCache
+    from training.protocol.seeds import SEED_BASES
+    from training.runs.plan_cache import PlanCache
 
     cfg = tiny("ppo")
     cfg.pretrain.demos, cfg.pretrain.hard_demos, cfg.pretrain.expert = 1, 2, "cascaded"
@@ -670,7 +672,7 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
         expert = make_planner("cascaded")
         expert.reset(task_of_core(core))
         for t_ in range(len(path) - 1):
-            want = action_for(core, expert.act(t_, core.l1[0].copy()))
+            want = action_for(core, expert.act(t_, core.q[0].copy()))
             np.testing.assert_allclose(obs[k], o, atol=1e-6)
             np.testing.assert_allclose(act[k], want, atol=1e-6)
             o, *_ = env.step(want)
@@ -695,7 +697,7 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
 def test_hard_demos_skip_paths_near_the_benchmarks():
     from cable_envs.trajectories import make_trajectory, random_hard
     from training import imitation as im
-    from training.benchmark import DEFAULT_TRAJECTORIES
+    from training.protocol.seeds import DEFAULT_TRAJECTORIES
 
     # the distance: a copy shifted by (0.03, 0.04) m is 0.05 m away; the common length counts
     p = make_trajectory("circle", 50)
@@ -720,7 +722,7 @@ def test_hard_demos_skip_paths_near_the_benchmarks():
 def test_average_state_dicts_weights_every_float_tensor():
     import torch
 
-    from training.soup import average_state_dicts, soup_weights
+    from training.runs.soup import average_state_dicts, soup_weights
 
     a = {"w": torch.tensor([1.0, 2.0]), "n": torch.tensor(3)}
     b = {"w": torch.tensor([3.0, 6.0]), "n": torch.tensor(9)}
@@ -783,7 +785,7 @@ def test_a_soup_run_averages_its_fine_tunes_and_resumes_the_unfinished_one(tmp_p
 def test_a_shared_decentralised_run_clones_hard_demos_and_soups(tmp_path):
     """ma_shared_bc's recipe, tiny: each gantry's local observation labelled with its own
     share of the DP's move (hard paths too), then a soup of PPO fine-tunes."""
-    from training.imitation import collect_demos
+    from training.runs.imitation import collect_demos
 
     cfg = tiny("ma_shared_bc", total_timesteps=64)
     cfg.pretrain.demos, cfg.pretrain.hard_demos = 1, 1
@@ -792,7 +794,7 @@ def test_a_shared_decentralised_run_clones_hard_demos_and_soups(tmp_path):
     T = cfg.env["trajectory_length"]
     obs, act = collect_demos(cfg, log=lambda *a: None)["shared"]
     from cable_envs.trajectories import random_hard
-    from training.imitation import hard_demo_seeds
+    from training.runs.imitation import hard_demo_seeds
 
     steps = (T - 1) + len(random_hard(hard_demo_seeds(0, 1)[0])) - 1
     assert act.shape == (4 * steps, 1)  # one row per gantry and step, each its own move
@@ -804,7 +806,7 @@ def test_a_shared_decentralised_run_clones_hard_demos_and_soups(tmp_path):
         np.testing.assert_allclose(b, 0.5 * bc + 0.25 * b0 + 0.25 * b1, atol=1e-6)
     # the file acts as a decentralised team in the benchmark's loop
     from agents import make_task, rollout
-    from training.policy_file import planner_from_file
+    from training.base.policy_file import planner_from_file
 
     res = rollout(planner_from_file(tmp_path / "policy.zip"), make_task("line", T=T))
     assert np.isfinite(res.metrics.mean_tf) and -1.0 <= res.metrics.mean_tf <= 1.0
@@ -845,10 +847,10 @@ def test_soup_cli_averages_policy_files_and_names_what_does_not_fit(tmp_path, ca
 
 
 def test_a_new_algorithm_is_one_registry_entry_a2c(tmp_path, capsys):
-    """A2C is one entry of training.algos.ALGORITHMS: config validation, training, the
+    """A2C is one entry of training.base.algos.ALGORITHMS: config validation, training, the
     policy file, the numpy actor, loading and the benchmark all take it from there."""
     from cable_cli.main import main
-    from training.algos import ALGORITHMS
+    from training.base.algos import ALGORITHMS
 
     assert "a2c" in ALGORITHMS and ALGORITHMS["a2c"].multi_agent
     toml = (tmp_path / "a2c.toml")
@@ -914,7 +916,7 @@ def test_a_users_own_scenario_file_end_to_end(tmp_path, capsys, monkeypatch):
     import warnings
 
     from cable_envs.model.scenario_file import BUILTIN_DIR, ScenarioWarning
-    from training.policy_file import POLICY_DIR
+    from training.base.policy_file import POLICY_DIR
 
     text = (BUILTIN_DIR / "paper.toml").read_text()
     text = text.replace('start = [-0.5, -1.0]\nangle_deg = 0.0\nstroke = 1.0',

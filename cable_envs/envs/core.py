@@ -61,12 +61,10 @@ def check_gantry_team(config: EnvConfig, env: str, instead: str) -> None:
 
 
 def coordinate_names(scenario) -> list[str]:
-    """A name for each coordinate of ``q``: ``l1_A`` for gantry A's travel, ``x_B`` and
-    ``y_B`` for mobile base B's position."""
-    names = []
-    for a in scenario.robots:
-        names += {1: [f"l1_{a.name}"], 2: [f"x_{a.name}", f"y_{a.name}"]}.get(a.dof, [])
-    return names
+    """A name for each coordinate of ``q``, ``<variable>_<robot>``: ``l1_A`` for gantry A's
+    travel, ``x_B`` and ``y_B`` for mobile base B's position, ``theta_E`` for arm E's angle
+    (each kind's ``variables``)."""
+    return [f"{v}_{a.name}" for a in scenario.robots for v in a.variables]
 
 
 class TransportCore:
@@ -97,8 +95,8 @@ class TransportCore:
         self.t_len = np.full(self.N, self.t_max, dtype=np.int64)
         self.k = np.zeros(self.N, dtype=np.int64)
         self.done = np.zeros(self.N, dtype=bool)
-        self.l1 = np.tile(self.q_default, (self.N, 1))
-        self.q_start = self.l1.copy()  #: each env's configuration at its episode's first pose
+        self.q = np.tile(self.q_default, (self.N, 1))
+        self.q_start = self.q.copy()  #: each env's configuration at its episode's first pose
         self.dq = np.zeros((self.N, self.d))
         self._target = np.zeros((self.N, self.d))
         self.dl_prev = np.zeros((self.N, self.d))
@@ -130,7 +128,7 @@ class TransportCore:
         self._velocity = config.action_mode == "velocity"
 
     @property
-    def l1_init(self) -> NDArray[np.float64]:
+    def q_init(self) -> NDArray[np.float64]:
         """Env 0's configuration at the first pose of its episode."""
         return self.q_start[0]
 
@@ -225,7 +223,7 @@ class TransportCore:
             self.t_len[i] = T
         self.k[idx] = 0
         self.q_start[idx] = self.q_default if start is None else start
-        self.l1[idx] = self.q_start[idx]
+        self.q[idx] = self.q_start[idx]
         self.dl_prev[idx] = 0.0
         self.motion[idx] = 0.0
         self.accel[idx] = 0.0
@@ -282,23 +280,23 @@ class TransportCore:
     # ------------------------------------------------------------- the step
     def _evaluate(self, idx: NDArray) -> None:
         if self.rails is not None:
-            parts.evaluate_rails(idx, self.traj, self.k, self.l1, *self.rails, self.attach,
+            parts.evaluate_rails(idx, self.traj, self.k, self.q, *self.rails, self.attach,
                                  self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
                                  self.angles, self.closure_reward, self.tf_reward)
             return
-        parts.evaluate(idx, self.traj, self.k, self.l1, self.wmap, self.attach, self.inv_lc,
+        parts.evaluate(idx, self.traj, self.k, self.q, self.wmap, self.attach, self.inv_lc,
                        self.tf, self.status, self.tensions, self.lengths, self.angles,
                        self.closure_reward, self.tf_reward)
 
     def _observe(self) -> None:
-        parts.features(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.lengths,
+        parts.features(self.traj, self.t_len, self.k, self.q, self.lo, self.hi, self.lengths,
                        self.angles, self.tf, self.K, self.features)
         if self.probe_col >= 0:
-            parts.probe(self.traj, self.t_len, self.k, self.l1, self.lo, self.hi, self.vstep,
+            parts.probe(self.traj, self.t_len, self.k, self.q, self.lo, self.hi, self.vstep,
                         self.radii, self.wmap, self.attach, self.inv_lc, self.probe_col,
                         self.features)
         if self.ahead_col >= 0:
-            parts.ahead(self.traj, self.t_len, self.k, self.l1, self.ahead_steps, self.wmap,
+            parts.ahead(self.traj, self.t_len, self.k, self.q, self.ahead_steps, self.wmap,
                         self.attach, self.inv_lc, self.ahead_col, self.features)
 
     def _reward(self) -> None:
@@ -312,11 +310,11 @@ class TransportCore:
         ``terminated`` (the end of the trajectory)."""
         if self.rails is not None:
             parts.team_move_gantries(actions, self._velocity, self.vstep, self.lo, self.hi,
-                                     self.l1, self._target, self.dq, self.dl_prev, self.motion,
+                                     self.q, self._target, self.dq, self.dl_prev, self.motion,
                                      self.accel)
         else:
             parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.planar,
-                            self.verts, self.nv, self.l1, self._target, self.dq, self.dl_prev,
+                            self.verts, self.nv, self.q, self._target, self.dq, self.dl_prev,
                             self.motion, self.accel)
         parts.advance(self.k, self.t_len, self.done)
         self._evaluate(self._all)

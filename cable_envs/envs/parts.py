@@ -114,18 +114,16 @@ def _closure(P, f):
 
 
 @nb.njit(cache=True)
-def evaluate(idx, traj, k, l1, wmap, attach, inv_lc, tf, status, tensions,
+def evaluate(idx, traj, k, q, wmap, attach, inv_lc, tf, status, tensions,
              lengths, angles, closure_reward, tf_reward):
     """Closure, TF, tensions and cable geometry of envs ``idx`` at their current poses;
     ``tf_reward`` gets the "tf" reward term (``closure_reward`` outside closure). ``wmap``
     is the team's winch map (:attr:`cable_envs.model.Scenario.winch_map`)."""
-    origin, cols, coef, ncol = wmap
-    m = origin.shape[0]
+    m = wmap[0].shape[0]
     P = np.empty((3, m))
     for i in idx:
         pose = traj[i, k[i]]
-        if winch_map_of(pose, l1[i], origin, cols, coef, ncol, attach, inv_lc, P, lengths[i],
-                        angles[i]):
+        if winch_map_of(pose, q[i], wmap, attach, inv_lc, P, lengths[i], angles[i]):
             tf[i] = -1.0
             status[i] = DEGENERATE
             tensions[i, :] = 0.0
@@ -135,16 +133,16 @@ def evaluate(idx, traj, k, l1, wmap, attach, inv_lc, tf, status, tensions,
 
 
 @nb.njit(cache=True)
-def evaluate_rails(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, status, tensions,
+def evaluate_rails(idx, traj, k, q, origin, direction, attach, inv_lc, tf, status, tensions,
                    lengths, angles, closure_reward, tf_reward):
     """:func:`evaluate` for a gantry team, by the rail kernel (rails ``origin`` and unit
     ``direction`` ``(m, 2)``): the same numbers, about 20% faster than the general winch
     map on the paper's team (the env step's largest part)."""
-    m = l1.shape[1]
+    m = q.shape[1]
     P = np.empty((3, m))
     for i in idx:
         pose = traj[i, k[i]]
-        if rail_map(pose, l1[i], origin, direction, attach, inv_lc, P, lengths[i], angles[i]):
+        if rail_map(pose, q[i], origin, direction, attach, inv_lc, P, lengths[i], angles[i]):
             tf[i] = -1.0
             status[i] = DEGENERATE
             tensions[i, :] = 0.0
@@ -154,9 +152,9 @@ def evaluate_rails(idx, traj, k, l1, origin, direction, attach, inv_lc, tf, stat
 
 
 @nb.njit(cache=True)
-def features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
+def features(traj, t_len, k, q, lo, hi, lengths, angles, tf, K, out):
     """Full observation features per env (see TransportCore.feature_names)."""
-    N, d = l1.shape
+    N, d = q.shape
     m = lengths.shape[1]
     for i in range(N):
         c = 0
@@ -173,7 +171,7 @@ def features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
             out[i, c + 2] = _wrap(traj[i, kk, 2] - phi)
             c += 3
         for j in range(d):
-            out[i, c + j] = 2.0 * (l1[i, j] - lo[j]) / (hi[j] - lo[j]) - 1.0
+            out[i, c + j] = 2.0 * (q[i, j] - lo[j]) / (hi[j] - lo[j]) - 1.0
         for j in range(m):
             out[i, c + d + j] = angles[i, j]
             out[i, c + d + m + j] = lengths[i, j]
@@ -181,17 +179,16 @@ def features(traj, t_len, k, l1, lo, hi, lengths, angles, tf, K, out):
 
 
 @nb.njit(cache=True)
-def _tf_at(pose, l1, wmap, attach, inv_lc, P, f, lengths, angles):
+def _tf_at(pose, q, wmap, attach, inv_lc, P, f, lengths, angles):
     """TF of one configuration (-1 outside closure or degenerate); scratch arrays given."""
-    origin, cols, coef, ncol = wmap
-    if winch_map_of(pose, l1, origin, cols, coef, ncol, attach, inv_lc, P, lengths, angles):
+    if winch_map_of(pose, q, wmap, attach, inv_lc, P, lengths, angles):
         return -1.0
     t, st = _closure(P, f)
     return t if st == CLOSED else -1.0
 
 
 @nb.njit(cache=True)
-def probe(traj, t_len, k, l1, lo, hi, vstep, radii, wmap, attach, inv_lc, col, out):
+def probe(traj, t_len, k, q, lo, hi, vstep, radii, wmap, attach, inv_lc, col, out):
     """The "probe" observation part into ``out[:, col:]``: TF at the next pose for the
     current configuration, then for each radius and each carriage ``j`` the change of that
     TF when coordinate ``j`` of ``q`` moves by ``+r`` and by ``-r`` (within its bounds; a
@@ -199,36 +196,36 @@ def probe(traj, t_len, k, l1, lo, hi, vstep, radii, wmap, attach, inv_lc, col, o
 
     It shows the policy the local shape of the TF landscape it is about to move on, which
     positions and cable angles describe only implicitly (the optimum is a sharp ridge)."""
-    N, d = l1.shape
+    N, d = q.shape
     m = wmap[0].shape[0]
     P = np.empty((3, m))
     f = np.empty(m)
     lengths = np.empty(m)
     angles = np.empty(m)
-    q = np.empty(d)
+    qp = np.empty(d)
     for i in range(N):
         pose = traj[i, min(k[i] + 1, t_len[i] - 1)]
-        base = _tf_at(pose, l1[i], wmap, attach, inv_lc, P, f, lengths, angles)
+        base = _tf_at(pose, q[i], wmap, attach, inv_lc, P, f, lengths, angles)
         out[i, col] = base
         c = col + 1
         for r in radii:
             for j in range(d):
                 for sgn in (1.0, -1.0):
-                    q[:] = l1[i]
-                    q[j] = min(max(l1[i, j] + sgn * r * vstep[j], lo[j]), hi[j])
-                    out[i, c] = _tf_at(pose, q, wmap, attach, inv_lc, P, f, lengths,
+                    qp[:] = q[i]
+                    qp[j] = min(max(q[i, j] + sgn * r * vstep[j], lo[j]), hi[j])
+                    out[i, c] = _tf_at(pose, qp, wmap, attach, inv_lc, P, f, lengths,
                                        angles) - base
                     c += 1
 
 
 @nb.njit(cache=True)
-def ahead(traj, t_len, k, l1, steps, wmap, attach, inv_lc, col, out):
+def ahead(traj, t_len, k, q, steps, wmap, attach, inv_lc, col, out):
     """The "ahead" observation part into ``out[:, col:]``: TF of the current carriages at
     the poses ``steps`` ahead (the last pose past the end).
 
     A full-stroke move takes 1 / (v_max dt) steps (20 at the defaults), so a closure loss
     that only an early move avoids shows up here while there is still time to move."""
-    N = l1.shape[0]
+    N = q.shape[0]
     m = wmap[0].shape[0]
     P = np.empty((3, m))
     f = np.empty(m)
@@ -237,7 +234,7 @@ def ahead(traj, t_len, k, l1, steps, wmap, attach, inv_lc, col, out):
     for i in range(N):
         for c in range(steps.shape[0]):
             pose = traj[i, min(k[i] + steps[c], t_len[i] - 1)]
-            out[i, col + c] = _tf_at(pose, l1[i], wmap, attach, inv_lc, P, f, lengths, angles)
+            out[i, col + c] = _tf_at(pose, q[i], wmap, attach, inv_lc, P, f, lengths, angles)
 
 
 @nb.njit(cache=True)

@@ -43,7 +43,7 @@ class Renderer:
         """Draw environment ``i`` of a :class:`~cable_envs.envs.core.TransportCore`."""
         k = int(core.k[i])
         path = core.traj[i, k: core.t_len[i]]
-        return self.draw(path[0], core.l1[i], path, k, float(core.tf[i]))
+        return self.draw(path[0], core.q[i], path, k, float(core.tf[i]))
 
     def close(self) -> None:
         if self.mode != "rgb_array":

@@ -156,7 +156,7 @@ class CableTransportEnv(gym.Env):
             "tensions": c.tensions[0].copy(),
             "cable_lengths": c.lengths[0].copy(),
             "cable_angles": c.angles[0].copy(),
-            "q": c.l1[0].copy(),
+            "q": c.q[0].copy(),
             "pose": c.traj[0, c.k[0]].copy(),
             "motion": float(c.motion[0]),
             "step": int(c.k[0]),

@@ -102,7 +102,7 @@ class CableTransportVectorEnv(VectorEnv):
 
     def _info(self) -> dict[str, Any]:
         c = self.core
-        q = c.l1.copy()  # one copy under both names
+        q = c.q.copy()  # one copy under both names
         return {"tf": c.tf.copy(), "closed": c.status == CLOSED, "tensions": c.tensions.copy(),
                 "cable_lengths": c.lengths.copy(), "cable_angles": c.angles.copy(),
                 "q": q, "pose": c.poses(), **self._q_aliases(q), "motion": c.motion.copy(),

@@ -9,7 +9,7 @@ from .closure import (
     wrench_closure,
 )
 from .payload import Attachment, Payload
-from .robots import FixedWinch, Gantry, MobileBase, Robot
+from .robots import ROBOT_KINDS, FixedWinch, Gantry, MobileBase, RevoluteArm, Robot, register_robot_kind
 from .scenario import Evaluation, Scenario
 from .scenario_file import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_from_dict
 from .statics import (
@@ -22,6 +22,9 @@ from .statics import (
 
 __all__ = [
     "BUILTIN_SCENARIOS",
+    "ROBOT_KINDS",
+    "RevoluteArm",
+    "register_robot_kind",
     "TF_METHODS",
     "Robot",
     "Attachment",

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .robots import FixedWinch, Gantry, MobileBase, Robot
+from .robots import Robot
 
 __all__ = ["MIN_CABLES", "check_geometry", "point_in_polygon", "polygon_area", "self_intersects"]
 
@@ -83,18 +83,6 @@ def _in_convex_hull(pt, p: NDArray) -> bool:
     return point_in_polygon(pt, hull)
 
 
-def _span(robot: Robot) -> tuple[NDArray, NDArray]:
-    """The segment of points a robot's winch can be at (a point for a fixed winch)."""
-    if isinstance(robot, Gantry):
-        o, d = robot.rail()
-        return o, o + robot.stroke * d
-    if isinstance(robot, FixedWinch):
-        w = robot.winch(())
-        return w, w
-    lo, hi = robot.base_bounds()
-    return lo, hi
-
-
 def check_geometry(robots: list[Robot], outline: NDArray, com, attachments: NDArray,
                    arena: tuple[float, float, float, float], robot_key: str = "robots"
                    ) -> list[tuple[str, str, bool]]:
@@ -128,30 +116,26 @@ def check_geometry(robots: list[Robot], outline: NDArray, com, attachments: NDAr
                     "everywhere", True))
     xmin, xmax, ymin, ymax = arena
     margin = 1e-9 * max(xmax - xmin, ymax - ymin)
-    spans = [_span(r) for r in robots]
-    for i, (r, (a, b)) in enumerate(zip(robots, spans)):
-        pts = np.array([a, b])
-        if isinstance(r, MobileBase):
-            continue  # a base's region is where it may go: it may lie anywhere
+    for i, r in enumerate(robots):
+        pts = r.reach()  # a region (a mobile base's) is where it may go: it may lie anywhere
         outside = ((pts[:, 0] < xmin - margin) | (pts[:, 0] > xmax + margin)
                    | (pts[:, 1] < ymin - margin) | (pts[:, 1] > ymax + margin))
         if outside.any():
-            what = "rail" if isinstance(r, Gantry) else "winch"
-            out.append((f"{robot_key}[{i}]", f"robot {r.name!r}: its {what} leaves the arena "
+            out.append((f"{robot_key}[{i}]", f"robot {r.name!r}: its {r.place} leaves the arena "
                         f"x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g} (the payload's COM stays "
                         "inside it; cables from outside still pull, if you mean a wider frame)",
                         False))
+    spans = [r.winch_segment() for r in robots]
     for i in range(m):
         for j in range(i + 1, m):
+            if spans[i] is None or spans[j] is None:
+                continue
             (a1, b1), (a2, b2) = spans[i], spans[j]
             ri, rj = robots[i], robots[j]
-            if isinstance(ri, MobileBase) or isinstance(rj, MobileBase):
-                continue
             if _segments_cross(a1, b1, a2, b2) and (
                     np.allclose(a1, b1) or np.allclose(a2, b2)
                     or abs(_cross(a1, b1, a2)) <= _TOL and abs(_cross(a1, b1, b2)) <= _TOL):
-                what = ("winch point" if isinstance(ri, FixedWinch) and isinstance(rj, FixedWinch)
-                        else "rail")
+                what = ri.place if ri.place == rj.place else "rail"
                 out.append((f"{robot_key}[{j}]", f"robot {rj.name!r} shares a {what} with "
                             f"robot {ri.name!r} (index {i}): two winches in one place", True))
     return out

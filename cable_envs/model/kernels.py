@@ -197,10 +197,10 @@ def _winch_column(x, y, s, c, wx, wy, px, py, inv_lc):
 
 
 @nb.njit(cache=True, fastmath=_FAST, error_model="numpy")
-def closure_of_team4(poses, q, origin, cols, coef, ncol, lo, hi, attach, inv_lc, tf, status):
+def closure_of_team4(poses, q, wmap, lo, hi, attach, inv_lc, tf, status):
     """Closed-form TF for any team of four cables (gantries, mobile bases, fixed winches),
     straight from configurations: :func:`closure_of_rails4` with the winches placed by the
-    affine winch map (:func:`winch_at`) in a first pass over each block.
+    team's winch map (:func:`winch_at`) in a first pass over each block.
 
     ``q (N, dof)`` within ``[lo, hi] (dof,)`` (box bounds only: a polygon region is the
     caller's check). Returns the number of configurations with a non-finite value or a
@@ -230,7 +230,7 @@ def closure_of_team4(poses, q, origin, cols, coef, ncol, lo, hi, attach, inv_lc,
                 inb = inb & (v >= lo[j] - tol) & (v <= hi[j] + tol)  # False for NaN
             OK[i] = 1.0 if inb else 0.0
             for j in range(4):
-                wx, wy = winch_at(j, q[k], origin, cols, coef, ncol)
+                wx, wy = winch_at(j, q[k], wmap)
                 W[2 * j, i] = wx
                 W[2 * j + 1, i] = wy
         for i in range(nb_):
@@ -496,50 +496,56 @@ def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles
     return short
 
 
-@nb.njit(inline="always")
-def winch_at(j, q, origin, cols, coef, ncol):
-    """World position of cable ``j``'s winch for the team configuration ``q``: the affine
-    map ``origin[j] + sum_c coef[j, c] * q[cols[j, c]]`` over its ``ncol[j]`` variables (a
-    gantry: one, its travel along the rail; a mobile base: two, x and y; a fixed winch:
-    none). See :attr:`cable_envs.model.Scenario.winch_map`."""
+@nb.njit(inline="always", fastmath=_FAST, error_model="numpy")
+def winch_at(j, q, wmap):
+    """World position of cable ``j``'s winch for the team configuration ``q``, by the
+    team's winch map ``wmap = (origin, cols, coef, ncol, turn, radius)``
+    (:attr:`cable_envs.model.Scenario.winch_map`): ``origin[j] + sum_c coef[j, c] *
+    q[cols[j, c]]`` over its ``ncol[j]`` variables (a gantry: its travel along the rail; a
+    mobile base: x and y; a fixed winch: none), plus ``radius[j] (cos q[turn[j]], sin
+    q[turn[j]])`` where ``turn[j] >= 0`` (a revolute arm's tip)."""
+    origin, cols, coef, ncol, turn, radius = wmap
     wx, wy = origin[j, 0], origin[j, 1]
     for c in range(ncol[j]):
         v = q[cols[j, c]]
         wx += coef[j, c, 0] * v
         wy += coef[j, c, 1] * v
+    t = turn[j]
+    if t >= 0:
+        s, co = sincos(q[t])
+        wx += radius[j] * co
+        wy += radius[j] * s
     return wx, wy
 
 
 @nb.njit(cache=True)
-def winch_map_of(pose, q, origin, cols, coef, ncol, attach, inv_lc, P, lengths, angles):
+def winch_map_of(pose, q, wmap, attach, inv_lc, P, lengths, angles):
     """World-frame pulling map of one configuration ``q`` into ``P (3, m)``, with each
     cable's length and world angle (winch to attachment). The winches follow the affine
     winch map (:func:`winch_at`). Returns True when a cable is too short to have a
     direction (degenerate)."""
-    m = origin.shape[0]
+    m = wmap[0].shape[0]
     s, c = sincos(pose[2])
     min_len2 = (LENGTH_TOL / inv_lc) ** 2
     short = False
     for j in range(m):
-        wx, wy = winch_at(j, q, origin, cols, coef, ncol)
+        wx, wy = winch_at(j, q, wmap)
         short = _cable_column(j, wx, wy, pose, s, c, attach, inv_lc, min_len2, P, lengths,
                               angles) or short
     return short
 
 
 @nb.njit(cache=True)
-def closure_of_team(poses, q, origin, cols, coef, ncol, attach, inv_lc, use_lp, tf, status,
-                    tensions):
+def closure_of_team(poses, q, wmap, attach, inv_lc, use_lp, tf, status, tensions):
     """Configurations to TF for any team (pulling map in a buffer): ``poses (N, 3)``,
     ``q (N, dof)``, the winch map (:func:`winch_at`), ``attach (m, 2)`` payload-frame
     attachments, ``inv_lc``; writes ``tf (N,)``, ``status (N,)`` and ``tensions (N, m)``."""
-    m = origin.shape[0]
+    m = wmap[0].shape[0]
     P = np.empty((3, m))
     lengths = np.empty(m)
     angles = np.empty(m)
     for k in range(poses.shape[0]):
-        if winch_map_of(poses[k], q[k], origin, cols, coef, ncol, attach, inv_lc, P, lengths,
-                        angles):
+        if winch_map_of(poses[k], q[k], wmap, attach, inv_lc, P, lengths, angles):
             tf[k] = -1.0
             status[k] = DEGENERATE
             tensions[k, :] = 0.0

@@ -16,7 +16,7 @@ from . import kernels
 from .closure import Closure
 from .payload import Payload
 from .regions import first_outside, project_rows
-from .robots import Gantry, Robot
+from .robots import Robot
 from .validation import as_finite_array
 
 __all__ = ["Evaluation", "Scenario", "pulling_map_from"]
@@ -109,6 +109,11 @@ class Scenario:
 
     def _refresh(self) -> None:
         rails = [a.rail() for a in self.robots]
+        self._slices = []
+        start = 0
+        for a in self.robots:
+            self._slices.append(slice(start, start + a.dof))
+            start += a.dof
         att = self.payload.attachments
         lc = float(max(np.abs(att).max(), 1e-3))
         if all(r is not None for r in rails) and all(a.dof == 1 for a in self.robots):
@@ -122,36 +127,43 @@ class Scenario:
         lo, hi = zip(*(a.base_bounds() for a in self.robots))
         self._lo = np.concatenate(lo)
         self._hi = np.concatenate(hi)
-        self._slices = []
-        start = 0
-        for a in self.robots:
-            self._slices.append(slice(start, start + a.dof))
-            start += a.dof
-        # the affine winch map w_j = origin_j + sum_c coef[j, c] q[cols[j, c]] (kernels)
+        # the winch map (kernels.winch_at): w_j = origin_j + sum_c coef[j, c] q[cols[j, c]]
+        # + radius_j (cos q[turn_j], sin q[turn_j]), from each kind's WinchForm
         m, d = len(self.robots), start
         origin, cols = np.zeros((m, 2)), np.zeros((m, 2), dtype=np.int64)
         coef, ncol = np.zeros((m, 2, 2)), np.zeros(m, dtype=np.int64)
+        turn, radius = np.full(m, -1, dtype=np.int64), np.zeros(m)
         dense = np.zeros((m, 2, d))
         for j, (a, sl) in enumerate(zip(self.robots, self._slices)):
-            o, M = a.winch_affine()
-            origin[j] = o
+            form = a.winch_form()
+            M = np.asarray(form.coef, dtype=float).reshape(2, a.dof)
+            if a.dof > 2:
+                raise ValueError(f"robot {a.name!r}: the winch map takes at most two "
+                                 f"variables per robot, {a.kind} has {a.dof}")
+            origin[j] = form.origin
             dense[j, :, sl] = M
             ncol[j] = a.dof
             for c in range(a.dof):
                 cols[j, c] = sl.start + c
                 coef[j, c] = M[:, c]
-        self._wmap = (origin, cols, coef, ncol)
+            if form.turn >= 0:
+                turn[j], radius[j] = sl.start + form.turn, form.radius
+        self._wmap = (origin, cols, coef, ncol, turn, radius)
         self._dense = dense
+        self._turning = bool(np.any(turn >= 0))
         # the move's layout: -1 a scalar coordinate, r >= 0 the x of planar robot r, -2 its y
         planar = np.full(d, -1, dtype=np.int64)
-        planars = [(a, sl) for a, sl in zip(self.robots, self._slices) if a.dof == 2]
-        k_max = max([len(a.vertices()) for a, _ in planars if a.region is not None] or [1])
+        planars = [(a, sl) for a, sl in zip(self.robots, self._slices) if a.planar]
+        regions = [a.region_vertices() for a, _ in planars]
+        k_max = max([len(v) for v in regions if v is not None] or [1])
         verts = np.zeros((max(len(planars), 1), k_max, 2))
         nv = np.zeros(max(len(planars), 1), dtype=np.int64)
-        for r, (a, sl) in enumerate(planars):
+        for r, ((a, sl), v) in enumerate(zip(planars, regions)):
+            if a.dof != 2:
+                raise ValueError(f"robot {a.name!r}: a planar kind has two variables (x, y), "
+                                 f"{a.kind} has {a.dof}")
             planar[sl.start], planar[sl.start + 1] = r, -2
-            if a.region is not None:
-                v = a.vertices()
+            if v is not None:
                 verts[r, : len(v)], nv[r] = v, len(v)
         self._motion = (planar, verts, nv)
         #: (x coordinate j, region r) of each mobile base whose region is a polygon
@@ -200,11 +212,13 @@ class Scenario:
         return self._rails
 
     @property
-    def winch_map(self) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """The affine winch map ``(origin (m, 2), cols (m, 2), coef (m, 2, 2), ncol (m,))``:
-        cable ``j``'s winch is ``origin[j] + sum(coef[j, c] * q[cols[j, c]] for c <
-        ncol[j])`` (a gantry's rail, a mobile base's position, a fixed winch's point). What
-        the compiled kernels take for any team."""
+    def winch_map(self) -> tuple[NDArray, ...]:
+        """The winch map ``(origin (m, 2), cols (m, 2), coef (m, 2, 2), ncol (m,), turn
+        (m,), radius (m,))``: cable ``j``'s winch is ``origin[j] + sum(coef[j, c] *
+        q[cols[j, c]] for c < ncol[j]) + radius[j] * (cos q[turn[j]], sin q[turn[j]])``
+        (the last term only where ``turn[j] >= 0``), assembled from each robot kind's
+        :class:`~cable_envs.model.robots.WinchForm`. What the compiled kernels take for
+        any team (:func:`cable_envs.model.kernels.winch_at`)."""
         return self._wmap
 
     @property
@@ -226,11 +240,13 @@ class Scenario:
         return [a for a in self.robots if a.dof > 0]
 
     def speed_limits(self, v_max: float) -> NDArray[np.float64]:
-        """Each coordinate's speed limit ``(dof,)``: its robot's own ``v_max``, else the
-        given default (a mobile base's applies to its planar speed)."""
+        """Each coordinate's rate limit ``(dof,)`` when each winch may move at its robot's
+        own ``v_max``, else the given default (:meth:`Robot.rate_limits`: a distance
+        variable's is that speed, a mobile base's its planar speed, an arm's angle
+        ``v_max / L``)."""
         out = np.empty(self.dof)
         for a, sl in zip(self.robots, self._slices):
-            out[sl] = float(v_max if a.v_max is None else a.v_max)
+            out[sl] = a.rate_limits(float(v_max if a.v_max is None else a.v_max))
         return out
 
     @property
@@ -269,7 +285,8 @@ class Scenario:
 
     @property
     def is_gantry_only(self) -> bool:
-        return all(isinstance(a, Gantry) for a in self.robots)
+        """Whether every robot is a gantry (what the gantry-only envs serve)."""
+        return all(a.kind == "gantry" for a in self.robots)
 
     @property
     def attachments(self) -> NDArray[np.float64]:
@@ -281,8 +298,7 @@ class Scenario:
         mobile base's region)."""
         mid = 0.5 * (self._lo + self._hi)
         for a, sl in zip(self.robots, self._slices):
-            if getattr(a, "region", None) is not None:
-                mid[sl] = a.mid_base()
+            mid[sl] = a.mid_base()
         return mid
 
     def fingerprint(self) -> str:
@@ -361,7 +377,14 @@ class Scenario:
         if self._rails is not None:
             origin, direction = self._rails
             return origin + b[..., :, None] * direction
-        return self._wmap[0] + np.einsum("jkd,...d->...jk", self._dense, b)
+        w = self._wmap[0] + np.einsum("jkd,...d->...jk", self._dense, b)
+        if self._turning:
+            _, _, _, _, turn, radius = self._wmap
+            j = np.flatnonzero(turn >= 0)
+            t = b[..., turn[j]]
+            w[..., j, 0] += radius[j] * np.cos(t)
+            w[..., j, 1] += radius[j] * np.sin(t)
+        return w
 
     def attachment_world(self, pose: ArrayLike) -> NDArray[np.float64]:
         """World positions ``(..., m, 2)`` of the attachment points for COM poses."""
@@ -414,7 +437,7 @@ class Scenario:
             b = np.ascontiguousarray(b, dtype=float)
             if self.dof == 0:
                 b = np.zeros((len(b), 1))  # the kernel reads q[...] only where ncol > 0
-            kernels.closure_of_team(p, b, *self._wmap, self._attach, self._inv_lc, False,
+            kernels.closure_of_team(p, b, self._wmap, self._attach, self._inv_lc, False,
                                     tf, status, f)
             return tf, status, f
         from .closure import _evaluate
@@ -457,7 +480,7 @@ class Scenario:
             n_bad = kernels.closure_of_rails4(p, b, origin, direction, self._lo, self._hi,
                                               self._attach, self._inv_lc, tf, status)
         else:
-            n_bad = kernels.closure_of_team4(p, b, *self._wmap, self._lo, self._hi,
+            n_bad = kernels.closure_of_team4(p, b, self._wmap, self._lo, self._hi,
                                              self._attach, self._inv_lc, tf, status)
         return (tf, status) if n_bad == 0 else None
 

@@ -11,16 +11,9 @@ Schema (every length in metres, angles in degrees)::
     com = [x, y]                           # centre of mass, drawing frame
     [[robots]]                             # one table per robot, in cable order
     name = "A"
-    kind = "gantry"                        # "gantry", "fixed" or "mobile"
-    start = [x0, y0]                       # gantry: rail start
-    angle_deg = 0.0                        # gantry: rail direction phi0
-    stroke = 1.0                           # gantry: rail length (> 0)
-    position = [x, y]                      # fixed: winch position
-    x_range = [lo, hi]                     # mobile: box of the vehicle
-    y_range = [lo, hi]
-    region = [[x, y], ...]                 # mobile: or a convex polygon (>= 3 vertices)
-    v_max = 0.3                            # gantry, mobile: own speed limit, m/s (optional;
-                                           #   default the problem's v_max)
+    kind = "gantry"                        # a registered kind (ROBOT_KINDS): "gantry",
+                                           #   "mobile", "fixed", "arm"; its own fields
+                                           #   follow (each kind's ``file_fields``)
     attachment = { vertex = 1 }            # or { edge = 1, fraction = 0.5 }
                                            # or { point = [x, y] }
 """
@@ -38,9 +31,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from .fields import MAX_COORD, Fields, ScenarioError, ScenarioWarning
 from .geometry_checks import check_geometry
 from .payload import Attachment, Payload
-from .robots import FixedWinch, Gantry, MobileBase, Robot
+from .robots import ROBOT_KINDS, Robot
 from .scenario import Scenario
 
 __all__ = ["BUILTIN_SCENARIOS", "ScenarioError", "ScenarioWarning", "load_scenario",
@@ -50,75 +44,8 @@ BUILTIN_DIR = Path(__file__).parent / "scenarios"
 BUILTIN_SCENARIOS = tuple(sorted(p.stem for p in BUILTIN_DIR.glob("*.toml")))
 
 
-#: the largest coordinate a scenario file may give (metres): beyond it, a typo
-MAX_COORD = 1e6
-
-
-class ScenarioWarning(UserWarning):
-    """A scenario that loads but may not be what its author meant (the message says what
-    follows from it)."""
-
-
-class ScenarioError(ValueError):
-    """A scenario file or table is malformed; the message names the file and field."""
-
-
-class _Fields:
-    def __init__(self, table: Any, where: str, source: str) -> None:
-        if not isinstance(table, dict):
-            raise ScenarioError(f"{source}: {where} must be a table, got {type(table).__name__}")
-        self.table, self.where, self.source = table, where, source
-        self.used: set[str] = set()
-
-    def fail(self, key: str, msg: str) -> ScenarioError:
-        path = f"{self.where}.{key}" if self.where else key
-        return ScenarioError(f"{self.source}: {path}: {msg}")
-
-    def get(self, key: str, default: Any = ...) -> Any:
-        self.used.add(key)
-        if key not in self.table:
-            if default is ...:
-                raise self.fail(key, "required field is missing")
-            return default
-        return self.table[key]
-
-    def number(self, key: str, default: Any = ..., positive: bool = False) -> float:
-        v = self.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.fail(key, f"must be a finite number, got {v!r}")
-        if abs(v) > MAX_COORD:
-            raise self.fail(key, f"must be within +-{MAX_COORD:g} (metres or degrees), got {v!r}")
-        if positive and v <= 0:
-            raise self.fail(key, f"must be positive, got {v!r}")
-        return float(v)
-
-    def pair(self, key: str, default: Any = ..., increasing: bool = False) -> tuple[float, float]:
-        v = self.get(key, default)
-        ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(
-            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in v
-        )
-        if not ok:
-            raise self.fail(key, f"must be two finite numbers [a, b], got {v!r}")
-        if max(abs(c) for c in v) > MAX_COORD:
-            raise self.fail(key, f"must be within +-{MAX_COORD:g} m, got {v!r}")
-        if increasing and not v[0] < v[1]:
-            raise self.fail(key, f"must be increasing [lo, hi], got {v!r}")
-        return float(v[0]), float(v[1])
-
-    def string(self, key: str, default: Any = ...) -> str:
-        v = self.get(key, default)
-        if not isinstance(v, str) or not v:
-            raise self.fail(key, f"must be a non-empty string, got {v!r}")
-        return v
-
-    def finish(self) -> None:
-        extra = sorted(set(self.table) - self.used)
-        if extra:
-            raise self.fail(extra[0], f"unknown field (known: {', '.join(sorted(self.used))})")
-
-
 def _attachment(spec: Any, where: str, source: str, n_vertices: int) -> Attachment:
-    f = _Fields(spec, where, source)
+    f = Fields(spec, where, source)
     keys = set(spec)
     if keys == {"vertex"}:
         v = f.get("vertex")
@@ -144,37 +71,20 @@ def _attachment(spec: Any, where: str, source: str, n_vertices: int) -> Attachme
 def _agent(table: Any, i: int, source: str, n_vertices: int,
            key: str = "robots") -> tuple[Robot, Attachment]:
     where = f"{key}[{i}]"
-    f = _Fields(table, where, source)
+    f = Fields(table, where, source)
     name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
     kind = f.string("kind", default="gantry")
-    v_max = f.number("v_max", positive=True) if "v_max" in f.table and kind != "fixed" else None
-    if kind == "gantry":
-        x0, y0 = f.pair("start")
-        agent: Robot = Gantry(name, x0, y0, math.radians(f.number("angle_deg")),
-                              f.number("stroke", positive=True), v_max)
-    elif kind == "fixed":
-        agent = FixedWinch(name, *f.pair("position"))
-    elif kind == "mobile":
-        if "region" in f.table:
-            if "x_range" in f.table or "y_range" in f.table:
-                raise f.fail("region", "give a region or x_range and y_range, not both")
-            v = f.get("region")
-            if not (isinstance(v, list) and len(v) >= 3 and all(
-                    isinstance(p, list) and len(p) == 2 and all(
-                        isinstance(c, (int, float)) and not isinstance(c, bool)
-                        and math.isfinite(c) and abs(c) <= MAX_COORD for c in p) for p in v)):
-                raise f.fail("region", "must be a list of at least 3 [x, y] pairs of finite "
-                             f"numbers (a convex polygon), got {v!r}")
-            try:
-                agent = MobileBase(name, region=tuple(tuple(float(c) for c in p) for p in v),
-                                   v_max=v_max)
-            except ValueError as exc:
-                raise f.fail("region", str(exc).split(": region ", 1)[-1]) from None
-        else:
-            agent = MobileBase(name, f.pair("x_range", increasing=True),
-                               f.pair("y_range", increasing=True), v_max=v_max)
-    else:
-        raise f.fail("kind", f"unknown robot kind {kind!r} (gantry, fixed or mobile)")
+    cls = ROBOT_KINDS.get(kind)
+    if cls is None:
+        raise f.fail("kind", f"unknown robot kind {kind!r} ({', '.join(ROBOT_KINDS)})")
+    moves = len(cls.variables) > 0  # a robot that does not move has no speed limit
+    v_max = f.number("v_max", positive=True) if "v_max" in f.table and moves else None
+    try:
+        agent = cls.from_table(f, name, v_max)
+    except ScenarioError:
+        raise
+    except ValueError as exc:
+        raise f.fail("kind", str(exc)) from None
     att = _attachment(f.get("attachment"), f"{where}.attachment", source, n_vertices)
     f.finish()
     return agent, att
@@ -182,13 +92,13 @@ def _agent(table: Any, i: int, source: str, n_vertices: int,
 
 def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
     """Build a :class:`Scenario` from a parsed TOML table; ``source`` names it in errors."""
-    top = _Fields(data, "", source)
+    top = Fields(data, "", source)
     name = top.string("name", default=Path(source).stem or "scenario")
-    arena = _Fields(top.get("arena", {}), "arena", source)
+    arena = Fields(top.get("arena", {}), "arena", source)
     ax = arena.pair("x", default=[-1.0, 1.0], increasing=True)
     ay = arena.pair("y", default=[-1.0, 1.0], increasing=True)
     arena.finish()
-    pay = _Fields(top.get("payload"), "payload", source)
+    pay = Fields(top.get("payload"), "payload", source)
     outline = pay.get("outline")
     if not (isinstance(outline, list) and len(outline) >= 3 and all(
         isinstance(v, list) and len(v) == 2

@@ -26,7 +26,7 @@ def cable_end_frame(robot, q: ArrayLike) -> NDArray[np.float64]:
     """SE(2) frame ``g_{F e_i}`` of the cable's free end: at the tip, x-axis along the cable."""
     q = np.asarray(q, dtype=float)
     x, y = robot.cable_end(q)
-    return planar_g(x, y, robot.cable_base_angle() + q[-2])
+    return planar_g(x, y, robot.cable_base_angle(robot.base_of(q)) + q[-2])
 
 
 def _world_units(scenario: Scenario, pose, base):

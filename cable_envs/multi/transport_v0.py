@@ -213,9 +213,9 @@ class TransportParallelEnv(ParallelEnv):
         for a, (j, sl) in zip(self.possible_agents, self._robots):
             out[a] = {"tf": tf, "closed": closed, "tension": float(c.tensions[0, j]),
                       "cable_length": float(c.lengths[0, j]), "cable_angle": float(c.angles[0, j]),
-                      "q": c.l1[0, sl].copy(), "step": int(c.k[0])}
+                      "q": c.q[0, sl].copy(), "step": int(c.k[0])}
             if sl.stop - sl.start == 1:
-                out[a]["gantry_position"] = float(c.l1[0, sl.start])
+                out[a]["gantry_position"] = float(c.q[0, sl.start])
         return out
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):

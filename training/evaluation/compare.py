@@ -16,8 +16,9 @@ import sys
 from pathlib import Path
 
 from agents import PLANNERS, Planner, make_planner_on_grid
-
-from .evaluation import evaluate, make_eval_tasks, parse_eval_trajectory
+from training.base.config import load_config
+from training.base.policy_file import PolicyFileError, planner_from_file
+from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory
 
 __all__ = ["add_parser", "compare", "expand_set", "format_table"]
 
@@ -41,7 +42,6 @@ def expand_set(spec: str) -> list[str]:
 
 def _method(name: str, dp_points: int) -> Planner:
     if name.endswith(".zip"):
-        from .policy_file import planner_from_file
 
         return planner_from_file(name, Path(name).stem)
     if name not in PLANNERS:
@@ -90,9 +90,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .config import load_config
-    from .policy_file import PolicyFileError
-
     env = dict(load_config(args.config).env)
     try:
         results = compare(args.methods, args.sets, env, args.dp_points,

@@ -22,9 +22,9 @@ from typing import Any
 import cable_envs
 from agents.learned import LearnedPlanner, NumpyPolicy
 from cable_envs.io import atomic_write_bytes
-
-from .algos import actor_of
-from .config import TrainConfig, dump_config
+from training.base.algos import _RESERVED, actor_of, algo_class
+from training.base.config import TrainConfig, dump_config
+from training.base.errors import PolicyFileError
 
 __all__ = ["BUNDLE_FORMAT", "POLICY_DIR", "PolicyBundle", "PolicyFileError", "effective_algo_kwargs",
            "in_memory_bundle", "load_bundle", "load_checkpoint", "planner_from_file", "save_bundle",
@@ -32,11 +32,7 @@ __all__ = ["BUNDLE_FORMAT", "POLICY_DIR", "PolicyBundle", "PolicyFileError", "ef
 
 BUNDLE_FORMAT = 1
 #: the shipped policies (what ``cable-envs benchmark`` runs by default)
-POLICY_DIR = Path(__file__).parent / "policies"
-
-
-class PolicyFileError(ValueError):
-    """A missing, corrupt or incompatible policy file; the message names it."""
+POLICY_DIR = Path(__file__).parent.parent / "policies"
 
 
 @dataclass
@@ -44,7 +40,6 @@ class PolicyBundle:
     """What a policy file holds: ``meta`` and one numpy actor per model key (``"shared"``
     for the single-agent and parameter-shared modes, else one per agent). The SB3 models
     themselves (for fine-tuning, or to compare with) load on demand: :meth:`sb3_models`."""
-
     path: Path
     meta: dict
     actors: dict[str, NumpyPolicy]
@@ -55,8 +50,6 @@ class PolicyBundle:
 
     def sb3_models(self) -> dict[str, Any]:
         """The SB3 models in the file (needs stable-baselines3 and torch)."""
-        from .algos import algo_class
-
         cls = algo_class(self.meta["algo"])
         try:
             with zipfile.ZipFile(self.path) as z:
@@ -105,8 +98,6 @@ def planner_from_file(source: str | Path | PolicyBundle, name: str | None = None
 def effective_algo_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     """Every keyword argument of the SB3 class as the run used it: the config's values and
     SB3's defaults for the rest (so a saved run names every hyperparameter)."""
-    from .algos import _RESERVED, algo_class
-
     out: dict[str, Any] = {}
     for name, p in inspect.signature(algo_class(cfg.algo).__init__).parameters.items():
         if name == "self" or name in _RESERVED or p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL):

@@ -29,8 +29,10 @@ from pathlib import Path
 from typing import Any
 
 from cable_envs.io import atomic_write_text, write_csv
-
-from .config import TrainConfig, dump_config, load_config, tomllib
+from training.base.config import TrainConfig, dump_config, load_config, tomllib
+from training.base.parallel import ray_init
+from training.base.policy_file import load_bundle
+from training.runs.train import train
 
 __all__ = ["add_parser", "parse_param", "parse_seeds", "sweep", "trial_configs"]
 
@@ -116,8 +118,6 @@ def _trainable(config: dict) -> None:
     resuming it if it exists, reporting the validation mean TF of each evaluation."""
     from ray import tune
 
-    from .train import train
-
     spec = config["spec"]
     cfg = load_config(spec["config"])
     run = Path(spec["run_dir"])
@@ -136,9 +136,6 @@ def sweep(config: str | Path, params: list[tuple[str, list[Any]]], seeds: list[i
     """Run the sweep (see the module docstring); returns ``results.md``."""
     from ray import tune
     from ray.tune.schedulers import ASHAScheduler, FIFOScheduler
-
-    from .parallel import ray_init
-    from .policy_file import load_bundle
 
     trials = trial_configs(config, params, seeds, **overrides)
     name = trials[0][2].name.rsplit("_t", 1)[0]

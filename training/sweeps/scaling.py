@@ -1,4 +1,4 @@
-"""``python -m training.scaling``: how the Ray parts scale with the CPUs, a table and
+"""``python -m training.sweeps.scaling``: how the Ray parts scale with the CPUs, a table and
 ``docs/scaling.png``.
 
 For each CPU count (1, 2, ... up to the machine's, ``--cpus``) it starts a local Ray with
@@ -18,16 +18,15 @@ from pathlib import Path
 
 from cable_envs.io import save_figure, write_csv
 from cable_envs.plotting import pyplot
-
-from .config import dump_config, load_config
-from .parallel import RayExecutor, cpu_count
+from training.base.config import dump_config, load_config
+from training.base.parallel import RayExecutor, cpu_count
+from training.runs.imitation import _demo_env, _demo_paths, plan_demo
+from training.sweeps.sweep import sweep
 
 __all__ = ["main", "measure"]
 
 
 def _demos_per_second(executor, n: int) -> float:
-    from .imitation import _demo_env, _demo_paths, plan_demo
-
     cfg = load_config("ppo_bc")
     cfg.pretrain.demos, cfg.pretrain.hard_demos = n, 0
     paths = _demo_paths(cfg, _demo_env(cfg).core)
@@ -38,8 +37,6 @@ def _demos_per_second(executor, n: int) -> float:
 
 
 def _trials_per_hour(n: int, steps: int, cpus: int) -> float:
-    from .sweep import sweep
-
     cfg = load_config("ppo", total_timesteps=steps, n_envs=2)
     cfg.eval.every = cfg.checkpoint.every = steps
     cfg.eval.trajectories = ["validation:0"]
@@ -70,7 +67,7 @@ def measure(cpus: list[int], demos: int, trials: int, trial_steps: int, log=prin
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m training.scaling", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m training.sweeps.scaling", description=__doc__)
     p.add_argument("--cpus", type=int, nargs="+", default=None,
                    help="CPU counts to try (default: 1, 2, 4, ... up to the machine's)")
     p.add_argument("--demos", type=int, default=16, help="demonstrations per measurement")

@@ -20,16 +20,16 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+from training.base.algos import ALGORITHMS, check_algo_kwargs
+from training.base.errors import ConfigError
+from training.protocol.eval_sets import parse_eval_trajectory
+from training.protocol.seeds import MAX_DEMOS, REPORT_ONLY
 
 __all__ = ["CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config",
            "load_config"]
 
-CONFIG_DIR = Path(__file__).parent / "configs"
+CONFIG_DIR = Path(__file__).parent.parent / "configs"
 MODES = ("single", "shared", "independent")  #: centralised; parameter-shared; one policy each
-
-
-class ConfigError(ValueError):
-    """A malformed training config; the message names the file and the key."""
 
 
 @dataclass
@@ -66,7 +66,7 @@ class PretrainConfig:
     #: DAgger rounds after cloning: the policy drives the demo trajectories, every state it
     #: visits is labelled with the move toward the expert's positions, and it is refit
     dagger_rounds: int = 0
-    #: a folder for the expert's plans, shared between runs (training/plan_cache.py);
+    #: a folder for the expert's plans, shared between runs (training/runs/plan_cache.py);
     #: "": plan afresh every run
     plan_cache: str = ""
     #: a policy file to start from (its weights and observation statistics) instead of a
@@ -101,7 +101,6 @@ class CheckpointConfig:
 @dataclass
 class TrainConfig:
     """A whole training run (see the module docstring for the file layout)."""
-
     name: str = "run"
     algo: str = "ppo"
     mode: str = "single"
@@ -168,8 +167,6 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     def bad(key: str, msg: str) -> ConfigError:
         return ConfigError(f"{where}: {key} {msg}")
 
-    from .algos import ALGORITHMS
-
     if cfg.algo not in ALGORITHMS:
         raise bad("algo", f"must be one of {tuple(ALGORITHMS)}, got {cfg.algo!r}")
     if cfg.mode not in MODES:
@@ -202,7 +199,6 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):
         raise bad("pretrain.dagger_rounds", "needs mode = 'single' and pretrain.demos > 0")
     sp = cfg.pretrain
-    from .imitation import MAX_DEMOS
 
     for key in ("demos", "hard_demos"):
         if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories
@@ -227,10 +223,8 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         EnvConfig.from_kwargs(dict(cfg.env))
     except ValueError as exc:
         raise ConfigError(f"{where}: [env]: {exc}") from None
-    from .algos import check_algo_kwargs
 
     check_algo_kwargs(cfg.algo, cfg.algo_kwargs, where)
-    from .evaluation import REPORT_ONLY, parse_eval_trajectory
 
     for spec in cfg.eval.trajectories:
         try:

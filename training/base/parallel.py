@@ -1,9 +1,9 @@
 """Running the embarrassingly parallel parts on Ray, or in this process.
 
 An executor maps a function over items and returns the results in order: the DP expert's
-demonstrations (:func:`training.imitation.collect_demos`), the benchmark's cases
-(:func:`training.benchmark.run_benchmark`) and a soup's fine-tunes
-(:class:`training.soup.SoupRun`). :class:`SerialExecutor` runs them here, one after another;
+demonstrations (:func:`training.runs.imitation.collect_demos`), the benchmark's cases
+(:func:`training.evaluation.benchmark.run_benchmark`) and a soup's fine-tunes
+(:class:`training.runs.soup.SoupRun`). :class:`SerialExecutor` runs them here, one after another;
 :class:`RayExecutor` as Ray tasks on a local Ray (the machine's cores) or an existing
 cluster (``address="auto"`` or ``"host:port"``; ``ray start --head`` starts one, ``ray start
 --address=...`` joins it). The results are the same either way: every task is a pure
@@ -23,7 +23,6 @@ __all__ = ["Executor", "RayExecutor", "SerialExecutor", "make_executor"]
 
 class Executor:
     """Maps a function over items (see the module docstring)."""
-
     name = "serial"
 
     def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
@@ -32,7 +31,6 @@ class Executor:
 
 class SerialExecutor(Executor):
     """In this process, in order."""
-
     def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
         return [fn(x) for x in items]
 
@@ -56,7 +54,6 @@ def ray_init(address: str | None = None, num_cpus: int | None = None) -> None:
 
 class RayExecutor(Executor):
     """As Ray tasks, one CPU each, on a local Ray or an existing cluster."""
-
     name = "ray"
 
     def __init__(self, address: str | None = None, num_cpus: int | None = None) -> None:

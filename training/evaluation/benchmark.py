@@ -4,13 +4,13 @@ trajectories, against the DP optimum.
 Methods: the planners (static, best static, greedy, cascaded optimiser, receding horizon,
 DP optimum) and every trained policy found in ``--policies`` (single-agent and
 decentralised). Cases: each trajectory of ``--trajectories`` from ``--seeds`` starts
-(seed 0 starts at mid-stroke, the paper's Fig. 8 case; seed ``s > 0`` at gantry positions
+(seed 0 starts at mid-stroke, the paper's Fig. 8 case; seed ``s > 0`` at team configurations
 drawn uniformly from the strokes with that seed). No policy trained on any of them: they
 train on random trajectories of their own seed streams, and ``test:<k>`` trajectories come
-from a reserved seed range (:data:`training.evaluation.SEED_BASES`).
+from a reserved seed range (:data:`training.protocol.seeds.SEED_BASES`).
 
 Writes ``benchmark.md`` (a table per trajectory and overall), ``benchmark.csv`` (one row per
-case and method) and plots (TF and gantry positions over time per trajectory, a bar chart
+case and method) and plots (TF and team configurations over time per trajectory, a bar chart
 of the overall fractions of the DP optimum) into ``--out``.
 """
 
@@ -29,17 +29,15 @@ from agents import Planner, Result, Task, make_planner_on_grid, rollout
 from agents.ceiling import velocity_free_ceiling
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
+from training.base.parallel import make_executor
+from training.base.policy_file import POLICY_DIR, PolicyFileError, load_bundle, planner_from_file
+from training.protocol.eval_sets import make_eval_tasks
+from training.protocol.seeds import DEFAULT_TRAJECTORIES
+from training.stop import STOP
 
-from .evaluation import make_eval_tasks
-from .policy_file import POLICY_DIR, PolicyFileError, load_bundle, planner_from_file
-
-__all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR", "SHIPPED_CONFIGS",
+__all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR",
            "run_benchmark"]
 
-#: configs whose policies ship in POLICY_DIR (``--retrain`` trains these)
-SHIPPED_CONFIGS = ("ppo", "ppo_bc", "sac", "td3", "ma_shared", "ma_shared_bc", "ma_independent")
-DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", "test:0",
-                        "test:1", "fast_eight", "sprint_eight", "fast_waypoints")
 #: fast payload relative to v_max: a myopic method loses TF or closure there
 HARD = ("fast_eight", "sprint_eight", "fast_waypoints")
 PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp")
@@ -208,7 +206,7 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         for j, (ax, n) in enumerate(zip(axes[0], names)):
             for m in shown:
                 r = by_method[m]
-                ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.l1[:, j], label=m,
+                ax.plot(np.arange(r.task.T) * r.task.dt, r.plan.q[:, j], label=m,
                         **_style(m, list(by_method)))
             ax.set_title(n, fontsize=9)
             ax.set_xlabel("t [s]")
@@ -277,7 +275,7 @@ def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -
         return out
     dp = planners["dp"]
     if hasattr(dp, "offer"):
-        dp.offer(task, {m: r.plan.l1 for m, r in res.items()})  # policies' plans too
+        dp.offer(task, {m: r.plan.q for m, r in res.items()})  # policies' plans too
     res["dp"] = rollout(dp, task)
     out = {m: res[m] for m in ["dp"] + [m for m in methods if m != "dp"]}
     out["ceiling"] = velocity_free_ceiling(task)
@@ -289,7 +287,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
                   scenario: str | Scenario = "paper", dp_points: int = 31, log=print,
                   executor=None) -> Path:
     """Run the benchmark; returns the path of ``benchmark.md``. With an ``executor``
-    (:mod:`training.parallel`) the cases run as its tasks; the numbers are the same."""
+    (:mod:`training.base.parallel`) the cases run as its tasks; the numbers are the same."""
     t_start = time.perf_counter()
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     out = Path(out)
@@ -385,26 +383,6 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     return md
 
 
-def retrain(names=SHIPPED_CONFIGS, runs: Path = Path("results/runs"), ship: bool = False,
-            log=print) -> dict[str, Path]:
-    """Train the shipped configs (into ``runs/<name>``); ``ship`` copies the policies into
-    :data:`POLICY_DIR`. Returns ``{name: policy file}``."""
-    from cable_envs.io import atomic_write_bytes
-
-    from .train import train
-
-    out = {}
-    for k, name in enumerate(names, 1):
-        t0 = time.perf_counter()
-        log(f"[retrain {k}/{len(names)}] {name}")
-        path = train(name, runs / name)
-        out[load_bundle(path).meta["name"]] = path
-        log(f"  {name}: trained in {time.perf_counter() - t0:.0f} s")
-        if ship:
-            atomic_write_bytes(POLICY_DIR / f"{name}.zip", path.read_bytes())
-    return out
-
-
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("benchmark", help="planners and trained policies vs the DP optimum")
     p.add_argument("--out", default="results", help="output folder")
@@ -418,9 +396,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="with --ray: an existing Ray cluster ('auto' or host:port)")
     p.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
     p.add_argument("--dp-points", type=int, default=31, help="DP / greedy grid points per stroke")
-    p.add_argument("--retrain", action="store_true",
-                   help="train the shipped configs first and benchmark those policies")
-    p.add_argument("--ship", action="store_true", help="with --retrain: replace the shipped policies")
     p.set_defaults(func=_run)
     return p
 
@@ -428,16 +403,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def _run(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise ValueError("--seeds must be >= 1")
-    policies: str | dict = args.policies
-    if args.retrain:
-        policies = retrain(ship=args.ship)
+    policies: str | dict = args.policies  # a folder, or {name: file} (cable-envs benchmark --retrain)
     import signal
-
-    from .run import STOP  # no run listens here: a signal interrupts at once
 
     previous = signal.signal(signal.SIGTERM, STOP.handler)
     try:
-        from .parallel import make_executor
 
         run_benchmark(args.out, args.trajectories, args.seeds, args.methods, policies,
                       args.scenario, args.dp_points, executor=make_executor(args.ray, args.address))

@@ -1,7 +1,7 @@
 """Warm starts composed before RL: a policy file's weights (``[pretrain] init_from``) or
 behaviour cloning of an expert planner with DAgger rounds (``[pretrain] demos``).
 
-Both act on a :class:`training.run.Run` whose fresh models exist, and mark it to log the
+Both act on a :class:`training.runs.run.Run` whose fresh models exist, and mark it to log the
 warm-started policy as ``eval.csv``'s first row.
 """
 
@@ -13,6 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from training.base.policy_file import load_bundle
+from training.runs.imitation import collect_demos, dagger_round, pretrain_policy
+
 __all__ = ["clone_expert", "init_from", "warm_start"]
 
 
@@ -20,8 +23,6 @@ def init_from(run, path: Path) -> None:
     """Load a policy file's SB3 weights and observation statistics into the run's fresh
     models; a file of another algorithm, mode or observation is an error naming it."""
     from cable_envs.envs.config import EnvConfig
-
-    from .policy_file import load_bundle
 
     cfg = run.cfg
     bundle = load_bundle(path)
@@ -69,8 +70,6 @@ def init_from(run, path: Path) -> None:
 def clone_expert(run) -> None:
     """Behaviour cloning of ``[pretrain] expert`` on ``demos`` (+ ``hard_demos``)
     demonstrations, then ``dagger_rounds`` DAgger rounds (single mode)."""
-    from .imitation import collect_demos, dagger_round, pretrain_policy
-
     cfg, p = run.cfg, run.cfg.pretrain
     run.log(f"{cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
     plans: list = []

@@ -11,8 +11,8 @@ parameter-shared decentralised one and independent learners.
 
 A runner names the run's models, builds the SB3 env each model learns on, and runs the
 learning loop. Everything else (the run folder, evaluation, checkpoints, resume) is the
-:class:`training.run.Run`'s, and a warm start or a soup is composed around it
-(:mod:`training.warm_start`, :mod:`training.soup`).
+:class:`training.runs.run.Run`'s, and a warm start or a soup is composed around it
+(:mod:`training.runs.warm_start`, :mod:`training.runs.soup`).
 """
 
 from __future__ import annotations
@@ -20,12 +20,13 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from training.stop import STOP
+
 __all__ = ["RUNNERS", "IndependentRunner", "Runner", "SharedRunner", "SingleAgentRunner"]
 
 
 class Runner:
     """The part of a training run that depends on its mode (see the module docstring)."""
-
     mode = ""
 
     def keys(self, cfg) -> list[str]:
@@ -46,7 +47,6 @@ class Runner:
 
 class SingleAgentRunner(Runner):
     """A centralised policy on the natively batched env (:class:`cable_envs.envs.sb3.SB3VecEnv`)."""
-
     mode = "single"
 
     def raw_env(self, cfg, key: str, run) -> Any:
@@ -57,18 +57,16 @@ class SingleAgentRunner(Runner):
 
 class SharedRunner(Runner):
     """One parameter-shared policy; every gantry of every team copy is one SB3 sub-env."""
-
     mode = "shared"
 
     def raw_env(self, cfg, key: str, run) -> Any:
-        from .vec_envs import ParallelEnvVecEnv, make_parallel_envs
+        from training.runs.vec_envs import ParallelEnvVecEnv, make_parallel_envs
 
         return ParallelEnvVecEnv(make_parallel_envs(cfg.n_envs, cfg.env))
 
 
 class IndependentRunner(Runner):
     """One policy per gantry, trained in turns of ``total / (rounds * gantries)`` steps."""
-
     mode = "independent"
 
     def keys(self, cfg) -> list[str]:
@@ -77,7 +75,7 @@ class IndependentRunner(Runner):
         return list(transport_v0.parallel_env(**cfg.env).possible_agents)
 
     def raw_env(self, cfg, key: str, run) -> Any:
-        from .vec_envs import AgentViewVecEnv, make_parallel_envs
+        from training.runs.vec_envs import AgentViewVecEnv, make_parallel_envs
 
         # the other gantries act by their own learners' current (stochastic) policies
         return AgentViewVecEnv(make_parallel_envs(cfg.n_envs, cfg.env), key, run.other_action)
@@ -86,7 +84,6 @@ class IndependentRunner(Runner):
         c = run.cfg
         keys = list(run.models)
         per_turn = math.ceil(c.total_timesteps / (c.rounds * len(keys)))
-        from .run import STOP
 
         while run.timesteps() < c.total_timesteps and not STOP.requested:
             key = keys[run.state["turn"]]

@@ -4,7 +4,7 @@ A :class:`Run` owns the run folder (``policy.zip`` best on the validation trajec
 ``final.zip``, ``checkpoint.zip`` for ``--resume``, ``config.toml`` resolved, ``eval.csv``,
 ``logs/`` with SB3's CSV and TensorBoard logs; every file written atomically), the SB3
 models and their observation normalisers, the periodic evaluation and checkpoints, and
-resuming. What depends on the run's kind is its :class:`training.runners.Runner`.
+resuming. What depends on the run's kind is its :class:`training.runs.runners.Runner`.
 """
 
 from __future__ import annotations
@@ -21,21 +21,27 @@ from typing import Any
 import numpy as np
 
 from cable_envs.io import write_csv
+from training.base.algos import algo_class, build_model
+from training.base.config import TrainConfig
+from training.base.parallel import SerialExecutor
+from training.base.policy_file import (
+    in_memory_bundle,
+    load_checkpoint,
+    planner_from_file,
+    save_bundle,
+    save_checkpoint,
+)
+from training.protocol.eval_sets import evaluate, make_eval_tasks
+from training.runs.runners import RUNNERS, Runner
+from training.stop import STOP
 
-from .algos import algo_class, build_model
-from .config import TrainConfig
-from .evaluation import evaluate, make_eval_tasks
-from .policy_file import in_memory_bundle, load_checkpoint, planner_from_file, save_bundle, save_checkpoint
-from .runners import RUNNERS, Runner
-
-__all__ = ["EVAL_COLUMNS", "STOP", "Run", "StopSignal"]
+__all__ = ["EVAL_COLUMNS", "Run"]
 
 EVAL_COLUMNS = ["timesteps", "wall_s", "mean_tf", "closure_fraction", "min_tf"]
 
 
 class _Progress:
     """One progress bar over the whole run (across the independent learners' turns)."""
-
     def __init__(self, total: int, start: int, enabled: bool, desc: str) -> None:
         self.bar, self.total, self.desc = None, total, desc
         self.enabled, self._next = enabled, 0.1
@@ -60,37 +66,12 @@ class _Progress:
             self.bar.close()
 
 
-class StopSignal:
-    """A stop asked for by SIGINT or SIGTERM while RL runs: the learning loop ends after
-    the current step (every file whole), then the run saves a checkpoint. Outside the loop
-    (or at a second signal) the signal interrupts at once, as Python's KeyboardInterrupt."""
-
-    def __init__(self) -> None:
-        self.requested = False
-        self.listening = False
-
-    def handler(self, signum, frame) -> None:
-        if self.listening and not self.requested:
-            self.requested = True
-            import sys
-
-            print("\nstopping after this step (a checkpoint is saved); signal again to abort",
-                  file=sys.stderr, flush=True)
-            return
-        raise KeyboardInterrupt
-
-
-#: the one stop signal of this process (the train command installs its handler)
-STOP = StopSignal()
-
-
 def make_callback(run: Run):
     """The SB3 callback of a run: progress, periodic evaluation and checkpoints."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class RunCallback(BaseCallback):
         """Progress, periodic evaluation and checkpoints, counted in run timesteps."""
-
         def _on_step(self) -> bool:
             run.on_step()
             return not STOP.requested
@@ -115,10 +96,9 @@ class Run:
 
     def __init__(self, cfg: TrainConfig, run_dir: str | Path, progress: bool = True,
                  log=print, executor=None) -> None:
-        from .parallel import SerialExecutor
 
         self.cfg, self.run = cfg, Path(run_dir)
-        #: where the parallel parts run (:mod:`training.parallel`); serial by default
+        #: where the parallel parts run (:mod:`training.base.parallel`); serial by default
         self.executor = executor if executor is not None else SerialExecutor()
         self.eval_file = "eval.csv"  #: a soup's parallel fine-tune writes its own
         #: called as ``on_evaluate(timesteps, result)`` after each evaluation (a sweep's report)

@@ -30,20 +30,15 @@ from cable_envs.trajectories import (
     random_smooth,
     validate_trajectory,
 )
+from training.base.algos import actor_of, mean_action
+from training.base.policy_file import obs_norm_stats
+from training.protocol.seeds import DEFAULT_TRAJECTORIES, DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, MAX_DEMOS
+from training.runs.plan_cache import PlanCache
 
-from .algos import mean_action
-from .plan_cache import PlanCache
-
-__all__ = ["DEMO_SEED_BASE", "HARD_DEMO_MIN_RMS", "HARD_DEMO_SEED_BASE", "MAX_DEMOS",
+__all__ = ["HARD_DEMO_MIN_RMS",
            "collect_demos", "dagger_round",
            "hard_demo_seeds", "pretrain_policy", "rms_distance"]
 
-#: demonstration trajectories come from seeds DEMO_SEED_BASE + 10_000 * run seed + k,
-#: away from the validation and test seeds; the hard ones ([pretrain] hard_demos) from
-#: HARD_DEMO_SEED_BASE + 10_000 * run seed + k. k < MAX_DEMOS keeps the streams apart.
-DEMO_SEED_BASE = 3_000_000
-HARD_DEMO_SEED_BASE = 4_000_000
-MAX_DEMOS = 5_000
 #: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
 HARD_DEMO_MIN_RMS = 0.1
 
@@ -101,7 +96,7 @@ def collect_demos(cfg, log=print, plans: list | None = None, executor=None
 
     With a list ``plans``, each demonstration's ``(trajectory, expert positions (T, m),
     None)`` is appended to it (what :func:`dagger_round` tracks). With an ``executor``
-    (:mod:`training.parallel`), the plans not in the plan cache are made in parallel first
+    (:mod:`training.base.parallel`), the plans not in the plan cache are made in parallel first
     (the cache, where configured, keeps them for every later run and trial), then every
     demonstration replays its plan: the same demonstrations as a serial run.
     """
@@ -166,7 +161,6 @@ def hard_demo_seeds(run_seed: int, n: int) -> list[int]:
     length) to any of them is under :data:`HARD_DEMO_MIN_RMS` is skipped."""
     if n == 0:  # no benchmark paths to build
         return []
-    from .benchmark import DEFAULT_TRAJECTORIES
 
     named = [make_trajectory(t) for t in DEFAULT_TRAJECTORIES if t in NAMED]
     seeds: list[int] = []
@@ -200,15 +194,15 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
     obs, _ = env.reset(seed=seed, options={"trajectory": traj})
     if cached is None:
         planner.reset(task_of_core(core))
-    elif not np.allclose(core.l1[0], cached[1][0], atol=1e-9):
+    elif not np.allclose(core.q[0], cached[1][0], atol=1e-9):
         raise ValueError(f"plan cache {cache.path}: demonstration {seed} starts elsewhere "
                          "than this environment does; delete the cache to re-plan")
-    track = [core.l1[0].copy()]
+    track = [core.q[0].copy()]
     if not single:
         sl = env.agent_slices
         n_obs, n_act = env.padded_sizes  # one policy for every size: padded (multi.sb3)
     for t in range(len(traj) - 1):
-        target = planner.act(t, core.l1[0].copy()) if cached is None else cached[1][t + 1]
+        target = planner.act(t, core.q[0].copy()) if cached is None else cached[1][t + 1]
         a = action_for(core, target)
         if single:
             data.setdefault("shared", ([], []))[0].append(obs)
@@ -223,7 +217,7 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
                 data.setdefault(key, ([], []))[0].append(o)
                 data[key][1].append(act)
             obs, *_ = env.step({ag: a[sl[ag]] for ag in env.possible_agents})
-        track.append(core.l1[0].copy())
+        track.append(core.q[0].copy())
     if cache is not None and cached is None:
         cache.put(seed, traj, np.array(track))
     if plans is not None:
@@ -238,9 +232,6 @@ def dagger_round(cfg, model, vecnorm, plans: list
 
     Single-agent runs only (the config check says so)."""
     from cable_envs.envs import CableTransportEnv
-
-    from .algos import actor_of
-    from .policy_file import obs_norm_stats
 
     env = CableTransportEnv(**dict(cfg.env))
     core = env.core

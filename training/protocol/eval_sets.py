@@ -16,31 +16,10 @@ from cable_envs.trajectories import (
     resolve_trajectory,
     validate_trajectory,
 )
+from training.protocol.heldout import family_path
+from training.protocol.seeds import SEED_BASES, SLOW_LENGTH, SLOW_PACE
 
-__all__ = ["SEED_BASES", "SLOW_LENGTH", "SLOW_PACE", "evaluate", "make_eval_tasks", "parse_eval_trajectory"]
-
-#: seeds of the random trajectories a spec ``"validation:k"`` / ``"test:k"`` names. Training
-#: draws its trajectories from the run's seed stream, never from these.
-#: ``"validation_fast:k"`` is drawn at the fast end of the env's pace ranges: random paths
-#: of the pace where closure is at stake, so that choosing the best checkpoint does not
-#: need the benchmark's hard trajectories.
-#: ``"validation_hard:k"`` is :func:`cable_envs.trajectories.random_hard`: random paths of
-#: the kind of the benchmark's hard ones (fast figure-eights and waypoints), which do lose
-#: closure; the benchmark's own hard paths stay held out.
-#: ``"validation_slow:k"`` is a random path of :data:`SLOW_PACE` over :data:`SLOW_LENGTH`
-#: poses, whatever the env's pace: as slow as the benchmark's named paths, where TF = 1
-#: holds on a wide plateau and precision decides.
-#: ``"validation_family:k"`` is a path of the held-out family's kinds (corners, spirals,
-#: sweeps, fast; :mod:`training.heldout`) from the validation seeds: recipes that must hold
-#: on that family are chosen on it, never on ``heldout:k``.
-SEED_BASES = {"validation": 1_000_000, "validation_fast": 1_500_000,
-              "validation_hard": 1_700_000, "validation_slow": 1_800_000,
-              "validation_family": 1_900_000, "test": 2_000_000, "heldout": 5_000_000}
-#: specs a training config's [eval] may not use: the final report's family
-REPORT_ONLY = ("heldout", "test")
-#: ``validation_slow``'s (max speed m/s, max turn rate rad/s, tempo) and its length
-SLOW_PACE, SLOW_LENGTH = (0.15, 0.3, 1.0), 100
-
+__all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 
 def _fastest(pace):
     """The top of a pace range (a number is its own top)."""
@@ -73,8 +52,6 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
         if kind in ("heldout", "validation_family"):
-            from .heldout import family_path
-
             traj = validate_trajectory(family_path(k, SEED_BASES[kind], kind), scen.arena, spec)
         elif kind == "validation_hard":
             traj = validate_trajectory(random_hard(SEED_BASES[kind] + k), scen.arena)

@@ -25,14 +25,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cable_envs.trajectories import random_smooth
+from training.protocol.seeds import HELDOUT_SEED_BASE
 
-__all__ = ["FAMILY_VALIDATION_SEED_BASE", "HELDOUT_KINDS", "HELDOUT_SEED_BASE", "family_path",
+__all__ = ["HELDOUT_KINDS", "family_path",
            "heldout_path"]
 
-HELDOUT_SEED_BASE = 5_000_000
-#: ``validation_family:<k>``: paths of the same four kinds from the validation seed range,
-#: for choosing recipes that must hold on the family without looking at it
-FAMILY_VALIDATION_SEED_BASE = 1_900_000
 HELDOUT_KINDS = ("corners", "spiral", "sweep", "fast")
 DT = 0.1
 

@@ -26,6 +26,19 @@ from typing import Any
 
 import numpy as np
 
+from training.base.algos import build_model
+from training.base.config import SoupConfig, TrainConfig, dump_config, load_config, tomllib
+from training.base.policy_file import (
+    PolicyFileError,
+    load_bundle,
+    load_checkpoint,
+    save_bundle,
+    save_checkpoint,
+)
+from training.runs.run import Run, make_callback
+from training.runs.warm_start import warm_start
+from training.stop import STOP
+
 __all__ = ["SoupRun", "add_parser", "average_obs_stats", "average_state_dicts", "soup_files",
            "soup_key", "soup_weights"]
 
@@ -83,9 +96,6 @@ def soup_files(out: str | Path, sources: Sequence[str | Path],
     """
     from cable_envs.envs.core import EnvConfig
 
-    from .config import load_config, tomllib
-    from .policy_file import load_bundle, save_bundle
-
     if len(sources) < 2:
         raise ValueError(f"soup: needs at least two policy files, got {len(sources)}")
     w = np.ones(len(sources)) if weights is None else np.asarray(weights, dtype=float)
@@ -141,8 +151,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .policy_file import PolicyFileError
-
     try:
         path = soup_files(args.out, args.sources, args.weights)
     except PolicyFileError as exc:
@@ -155,13 +163,11 @@ def _run(args: argparse.Namespace) -> int:
 def soup_key(cfg) -> str:
     """What a fine-tune depends on: the config but its ``[soup]`` table (more runs or
     another clone weight reuse the finished fine-tunes)."""
-    from .config import SoupConfig, TrainConfig, dump_config
-
     return dump_config(TrainConfig(**{**cfg.__dict__, "soup": SoupConfig()}))
 
 
 class SoupRun:
-    """``[soup]`` composed around a :class:`training.run.Run`: the warm start is kept as
+    """``[soup]`` composed around a :class:`training.runs.run.Run`: the warm start is kept as
     ``clone.zip``, each RL fine-tune of it (seeds ``seed + i``) as ``soup_<i>.zip``, and
     ``policy.zip`` / ``final.zip`` hold their weight average with the clone at
     ``clone_weight``. ``--resume`` keeps the finished fine-tunes."""
@@ -173,9 +179,6 @@ class SoupRun:
         self._clone: tuple | None = None  #: clone.zip's statistics and model bytes, read once
 
     def setup(self, resume: bool) -> None:
-        from .policy_file import save_checkpoint
-        from .warm_start import warm_start
-
         run = self.run
         clone = run.run / "clone.zip"
         if resume:
@@ -184,8 +187,6 @@ class SoupRun:
             run.load_eval_rows()
             done = sum((run.run / f"soup_{i}.zip").exists() for i in range(run.cfg.soup.runs))
             if done:  # the wall time goes on from the last finished fine-tune
-                from .policy_file import load_bundle
-
                 last = max(i for i in range(run.cfg.soup.runs) if (run.run / f"soup_{i}.zip").exists())
                 meta = load_bundle(run.run / f"soup_{last}.zip").meta
                 run.state["wall_s"] = float(meta.get("state", {}).get("wall_s", 0.0))
@@ -201,10 +202,6 @@ class SoupRun:
         """Fresh models seeded ``seed + i`` holding ``clone.zip``'s weights and its exact
         observation statistics."""
         import copy
-
-        from .algos import build_model
-        from .config import TrainConfig
-        from .policy_file import load_checkpoint
 
         run = self.run
         if self._clone is None:  # read once: each fine-tune starts here
@@ -236,9 +233,6 @@ class SoupRun:
         """Fine-tune ``i``: fresh models from the clone seeded ``seed + i``, RL for the run's
         timesteps, then ``soup_<i>.zip`` (not written if a stop was asked for: --resume
         trains it again). The serial loop and a task both run this."""
-        from .policy_file import save_checkpoint
-        from .run import STOP
-
         run, c = self.run, self.run.cfg
         run.t_offset = i * c.total_timesteps
         self._start_from_clone(i)
@@ -255,8 +249,6 @@ class SoupRun:
     def fine_tune(self, i: int) -> None:
         """Fine-tune ``i`` as a task does: its evaluation rows go to ``eval_soup_<i>.csv``
         and its logs to ``logs/shared_soup<i>`` (tasks run side by side)."""
-        from .run import make_callback
-
         self.run.eval_file, self.run.log_tag = f"eval_soup_{i}.csv", f"soup{i}"
         self._fine_tune(i, make_callback(self.run))
 
@@ -279,9 +271,6 @@ class SoupRun:
 
     def train(self) -> Path:
         import time
-
-        from .policy_file import load_checkpoint, save_bundle
-        from .run import STOP, make_callback
 
         run = self.run
         c, so = run.cfg, run.cfg.soup
@@ -344,9 +333,6 @@ def fine_tune_task(job: tuple) -> None:
     i)``), from its ``clone.zip``, into ``soup_<i>.zip``. A pure function of the job."""
     import torch
 
-    from .train import Trainer
-
     cfg, run_dir, i = job
     torch.set_num_threads(cfg.torch_threads)
-    run = Trainer(cfg, run_dir, progress=False, log=lambda *a: None)
-    run.soup.fine_tune(i)
+    SoupRun(Run(cfg, run_dir, progress=False, log=lambda *a: None)).fine_tune(i)

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from training.base.errors import ConfigError
+
 __all__ = ["ALGORITHMS", "ALGO_NAMES", "Algorithm", "actor_of", "algo_class", "algorithm_of",
            "build_model", "check_algo_kwargs", "get_algorithm", "mean_action"]
 
@@ -56,7 +58,6 @@ class Algorithm:
     multi_agent : bool
         Whether the decentralised modes may train it (on-policy: no replay buffer per agent).
     """
-
     name: str
     class_path: str
     actor_modules: Callable[[Any], tuple[list, bool]]
@@ -121,8 +122,6 @@ _RANGES = {"learning_rate": (0.0, None, False, False), "gamma": (0.0, 1.0, False
 
 
 def _check_value(algo: str, key: str, value: Any, default: Any, where: str) -> None:
-    from .config import ConfigError
-
     def bad(msg: str) -> ConfigError:
         return ConfigError(f"{where}: [algo_kwargs] {key} {msg}, got {value!r}")
 
@@ -149,8 +148,6 @@ def _check_value(algo: str, key: str, value: Any, default: Any, where: str) -> N
 def check_algo_kwargs(algo: str, kwargs: dict[str, Any], where: str = "config") -> None:
     """Every key of ``[algo_kwargs]`` must be an argument of the SB3 class, of the type of
     its default and within its range (what SB3 would otherwise fail on deep inside)."""
-    from .config import ConfigError
-
     sig = inspect.signature(algo_class(algo).__init__).parameters
     params = set(sig) - {"self"}
     bad = sorted(set(kwargs) - (params - _RESERVED))

@@ -1,10 +1,10 @@
 """``cable-envs train --config training/configs/<name>.toml``: one training run.
 
-A run composes three pieces: the run's state and files (:class:`training.run.Run`), the
-runner of its kind (:mod:`training.runners`: ``single``, ``shared``, ``independent``), and
-around them an optional warm start (:mod:`training.warm_start`: ``[pretrain] init_from`` or
+A run composes three pieces: the run's state and files (:class:`training.runs.run.Run`), the
+runner of its kind (:mod:`training.runs.runners`: ``single``, ``shared``, ``independent``), and
+around them an optional warm start (:mod:`training.runs.warm_start`: ``[pretrain] init_from`` or
 behaviour cloning with DAgger) and an optional soup of RL fine-tunes (``[soup]``,
-:class:`training.soup.SoupRun`).
+:class:`training.runs.soup.SoupRun`).
 
 A run folder holds ``policy.zip`` (best on the validation trajectories), ``final.zip``,
 ``checkpoint.zip`` (for ``--resume``), ``config.toml`` (resolved), ``eval.csv``, and
@@ -19,17 +19,18 @@ from pathlib import Path
 from typing import Any
 
 from cable_envs.io import atomic_write_text
-
-from .config import TrainConfig, dump_config, load_config
-from .run import Run
-from .soup import SoupRun
-from .warm_start import warm_start
+from training.base.config import TrainConfig, dump_config, load_config
+from training.base.parallel import make_executor
+from training.runs.run import Run
+from training.runs.soup import SoupRun
+from training.runs.warm_start import warm_start
+from training.stop import STOP
 
 __all__ = ["RUN_FILES", "Trainer", "TrainingInterrupted", "train"]
 
 
 class Trainer(Run):
-    """A :class:`training.run.Run` with its warm start and soup composed: :meth:`setup`
+    """A :class:`training.runs.run.Run` with its warm start and soup composed: :meth:`setup`
     builds (or resumes) the models, :meth:`train` runs RL and returns ``policy.zip``."""
 
     def __init__(self, cfg: TrainConfig, run_dir: str | Path, progress: bool = True,
@@ -67,7 +68,6 @@ class Trainer(Run):
 
 class TrainingInterrupted(Exception):
     """Ctrl-C (SIGINT) or SIGTERM during a run; what it had written is kept and resumable."""
-
     def __init__(self, run_dir: Path, timesteps: int) -> None:
         super().__init__(f"interrupted at {timesteps:,} timesteps")
         self.run_dir, self.timesteps = run_dir, timesteps
@@ -127,12 +127,9 @@ def _run(args: argparse.Namespace) -> int:
     import signal
     import sys
 
-    from .run import STOP
-
     STOP.requested = False
     previous = {sig: signal.signal(sig, STOP.handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        from .parallel import make_executor
 
         executor = make_executor(args.ray, args.address)
         train(args.config, args.out, args.resume, not args.no_progress, executor=executor,
