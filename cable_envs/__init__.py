@@ -4,8 +4,12 @@ Importing the package registers ``cable_envs/GantryTransport-v0`` with Gymnasium
 physics layer :mod:`cable_envs.model` never imports gymnasium.
 """
 
-from . import envs  # noqa: F401  (registers the environments)
-from .model import load_scenario
+from . import compiled_cache
+
+compiled_cache.install()  # before any kernel is compiled or loaded from the cache
+
+from . import envs  # noqa: E402, F401  (registers the environments)
+from .model import load_scenario  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["__version__", "load_scenario"]

@@ -66,8 +66,31 @@ def test_disabled_autoreset_refuses_a_step_of_an_ended_env():
         _native("sometimes")
 
 
-def test_the_registration_carries_the_default_episode_length():
-    env = gym.make(ENV_ID)
+@pytest.mark.parametrize("env_id", [ENV_ID, "cable_envs/CableTransport-v0"])
+@pytest.mark.parametrize("length", [12, 200])
+def test_an_episode_lasts_as_long_as_its_trajectory_whatever_its_length(env_id, length):
+    """No registered limit contradicts the trajectory: 200 poses run 199 steps (a limit of
+    99 once cut them short without a word), and a longer reset trajectory runs to its end."""
+    env = gym.make(env_id, trajectory_length=length)
+    assert env.spec.max_episode_steps is None
+    for poses in (None, np.column_stack([np.linspace(-0.2, 0.2, 250), np.zeros(250), np.zeros(250)])):
+        env.reset(seed=0, options=None if poses is None else {"trajectory": poses})
+        steps, term, trunc = 0, False, False
+        while not (term or trunc):
+            _, _, term, trunc, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+            steps += 1
+        assert term and not trunc
+        assert steps == (length if poses is None else len(poses)) - 1
+    vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point",
+                       trajectory_length=length)
+    vec.reset(seed=0)
+    for k in range(length - 1):
+        _, _, term, trunc, _ = vec.step(np.zeros(vec.action_space.shape, np.float32))
+        assert term.all() == (k == length - 2) and not trunc.any()
+
+
+def test_a_wrapper_that_needs_a_limit_gets_one_from_make():
+    env = gym.make(ENV_ID, max_episode_steps=MAX_EPISODE_STEPS)
     assert env.spec.max_episode_steps == MAX_EPISODE_STEPS == 99
     timed = gym.wrappers.TimeAwareObservation(env)  # needs the limit
     obs, _ = timed.reset(seed=0)

@@ -33,8 +33,10 @@ def test_defaults_live_in_one_place():
 def test_the_problem_is_validated_once_for_envs_and_tasks(field, value, msg):
     with pytest.raises(ValueError, match=f"Problem: {msg}"):
         Problem(**{field: value})
-    with pytest.raises(ValueError, match=f"GantryTransport: {msg}"):
+    with pytest.raises(ValueError, match=f"CableTransport: {msg}"):
         EnvConfig(**{field: value})
+    with pytest.raises(ValueError, match=f"GantryTransport: {msg}"):  # the env actually made
+        EnvConfig.from_kwargs({field: value}, "GantryTransport")
     if field in ("dt", "v_max", "initial_positions"):
         with pytest.raises(ValueError, match=msg):
             make_task("line", **{field: value})

@@ -12,15 +12,19 @@ ENV_ID = "cable_envs/GantryTransport-v0"
 CABLE_ENV_ID = "cable_envs/CableTransport-v0"
 
 #: the default episode: a trajectory of the default length, one step per pose after the first
+#: (the registration carries no limit: see :func:`_register`)
 MAX_EPISODE_STEPS = DEFAULTS["trajectory_length"] - 1
 
+
 def _register(env_id: str, module: str, env: str, vector_env: str) -> None:
-    # gym.make wraps TimeLimit(MAX_EPISODE_STEPS): the default episode's end. An env with
-    # longer trajectories takes gym.make(..., max_episode_steps=T - 1) (or -1: no limit)
+    # No max_episode_steps: an episode is one pass along its trajectory and the env ends it
+    # itself (terminated), whatever its length (trajectory_length, a hard path's own length,
+    # a reset option's poses). A registered limit would cut the longer ones short without a
+    # word. A wrapper that needs a limit (TimeAwareObservation) takes
+    # gym.make(..., max_episode_steps=T - 1).
     if env_id not in gym.registry:
         gym.register(id=env_id, entry_point=f"cable_envs.envs.{module}:{env}",
-                     vector_entry_point=f"cable_envs.envs.vector:{vector_env}",
-                     max_episode_steps=MAX_EPISODE_STEPS)
+                     vector_entry_point=f"cable_envs.envs.vector:{vector_env}")
 
 
 _register(ENV_ID, "gantry", "GantryTransportEnv", "GantryTransportVectorEnv")

@@ -7,6 +7,7 @@ reward's weighted terms (:mod:`cable_envs.envs.rewards`).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -14,16 +15,11 @@ import numpy as np
 
 from ..problem import DEFAULTS, Problem
 from ..trajectories import Pace
+from .observations import DEPRECATED_PARTS, OBS_PARTS, OBSERVATION_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII
 
 __all__ = ["ACTION_MODES", "AHEAD_STEPS", "OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII",
            "RESET_OPTIONS", "EnvConfig", "UnknownOptionError"]
 
-#: the observation parts, in order (see the env docstring for their elements)
-OBS_PARTS = ("pose", "path", "gantries", "cables", "tf")
-#: observation parts a user may add to ``obs_include``; not in the default observation
-OPTIONAL_OBS_PARTS = ("probe", "ahead")
-#: the probe's radii, as fractions of one step's maximum motion ``v_max * dt``
-PROBE_RADII = (1.0, 0.25)
 #: the "ahead" part's default lookahead (``ahead_steps``): TF of the current carriages
 #: this many poses on
 AHEAD_STEPS = (5, 10, 15, 20)
@@ -65,32 +61,34 @@ class EnvConfig:
     ahead_steps: tuple[int, ...] = AHEAD_STEPS
     closure_reward: float = -1.0  #: the "tf" term outside wrench closure
     reward_weights: dict[str, float] = field(default_factory=lambda: {"tf": 1.0})
+    #: the env whose options these are: every error message starts with it
+    who: str = field(default="CableTransport", repr=False, compare=False)
     problem: Problem = field(init=False, repr=False, compare=False)
 
     @classmethod
-    def from_kwargs(cls, kwargs: dict, who: str = "GantryTransport") -> EnvConfig:
+    def from_kwargs(cls, kwargs: dict, who: str = "CableTransport") -> EnvConfig:
         """The config from ``make`` keyword arguments; an unknown one is an
-        :class:`UnknownOptionError` (a ``TypeError``) that lists the known ones."""
-        known = [f.name for f in fields(cls) if f.init]
+        :class:`UnknownOptionError` (a ``TypeError``) that lists the known ones. ``who``
+        (the env being made) starts every error message."""
+        known = [f.name for f in fields(cls) if f.init and f.name != "who"]
         unknown = [k for k in kwargs if k not in known]
         if unknown:
             raise UnknownOptionError(f"{who}.__init__() got an unexpected keyword argument "
                                      f"{unknown[0]!r}; known options: {known}")
-        try:
-            return cls(**kwargs)
-        except ValueError as exc:  # the errors name the env they came from
-            if who == "GantryTransport" or not str(exc).startswith("GantryTransport:"):
-                raise
-            raise ValueError(who + str(exc)[len("GantryTransport"):]) from None
+        return cls(**kwargs, who=who)
+
+    def options(self) -> dict[str, Any]:
+        """The ``make`` keyword arguments that give this config again."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.init and f.name != "who"}
 
     def __post_init__(self) -> None:
         def bad(name: str, msg: str) -> ValueError:
-            return ValueError(f"GantryTransport: {name} {msg}")
+            return ValueError(f"{self.who}: {name} {msg}")
 
         try:
             problem = Problem(**{k: getattr(self, k) for k in PROBLEM_FIELDS})
         except ValueError as exc:
-            raise ValueError(str(exc).replace("Problem:", "GantryTransport:", 1)) from None
+            raise ValueError(str(exc).replace("Problem:", f"{self.who}:", 1)) from None
         object.__setattr__(self, "problem", problem)
         for k in ("payload_max_speed", "payload_max_turn_rate", "payload_tempo",
                   "initial_positions"):
@@ -98,7 +96,13 @@ class EnvConfig:
         if self.action_mode not in ACTION_MODES:
             raise bad("action_mode", f"must be one of {ACTION_MODES}, got {self.action_mode!r}")
         obs = tuple(self.obs_include) if isinstance(self.obs_include, (list, tuple)) else ()
-        known = OBS_PARTS + OPTIONAL_OBS_PARTS
+        old = [o for o in obs if o in DEPRECATED_PARTS]
+        if old:
+            warnings.warn(f"{self.who}: obs_include part(s) {old} are now called "
+                          f"{[DEPRECATED_PARTS[o] for o in old]} (the old names go in the next "
+                          "version)", DeprecationWarning, stacklevel=4)
+            obs = tuple(DEPRECATED_PARTS.get(o, o) for o in obs)
+        known = tuple(OBSERVATION_PARTS)
         unknown = [o for o in obs if o not in known]
         if unknown or not obs:
             raise bad("obs_include", f"must be a non-empty subset of {known}, got {self.obs_include!r}")

@@ -10,8 +10,8 @@ construction. A step is, in order (DESIGN.md):
    region;
 2. **advance** the payload to its next pose;
 3. **evaluate** the new configuration there: closure, TF, tensions, cable geometry;
-4. **observe**: the observation parts (pose, path, gantries, cables, tf; optional probe,
-   ahead);
+4. **observe**: the observation parts (:mod:`cable_envs.envs.observations`: pose, path,
+   q, cables, tf; optional probe, ahead; a user's registered parts);
 5. **reward**: ``sum(weight * term)`` over the named terms of ``reward_weights``
    (:mod:`cable_envs.envs.rewards`).
 
@@ -37,18 +37,12 @@ from ..trajectories import (
     validate_trajectory,
 )
 from . import parts
-from .config import (
-    AHEAD_STEPS,
-    OBS_PARTS,
-    OPTIONAL_OBS_PARTS,
-    PROBE_RADII,
-    RESET_OPTIONS,
-    EnvConfig,
-)
+from .config import AHEAD_STEPS, RESET_OPTIONS, EnvConfig
+from .observations import OBS_PARTS, OBSERVATION_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII
 from .rewards import REWARD_TERMS
 
 __all__ = ["AHEAD_STEPS", "OBS_PARTS", "OPTIONAL_OBS_PARTS", "PROBE_RADII", "RESET_OPTIONS", "EnvConfig",
-           "GantryCore", "TransportCore", "check_gantry_team", "coordinate_names"]
+           "TransportCore", "check_gantry_team", "coordinate_names"]
 
 
 def check_gantry_team(config: EnvConfig, env: str, instead: str) -> None:
@@ -112,16 +106,22 @@ class TransportCore:
         self.closure_reward = float(config.closure_reward)
         # (term function, weight) in the config's order; the sum is taken in that order
         self.reward_terms = [(REWARD_TERMS[n].fn, w) for n, w in config.reward_weights.items()]
-        self.n_features = 3 + 3 * self.K + self.d + 2 * self.m + 1
-        # the probe costs 1 + 4 m TF evaluations a step: computed only when observed
         self.radii = np.array(PROBE_RADII)
-        self.probe_col = self.n_features if "probe" in config.obs_include else -1
-        if self.probe_col >= 0:
-            self.n_features += 1 + 2 * len(PROBE_RADII) * self.d
         self.ahead_steps = np.array(config.ahead_steps, dtype=np.int64)
-        self.ahead_col = self.n_features if "ahead" in config.obs_include else -1
-        if self.ahead_col >= 0:
-            self.n_features += len(self.ahead_steps)
+        # the feature columns: every default part (the features kernel writes them), then
+        # each optional part that is observed, in the registry's order
+        self.columns: dict[str, range] = {}
+        c = 0
+        for name, part in OBSERVATION_PARTS.items():
+            if part.default or name in config.obs_include:
+                self.columns[name] = range(c, c + part.size(self))
+                c += part.size(self)
+        self.n_features = c
+        self.probe_col = self.columns["probe"].start if "probe" in self.columns else -1
+        self.ahead_col = self.columns["ahead"].start if "ahead" in self.columns else -1
+        #: a user's parts: (compute, its columns), run after the compiled ones
+        self.user_parts = [(OBSERVATION_PARTS[n].compute, self.columns[n]) for n in self.columns
+                           if OBSERVATION_PARTS[n].compute is not None]
         self.features = np.zeros((self.N, self.n_features))
         self.obs_index = self._obs_index(config.obs_include)
         self._all = np.arange(self.N)
@@ -134,55 +134,20 @@ class TransportCore:
 
     # -------------------------------------------------------------- layout
     def feature_names(self) -> list[str]:
-        names = ["x", "y", "phi"]
-        for h in range(1, self.K + 1):
-            names += [f"path{h}_dx", f"path{h}_dy", f"path{h}_dphi"]
-        agents = self.scenario.robot_names
-        coords = coordinate_names(self.scenario)
-        names += coords + [f"cable_angle_{a}" for a in agents]
-        names += [f"cable_length_{a}" for a in agents] + ["tf"]
-        if self.probe_col >= 0:
-            names.append("probe_tf_next")
-            for r in PROBE_RADII:
-                names += [f"probe_d{s}{r:g}_{c.removeprefix('l1_')}" for c in coords
-                          for s in ("+", "-")]
-        if self.ahead_col >= 0:
-            names += [f"ahead_tf{h}" for h in self.ahead_steps]
-        return names
+        """The name of every feature column (each part's names, in column order)."""
+        return [n for name in self.columns for n in OBSERVATION_PARTS[name].names(self)]
 
     def _obs_index(self, parts) -> NDArray[np.int64]:
-        groups = {"pose": range(0, 3), "path": range(3, 3 + 3 * self.K)}
-        c = 3 + 3 * self.K
-        d, m = self.d, self.m
-        groups["gantries"] = range(c, c + d)
-        groups["cables"] = range(c + d, c + d + 2 * m)
-        groups["tf"] = range(c + d + 2 * m, c + d + 2 * m + 1)
-        end = self.ahead_col if self.ahead_col >= 0 else self.n_features
-        groups["probe"] = range(self.probe_col, end) if self.probe_col >= 0 else ()
-        groups["ahead"] = range(self.ahead_col, self.n_features) if self.ahead_col >= 0 else ()
-        return np.array([i for p in OBS_PARTS + OPTIONAL_OBS_PARTS if p in parts
-                         for i in groups[p]], dtype=np.int64)
+        return np.array([i for name in self.columns if name in parts for i in self.columns[name]],
+                        dtype=np.int64)
 
     def feature_bounds(self) -> tuple[NDArray, NDArray]:
-        xmin, xmax, ymin, ymax = self.scenario.arena
-        w, h = xmax - xmin, ymax - ymin
-        # every winch's extreme positions (each is affine in its robot's box)
-        s = self.scenario
-        winches = np.vstack([s.winch_positions(self.lo), s.winch_positions(self.hi)])
-        pts = np.vstack([winches, [[xmin, ymin], [xmax, ymax]]])
-        span = np.ptp(pts, axis=0)
-        max_len = float(np.hypot(*span) + np.abs(self.attach).max() * 2)
-        lo = [xmin, ymin, -np.pi] + [-w, -h, -np.pi] * self.K
-        hi = [xmax, ymax, np.pi] + [w, h, np.pi] * self.K
-        lo += [-1.0] * self.d + [-np.pi] * self.m + [0.0] * self.m + [-1.0]
-        hi += [1.0] * self.d + [np.pi] * self.m + [max_len] * self.m + [1.0]
-        if self.probe_col >= 0:
-            n = 2 * len(PROBE_RADII) * self.d
-            lo += [-1.0] + [-2.0] * n
-            hi += [1.0] + [2.0] * n
-        if self.ahead_col >= 0:
-            lo += [-1.0] * len(self.ahead_steps)
-            hi += [1.0] * len(self.ahead_steps)
+        """Every feature column's ``(low, high)``."""
+        lo, hi = [], []
+        for name in self.columns:
+            a, b = OBSERVATION_PARTS[name].bounds(self)
+            lo += a
+            hi += b
         return np.array(lo), np.array(hi)
 
     # ---------------------------------------------------------- episodes
@@ -298,6 +263,8 @@ class TransportCore:
         if self.ahead_col >= 0:
             parts.ahead(self.traj, self.t_len, self.k, self.q, self.ahead_steps, self.wmap,
                         self.attach, self.inv_lc, self.ahead_col, self.features)
+        for compute, cols in self.user_parts:
+            self.features[:, cols.start:cols.stop] = compute(self)
 
     def _reward(self) -> None:
         (fn, w), *rest = self.reward_terms
@@ -322,6 +289,3 @@ class TransportCore:
         self._reward()
         return self.done.copy()
 
-
-#: the core's name from before it served any team (gantry teams are one case)
-GantryCore = TransportCore

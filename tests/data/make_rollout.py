@@ -19,7 +19,7 @@ from cable_envs.multi import gantry_v0
 CASES = {
     "default": {},
     "velocity": {"action_mode": "velocity"},
-    "probe_ahead": {"obs_include": ["pose", "path", "gantries", "cables", "tf", "probe", "ahead"],
+    "probe_ahead": {"obs_include": ["pose", "path", "q", "cables", "tf", "probe", "ahead"],
                     "horizon": 10},
     # written before the change as motion_penalty=0.1, accel_penalty=0.05
     "penalties": {"reward_weights": {"tf": 1.0, "motion": -0.1, "accel": -0.05},
@@ -76,7 +76,7 @@ def rollouts() -> dict[str, np.ndarray]:
     for method in ("static", "greedy", "cascaded", "receding", "dp"):
         for traj in ("paper", "figure_eight"):
             task = make_task(traj, T=40, initial_positions=[0.2, 0.7, 0.4, 0.9])
-            out[f"plan_{method}_{traj}"] = make_planner(method).plan(task).l1
+            out[f"plan_{method}_{traj}"] = make_planner(method).plan(task).q
     return out
 
 

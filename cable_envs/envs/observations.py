@@ -1,0 +1,171 @@
+"""The observation's named parts, one registry: each part's size, element names, bounds
+and (for a user's part) how it is computed. :class:`cable_envs.envs.core.TransportCore`
+lays out its feature columns from it, in registry order; ``obs_include`` picks the parts.
+
+=========  ==================================================================
+``pose``   the payload's pose ``(x, y, phi)``
+``path``   the next ``horizon`` poses relative to the current one
+``q``      the team's configuration, each coordinate scaled to [-1, 1] (names
+           ``<variable>_<robot>``: ``l1_A``, ``x_B``, ``theta_E``)
+``cables`` every cable's world angle, then its length
+``tf``     the TF of the current configuration (-1 outside closure)
+``probe``  optional: the TF landscape at the next pose around ``q``
+``ahead``  optional: the TF of staying put ``ahead_steps`` poses on
+=========  ==================================================================
+
+The five default parts and the two optional ones are computed by the compiled kernels of
+:mod:`cable_envs.envs.parts`. A user's part is a function of the core after the step::
+
+    def speed(core):                           # (N, 1): the payload's speed, m/s
+        k, nxt = core.k, np.minimum(core.k + 1, core.t_len - 1)
+        i = np.arange(core.N)
+        d = core.traj[i, nxt, :2] - core.traj[i, k, :2]
+        return np.hypot(d[:, 0], d[:, 1])[:, None] / core.config.dt
+
+    register_observation_part("speed", 1, speed, low=0.0, high=10.0, doc="payload speed")
+    env = gym.make("cable_envs/CableTransport-v0", obs_include=[*OBS_PARTS, "speed"])
+
+``"gantries"``, the name of ``q`` before teams of any kind, still works for one version
+with a :class:`DeprecationWarning`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["DEPRECATED_PARTS", "OBSERVATION_PARTS", "OBS_PARTS", "OPTIONAL_OBS_PARTS",
+           "ObservationPart", "PROBE_RADII", "register_observation_part",
+           "unregister_observation_part"]
+
+#: the probe's radii, as fractions of one step's maximum motion ``v_max * dt``
+PROBE_RADII = (1.0, 0.25)
+
+
+@dataclass(frozen=True)
+class ObservationPart:
+    """One named part: ``size(core)`` columns named ``names(core)`` within
+    ``bounds(core) = (low, high)``; ``compute(core) -> (N, size)`` for a user's part (None:
+    a compiled kernel of the env core writes it). ``default``: in the default observation."""
+
+    name: str
+    size: Callable[[Any], int]
+    names: Callable[[Any], list[str]]
+    bounds: Callable[[Any], tuple[list[float], list[float]]]
+    compute: Callable[[Any], NDArray[np.float64]] | None = None
+    default: bool = False
+    doc: str = ""
+
+
+OBSERVATION_PARTS: dict[str, ObservationPart] = {}
+#: old part names and what they are now
+DEPRECATED_PARTS = {"gantries": "q"}
+
+
+def _add(part: ObservationPart) -> None:
+    if part.name in OBSERVATION_PARTS or part.name in DEPRECATED_PARTS:
+        raise ValueError(f"observation part {part.name!r} exists already; parts: "
+                         f"{list(OBSERVATION_PARTS)}")
+    OBSERVATION_PARTS[part.name] = part
+
+
+# ------------------------------------------------------------ the built-in parts
+def _arena(core):
+    xmin, xmax, ymin, ymax = core.scenario.arena
+    return xmin, xmax, ymin, ymax
+
+
+def _max_cable(core) -> float:
+    """An upper bound of every cable's length: the span of every place a winch can be
+    (each kind's reach, and the ends of its bounds) and the arena, plus the payload."""
+    s = core.scenario
+    xmin, xmax, ymin, ymax = _arena(core)
+    pts = [s.winch_positions(core.lo), s.winch_positions(core.hi), [[xmin, ymin], [xmax, ymax]]]
+    pts += [r.reach() for r in s.robots]
+    span = np.ptp(np.vstack(pts), axis=0)
+    return float(np.hypot(*span) + np.abs(core.attach).max() * 2)
+
+
+def _pose_bounds(core):
+    xmin, xmax, ymin, ymax = _arena(core)
+    return [xmin, ymin, -np.pi], [xmax, ymax, np.pi]
+
+
+def _path_bounds(core):
+    xmin, xmax, ymin, ymax = _arena(core)
+    w, h = xmax - xmin, ymax - ymin
+    return [-w, -h, -np.pi] * core.K, [w, h, np.pi] * core.K
+
+
+def _coordinate_names(core) -> list[str]:
+    return [f"{v}_{a.name}" for a in core.scenario.robots for v in a.variables]
+
+
+def _probe_names(core) -> list[str]:
+    coords = _coordinate_names(core)
+    names = ["probe_tf_next"]
+    for r in PROBE_RADII:
+        names += [f"probe_d{s}{r:g}_{c.removeprefix('l1_')}" for c in coords for s in ("+", "-")]
+    return names
+
+
+_add(ObservationPart("pose", lambda c: 3, lambda c: ["x", "y", "phi"], _pose_bounds,
+                     default=True, doc="the payload's pose (x, y, phi)"))
+_add(ObservationPart(
+    "path", lambda c: 3 * c.K,
+    lambda c: [f"path{h}_{e}" for h in range(1, c.K + 1) for e in ("dx", "dy", "dphi")],
+    _path_bounds, default=True, doc="the next horizon poses relative to the current one"))
+_add(ObservationPart("q", lambda c: c.d, _coordinate_names,
+                     lambda c: ([-1.0] * c.d, [1.0] * c.d), default=True,
+                     doc="the team's configuration scaled to [-1, 1]"))
+_add(ObservationPart(
+    "cables", lambda c: 2 * c.m,
+    lambda c: ([f"cable_angle_{a}" for a in c.scenario.robot_names]
+               + [f"cable_length_{a}" for a in c.scenario.robot_names]),
+    lambda c: ([-np.pi] * c.m + [0.0] * c.m, [np.pi] * c.m + [_max_cable(c)] * c.m),
+    default=True, doc="every cable's world angle, then its length"))
+_add(ObservationPart("tf", lambda c: 1, lambda c: ["tf"], lambda c: ([-1.0], [1.0]),
+                     default=True, doc="the TF of the current configuration"))
+# the probe costs 1 + 4 d TF evaluations a step: computed only when observed
+_add(ObservationPart("probe", lambda c: 1 + 2 * len(PROBE_RADII) * c.d, _probe_names,
+                     lambda c: ([-1.0] + [-2.0] * 2 * len(PROBE_RADII) * c.d,
+                                [1.0] + [2.0] * 2 * len(PROBE_RADII) * c.d),
+                     doc="TF at the next pose, and its change for moves of each coordinate"))
+_add(ObservationPart("ahead", lambda c: len(c.ahead_steps),
+                     lambda c: [f"ahead_tf{h}" for h in c.ahead_steps],
+                     lambda c: ([-1.0] * len(c.ahead_steps), [1.0] * len(c.ahead_steps)),
+                     doc="TF of the current configuration ahead_steps poses on"))
+_BUILT_IN = frozenset(OBSERVATION_PARTS)
+#: the default observation's parts, in order
+OBS_PARTS = tuple(n for n, p in OBSERVATION_PARTS.items() if p.default)
+#: the built-in parts a user may add to ``obs_include``
+OPTIONAL_OBS_PARTS = tuple(n for n, p in OBSERVATION_PARTS.items() if not p.default)
+
+
+def register_observation_part(name: str, size: int, compute: Callable[[Any], NDArray],
+                              low: float = -np.inf, high: float = np.inf, doc: str = "",
+                              names: list[str] | None = None) -> None:
+    """Add a part that ``obs_include`` may name: ``compute(core) -> (N, size)`` after each
+    step and reset, within ``[low, high]`` (an existing name is a ValueError)."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(f"observation part name must be an identifier, got {name!r}")
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        raise ValueError(f"observation part {name!r}: size must be an integer >= 1, got {size!r}")
+    if not callable(compute):
+        raise TypeError(f"observation part {name!r}: compute must be callable, got {compute!r}")
+    if names is not None and len(names) != size:
+        raise ValueError(f"observation part {name!r}: {len(names)} names for size {size}")
+    elem = list(names) if names is not None else [f"{name}{i}" for i in range(size)]
+    _add(ObservationPart(name, lambda c: size, lambda c: elem,
+                         lambda c: ([float(low)] * size, [float(high)] * size), compute, False, doc))
+
+
+def unregister_observation_part(name: str) -> None:
+    """Remove a part added by :func:`register_observation_part` (the built-in ones stay)."""
+    if name in _BUILT_IN:
+        raise ValueError(f"observation part {name!r} is built in")
+    OBSERVATION_PARTS.pop(name, None)
