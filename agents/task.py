@@ -61,6 +61,25 @@ class Task:
         object.__setattr__(self, "trajectory", traj)
         object.__setattr__(self, "q_start", problem.start())
 
+    @classmethod
+    def of(cls, problem: Problem, trajectory: ArrayLike, name: str = "custom",
+           start: ArrayLike | None = None) -> Task:
+        """The task of ``problem`` along ``trajectory`` (its scenario, limits and start, or
+        ``start`` instead): the problem is passed down, not built again."""
+        if start is not None:
+            problem = problem.replace(initial_positions=start)
+        s = problem.load_scenario()
+        if s.dof == 0:
+            raise ValueError(f"Task: scenario {s.name!r} has no robot that moves (only fixed "
+                             "winches): there is nothing to plan")
+        self = cls.__new__(cls)
+        for k, v in (("scenario", s), ("trajectory", resolve_trajectory(trajectory, s.arena)),
+                     ("dt", problem.dt), ("v_max", problem.v_max),
+                     ("initial_positions", problem.initial_positions), ("name", name),
+                     ("problem", problem), ("q_start", problem.start())):
+            object.__setattr__(self, k, v)
+        return self
+
     @property
     def T(self) -> int:
         """Number of poses (``T - 1`` decisions)."""

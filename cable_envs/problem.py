@@ -106,6 +106,14 @@ class Problem:
             object.__setattr__(self, "_scenario", s)
         return s
 
+    def fingerprint(self) -> str:
+        """The scenario's :meth:`~cable_envs.model.Scenario.fingerprint` (computed once)."""
+        f = self.__dict__.get("_fingerprint")
+        if f is None:
+            f = self.load_scenario().fingerprint()
+            object.__setattr__(self, "_fingerprint", f)
+        return f
+
     def step_limits(self) -> NDArray[np.float64]:
         """The largest move of each decision variable per step, ``v_max * dt`` (its robot's
         own ``v_max`` where the scenario gives one; a mobile base's is a planar distance)."""

@@ -20,6 +20,7 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+from cable_envs.envs.config import EnvConfig
 from training.base.algos import ALGORITHMS, check_algo_kwargs
 from training.base.errors import ConfigError
 from training.protocol.eval_sets import parse_eval_trajectory
@@ -124,6 +125,17 @@ class TrainConfig:
         d.pop("source")
         return d
 
+    @property
+    def env_config(self) -> EnvConfig:
+        """``[env]`` resolved into the env's config (its problem, scenario and fingerprint
+        with it), once: built again only if ``env`` was changed since."""
+        key = repr(sorted(self.env.items()))
+        cached = self.__dict__.get("_env_config")
+        if cached is None or cached[0] != key:
+            cached = (key, EnvConfig.from_kwargs(dict(self.env)))
+            self.__dict__["_env_config"] = cached
+        return cached[1]
+
 
 TOP_KEYS = [f.name for f in fields(TrainConfig) if f.name != "source"]
 _TABLES = {"policy": PolicyConfig, "normalize": NormalizeConfig, "eval": EvalConfig,
@@ -217,10 +229,8 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")
-    from cable_envs.envs.core import EnvConfig
-
     try:
-        EnvConfig.from_kwargs(dict(cfg.env))
+        cfg.env_config  # noqa: B018 (resolved once here, where a bad [env] is reported)
     except ValueError as exc:
         raise ConfigError(f"{where}: [env]: {exc}") from None
 

@@ -21,6 +21,8 @@ from typing import Any
 
 import cable_envs
 from agents.learned import LearnedPlanner, NumpyPolicy
+from cable_envs.envs.config import EnvConfig
+from cable_envs.envs.observations import DEPRECATED_PARTS
 from cable_envs.io import atomic_write_bytes
 from training.base.algos import _RESERVED, actor_of, algo_class
 from training.base.config import TrainConfig, dump_config
@@ -47,6 +49,14 @@ class PolicyBundle:
     @property
     def mode(self) -> str:
         return self.meta["mode"]
+
+    @property
+    def env_config(self) -> EnvConfig:
+        """The env options it was trained with, resolved (once)."""
+        cfg = self.__dict__.get("_env_config")
+        if cfg is None:
+            cfg = self.__dict__["_env_config"] = EnvConfig.from_kwargs(dict(self.meta.get("env", {})))
+        return cfg
 
     def sb3_models(self) -> dict[str, Any]:
         """The SB3 models in the file (needs stable-baselines3 and torch)."""
@@ -83,7 +93,16 @@ def load_bundle(path: str | Path) -> PolicyBundle:
     except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as exc:
         raise PolicyFileError(f"policy file {path} is corrupt or incomplete: "
                               f"{type(exc).__name__}: {exc}") from None
+    _rename_parts(meta.get("env", {}))
     return PolicyBundle(path, meta, actors)
+
+
+def _rename_parts(env: dict) -> None:
+    """A file written before an observation part was renamed ("gantries" is now "q")
+    names it by its new name: the file is not the user's to edit, so no warning."""
+    inc = env.get("obs_include")
+    if isinstance(inc, (list, tuple)):
+        env["obs_include"] = [DEPRECATED_PARTS.get(p, p) for p in inc]
 
 
 
@@ -112,10 +131,8 @@ def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = N
     # how many observations the normalisation statistics hold: a fine-tune started from the
     # file (init_from) weighs its new observations against exactly these
     counts = {k: float(v.obs_rms.count) for k, v in (vecnorms or {}).items() if v is not None}
-    from cable_envs.envs.config import EnvConfig
-
     try:  # what the scenario is, whatever it was called (the benchmark matches on it)
-        fingerprint = EnvConfig.from_kwargs(dict(cfg.env)).problem.load_scenario().fingerprint()
+        fingerprint = cfg.env_config.problem.fingerprint()
     except ValueError:
         fingerprint = None
     return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,

@@ -27,6 +27,7 @@ import numpy as np
 
 from agents import Planner, Result, Task, make_planner_on_grid, rollout
 from agents.ceiling import velocity_free_ceiling
+from cable_envs.envs.config import EnvConfig
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
 from training.base.parallel import make_executor
@@ -55,7 +56,8 @@ class Case:
 
 def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
     """Held-out cases: every trajectory from ``seeds`` starting configurations."""
-    base = make_eval_tasks(list(trajectories), {"scenario": scenario.name, **_ENV}, scenario)
+    problem = EnvConfig.from_kwargs({**_ENV, "scenario": scenario}).problem
+    base = make_eval_tasks(list(trajectories), problem)
     lo, hi = scenario.base_bounds
     cases = []
     for spec, task in zip(trajectories, base):
@@ -66,8 +68,7 @@ def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
                 # wherever its file lies
                 rng = np.random.default_rng([s, zlib.crc32(task.trajectory.tobytes())])
                 start = lo + (hi - lo) * rng.random(len(lo))
-            cases.append(Case(spec, s, Task(scenario, task.trajectory, task.dt, task.v_max,
-                                            start, spec)))
+            cases.append(Case(spec, s, Task.of(problem, task.trajectory, spec, start)))
     return cases
 
 

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from agents import PLANNERS, Planner, make_planner_on_grid
+from cable_envs.envs.config import EnvConfig
 from training.base.config import load_config
 from training.base.policy_file import PolicyFileError, planner_from_file
 from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory
@@ -54,7 +55,8 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
             log=print) -> dict[str, dict[str, dict[str, float]]]:
     """``{method: {set: evaluate() metrics}}``: each method over each set's trajectories
     with the limits of environment options ``env`` (e.g. a training config's ``[env]``)."""
-    tasks = {s: make_eval_tasks(expand_set(s), env) for s in sets}
+    problem = EnvConfig.from_kwargs(dict(env)).problem  # resolved once, every set a case of it
+    tasks = {s: make_eval_tasks(expand_set(s), problem) for s in sets}
     planners = {m: _method(m, dp_points) for m in methods}  # bad names fail before any work
     out: dict[str, dict[str, dict[str, float]]] = {}
     for m, planner in planners.items():

@@ -7,7 +7,7 @@ import numpy as np
 
 from agents import Planner, Task, rollout
 from cable_envs.envs.config import EnvConfig
-from cable_envs.model import Scenario
+from cable_envs.problem import Problem
 from cable_envs.trajectories import (
     NAMED,
     is_trajectory_file,
@@ -42,12 +42,16 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
                      ".npy/.csv file")
 
 
-def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = None) -> list[Task]:
-    """Tasks for trajectory specs with the limits of environment options ``env``."""
-    # the env options' problem: their limits and pace, the defaults where they name none
-    problem = EnvConfig.from_kwargs(dict(env)).problem
-    scen = scenario or problem.load_scenario()
-    dt, v_max, T = problem.dt, problem.v_max, problem.trajectory_length
+def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict) -> list[Task]:
+    """Tasks for trajectory specs, each a case of ``problem`` (its scenario, limits and
+    pace; env options are resolved into their problem first, the defaults where they name
+    none)."""
+    if isinstance(problem, dict):
+        problem = EnvConfig.from_kwargs(dict(problem))
+    if isinstance(problem, EnvConfig):
+        problem = problem.problem
+    scen = problem.load_scenario()
+    dt, T = problem.dt, problem.trajectory_length
     tasks = []
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
@@ -66,7 +70,7 @@ def make_eval_tasks(specs: list[str], env: dict, scenario: Scenario | None = Non
                                  tempo=pace[2])
         else:
             traj = resolve_trajectory(spec, scen.arena)
-        tasks.append(Task(scen, traj, dt, v_max, None, spec))
+        tasks.append(Task.of(problem, traj, spec))
     return tasks
 
 

@@ -32,9 +32,7 @@ PLAN_KEYS = ("scenario", "trajectory_length", "dt", "v_max", "payload_max_speed"
 
 
 def _key(cfg) -> dict:
-    from cable_envs.envs.core import EnvConfig
-
-    env = EnvConfig.from_kwargs(dict(cfg.env))
+    env = cfg.env_config
     key = {k: getattr(env, k) for k in PLAN_KEYS}
     scen = Path(str(env.scenario))
     if scen.is_file():  # a scenario file: its contents, not just its name

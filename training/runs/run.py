@@ -114,7 +114,7 @@ class Run:
         self.save_best = True  #: write policy.zip at each new best (a soup writes its average)
         self.checkpoints = True  #: write checkpoint.zip periodically
         self.evaluate_first = False  #: eval.csv's first row: the warm start before RL
-        self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env)
+        self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env_config.problem)
         self._warned_tb = False
         self.t0 = time.perf_counter()
         self.bar = _Progress(0, 0, False, "")

@@ -94,7 +94,6 @@ def soup_files(out: str | Path, sources: Sequence[str | Path],
     The files must share algorithm, mode, observation and architecture; ``weights``
     (default equal) are normalised to sum to 1.
     """
-    from cable_envs.envs.core import EnvConfig
 
     if len(sources) < 2:
         raise ValueError(f"soup: needs at least two policy files, got {len(sources)}")
@@ -105,7 +104,7 @@ def soup_files(out: str | Path, sources: Sequence[str | Path],
     w = w / w.sum()
     bundles = [load_bundle(p) for p in sources]
     first = bundles[0].meta
-    env0 = EnvConfig.from_kwargs(dict(first["env"]))
+    env0 = bundles[0].env_config
     for path, b in zip(sources[1:], bundles[1:]):
         m = b.meta
         if (m["algo"], m["mode"], sorted(m["models"])) != (first["algo"], first["mode"],
@@ -113,7 +112,7 @@ def soup_files(out: str | Path, sources: Sequence[str | Path],
             raise ValueError(f"soup: {path} is a {m['algo']}/{m['mode']} policy of models "
                              f"{m['models']}, {sources[0]} a {first['algo']}/{first['mode']} "
                              f"one of {first['models']}")
-        env = EnvConfig.from_kwargs(dict(m["env"]))
+        env = b.env_config
         for k in _OBS_KEYS:
             if getattr(env, k) != getattr(env0, k):
                 raise ValueError(f"soup: {path} has env {k} = {getattr(env, k)!r}, "

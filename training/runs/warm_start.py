@@ -22,8 +22,6 @@ __all__ = ["clone_expert", "init_from", "warm_start"]
 def init_from(run, path: Path) -> None:
     """Load a policy file's SB3 weights and observation statistics into the run's fresh
     models; a file of another algorithm, mode or observation is an error naming it."""
-    from cable_envs.envs.config import EnvConfig
-
     cfg = run.cfg
     bundle = load_bundle(path)
     meta = bundle.meta
@@ -33,7 +31,7 @@ def init_from(run, path: Path) -> None:
     if sorted(meta["models"]) != sorted(run.models):
         raise ValueError(f"pretrain.init_from: {path} holds models {meta['models']}, "
                          f"the config trains {sorted(run.models)}")
-    theirs, ours = EnvConfig.from_kwargs(dict(meta["env"])), EnvConfig.from_kwargs(dict(cfg.env))
+    theirs, ours = bundle.env_config, cfg.env_config
     # what the network reads and writes (ahead_steps only where the "ahead" part is seen)
     keys = ("obs_include", "horizon", "action_mode") + (
         ("ahead_steps",) if "ahead" in ours.obs_include else ())
