@@ -2,7 +2,7 @@
 
 A :class:`Task` is what every planner, the environments' drivers and the benchmark share,
 so a method is always compared with another on the same poses, start and limits.
-Semantics are the environments' (DESIGN.md): the configuration at pose 0 is the start
+Semantics are the environments' (docs/design.md): the configuration at pose 0 is the start
 (``initial_positions``, default mid-stroke); at each step ``t -> t + 1`` a planner picks the
 team's configuration ``q`` for pose ``t + 1`` (every gantry within ``v_max * dt`` of its
 current position and within its stroke; every mobile base within ``v_max * dt`` in the

@@ -134,9 +134,10 @@ def bench_envs(n: int) -> list[tuple[str, str, str]]:
 
 
 def bench_teams(steps: int, k: int, cart_rate: float) -> list[tuple[str, str, str]]:
-    """``CableTransport-v0`` on the "mixed" and "mobile" teams: the single step (against
-    CartPole-v1's in the same run), the 1024-env VectorEnv and the PettingZoo env."""
-    return [row for name in ("mixed", "mobile") for row in _bench_team(name, steps, k, cart_rate)]
+    """``CableTransport-v0`` on the "mixed", "mobile" and "arms" teams: the single step
+    (against CartPole-v1's in the same run), the 1024-env VectorEnv and the PettingZoo env."""
+    return [row for name in ("mixed", "mobile", "arms")
+            for row in _bench_team(name, steps, k, cart_rate)]
 
 
 def _bench_team(name: str, steps: int, k: int, cart_rate: float) -> list[tuple[str, str, str]]:

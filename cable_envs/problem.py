@@ -6,7 +6,7 @@ pace range) and where the robots start. The Gymnasium, vector and PettingZoo env
 their config from it (:class:`cable_envs.envs.core.EnvConfig`), the planners their
 ``agents.Task``; its defaults (:data:`DEFAULTS`) are the only copy in the project.
 
-The robots' move (DESIGN.md) is written once too, :func:`team_toward` (compiled): a
+The robots' move (docs/design.md) is written once too, :func:`team_toward` (compiled): a
 gantry's travel moves toward its target by at most ``v_max * dt`` within its stroke; a
 mobile base heads for its target (projected into its region) by at most ``v_max * dt`` in
 the plane, so its planar speed, not each axis, is limited; a fixed winch has nothing to

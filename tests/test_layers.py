@@ -1,4 +1,4 @@
-"""The layers import downward only (DESIGN.md), as import-linter checks them."""
+"""The layers import downward only (docs/design.md), as import-linter checks them."""
 
 import os
 import sys

@@ -7,6 +7,7 @@ from cable_envs.model import (
     Gantry,
     MobileBase,
     Payload,
+    RevoluteArm,
     Scenario,
     cable_end_frame,
     payload_body_twist,
@@ -20,6 +21,7 @@ AGENTS = [
     (Gantry("G", -0.5, -1.0, 0.3, 1.0), np.array([0.4, 0.7, 1.3])),
     (FixedWinch("F", 0.8, -0.2), np.array([2.1, 0.9])),
     (MobileBase("M", (-1, 1), (-1, 1)), np.array([0.2, -0.4, -1.0, 0.8])),
+    (RevoluteArm("R", 0.9, -0.1, 0.4, 1.5, 4.5), np.array([2.2, 0.6, 1.1])),
 ]
 
 
@@ -63,9 +65,11 @@ def mixed_scenario():
     return Scenario(agents, pay, name="mixed")
 
 
-@pytest.mark.parametrize("which", ["paper", "mixed"])
+@pytest.mark.parametrize("which", ["paper", "mixed", "arms"])
 def test_pulling_constraint_holds_along_taut_motion(paper, which):
-    scen = paper if which == "paper" else mixed_scenario()
+    from cable_envs.model import load_scenario
+
+    scen = {"paper": paper, "mixed": None, "arms": load_scenario("arms")}[which] or mixed_scenario()
     lo, hi = scen.base_bounds
 
     def pose(t):

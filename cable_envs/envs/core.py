@@ -3,7 +3,7 @@
 :class:`TransportCore` is the one core behind the Gymnasium envs (``N = 1``), the
 ``VectorEnv`` and the PettingZoo envs, for any team of robots (gantries, mobile bases,
 fixed winches), so all of them give the same numbers for the same seeds and actions by
-construction. A step is, in order (DESIGN.md):
+construction. A step is, in order (docs/design.md):
 
 1. **move** the team (:func:`cable_envs.envs.parts.team_move`, which moves each robot by
    :func:`cable_envs.problem.team_toward`): at most ``v_max * dt``, within its stroke or

@@ -8,7 +8,7 @@ Two entry points do all the work:
   buffer and calling the same core as the first entry point. For the paper's four rails
   (``m = n + 1 = 4``) :func:`closure_of_rails4` uses the closed form in a branch-free loop.
 
-Conventions (DESIGN.md): the unit cable vector points from the attachment to the winch;
+Conventions (docs/design.md): the unit cable vector points from the attachment to the winch;
 ``TF = -1`` without wrench closure. The closed form for ``m = n + 1``: the null space of
 ``P`` is spanned by ``h_i = (-1)^i det(P without column i)``; closure holds exactly when
 all ``h_i`` are non-zero with one sign, and then ``TF = min|h| / max|h|``. For

@@ -192,7 +192,7 @@ class Scenario:
 
     @property
     def dof(self) -> int:
-        """Length of the team's configuration ``q`` (DESIGN.md's name for ``base_dim``)."""
+        """Length of the team's configuration ``q`` (docs/design.md; ``base_dim`` is its old name)."""
         return int(self._lo.size)
 
     @property
