@@ -62,53 +62,134 @@ class CableTransportEnv(gym.Env):
     ## Description
 
     A planar payload follows a prescribed trajectory (one pose per step of ``dt``); a team
-    of cable robots pays out one cable each and the agent chooses where the movable ones
-    go (Zhou, Tang and Krovi's cooperating mobile cable robots, eq. 1): a **gantry** moves
-    its carriage along its rail (1 variable), a **mobile base** drives in the plane inside
-    its region, a box or a convex polygon (2 variables, ``x`` and ``y``), a **fixed
-    winch** does not move (none). The team's configuration ``q`` is every robot's
-    variables in robot order (``Scenario.dof`` of them). Each robot moves at most
-    ``v_max * dt`` per step (a mobile base: in the plane; a robot's own ``v_max`` in the
-    scenario file overrides the env's). The reward is the tension factor (TF) of the new
-    configuration, ``closure_reward`` (default -1) without wrench closure.
+    of cable robots pays out one cable each, and the agent chooses where the movable ones
+    go (Zhou, Tang and Krovi's cooperating mobile cable robots, eq. 1). Each robot kind
+    has its own decision variables (``docs/design.md``): a **gantry** moves its carriage
+    along its rail (``l1``), a **mobile base** drives in the plane inside its region, a box
+    or a convex polygon (``x``, ``y``), a revolute **arm** turns its link (``theta``; its
+    tip carries the winch), a **fixed winch** does not move. The team's configuration
+    ``q`` is every robot's variables in robot order (``Scenario.dof`` of them). Each winch
+    moves at most ``v_max * dt`` per step (a mobile base: in the plane; an arm: its tip,
+    ``L |dtheta| <= v_max dt``; a robot's own ``v_max`` in the scenario file overrides the
+    env's), within its bounds. The reward is the tension factor (TF) of the new
+    configuration: how evenly the cables share the load (1 is perfect), ``closure_reward``
+    (default -1) when the cables cannot hold the payload (no wrench closure).
 
     ## Action Space
 
     ``Box(-1, 1, (dof,), float32)``, in the order of ``q``. ``action_mode="position"``
-    (default): each coordinate's target, -1 and 1 the ends of its stroke or of its
-    region's box, **0 the middle** (a target outside a polygon region is projected into
-    it). ``action_mode="velocity"``: velocities as fractions of ``v_max`` (a mobile base's
-    ``(x, y)`` command is clipped to the unit disc). NaN, inf or a wrong shape raise.
+    (default): each coordinate's target, -1 and 1 the ends of its range (a stroke, a
+    region's box, an arm's angle range), **0 the middle** (a target outside a polygon region
+    is projected into it). ``action_mode="velocity"``: velocities as fractions of each
+    coordinate's rate limit (a mobile base's ``(x, y)`` command is clipped to the unit
+    disc). Values outside [-1, 1] are clipped; NaN, inf or a wrong shape raise
+    ``ValueError``.
 
     ## Observation Space
 
-    As ``GantryTransport-v0``'s, with ``q`` for the carriages: the part ``gantries`` holds
-    the ``dof`` coordinates of ``q`` scaled to [-1, 1] (names ``l1_A``, ``x_B``,
-    ``y_B``), ``cables`` the ``m`` cable angles and lengths, and ``probe`` moves each
-    coordinate of ``q`` in turn. ``env.unwrapped.observation_names`` names every element.
+    ``Box(float32)`` of finite bounds; the parts chosen by ``obs_include``
+    (:mod:`cable_envs.envs.observations`, one registry), in this order:
 
-    ## Rewards, Starting State, Episode End, Info
+    =========  ====================  =======================================================
+    part       size                  elements
+    =========  ====================  =======================================================
+    pose       3                     payload COM ``x, y`` (arena bounds), ``phi`` in [-pi, pi]
+    path       3 K                   next ``K`` poses relative to the current: ``dx, dy, dphi``
+    q          dof                   the team's configuration, each coordinate scaled to
+                                     [-1, 1] (names ``l1_A``, ``x_B``, ``theta_E``)
+    cables     2 m                   cable world angles (winch to payload), cable lengths
+    tf         1                     TF of the current configuration (-1 outside closure)
+    probe      1 + 4 dof             *optional*: TF at the **next** pose for the current
+                                     ``q``, then its change when coordinate ``j`` moves
+                                     ``+r`` and ``-r``, ``r`` one step's limit and a quarter
+    ahead      len(ahead_steps)      *optional*: TF of the current ``q`` at the poses
+                                     ``ahead_steps`` ahead (clipped to the last): a closure
+                                     loss that only an early move avoids
+    =========  ====================  =======================================================
 
-    As ``GantryTransport-v0``'s (``motion`` and ``accel`` sum over the coordinates of
-    ``q``). ``initial_positions`` is a ``(dof,)`` configuration (default: the middle of
-    every stroke and region); ``info["q"]`` the team's configuration after the step.
+    ``env.unwrapped.observation_names`` names every element;
+    :func:`cable_envs.envs.observations.register_observation_part` adds a part. The part
+    ``q`` was called ``gantries`` before teams of any kind (still accepted, with a
+    ``DeprecationWarning``).
+
+    ## Rewards
+
+    ``sum(weight * term)`` over the terms named in ``reward_weights`` (default
+    ``{"tf": 1.0}``), from :data:`cable_envs.envs.rewards.REWARD_TERMS`:
+
+    ==========  ============================================================
+    ``tf``      TF of the new configuration; ``closure_reward`` outside closure
+    ``motion``  ``sum |dq|`` this step (a negative weight makes it a cost)
+    ``accel``   ``sum |dq - dq_prev|``
+    ==========  ============================================================
+
+    :func:`cable_envs.envs.rewards.register_reward_term` adds a term.
+
+    ## Starting State
+
+    The robots start at ``initial_positions`` (a ``(dof,)`` configuration; default the middle
+    of every range, a polygon region's centroid) at the trajectory's first pose. With no
+    ``trajectory`` configured, ``reset(seed=...)`` draws a random smooth one from the seed
+    (random trajectories' pace: ``payload_max_speed`` m/s, ``payload_max_turn_rate`` rad/s,
+    ``payload_tempo``; each a number or a ``[lo, hi]`` range drawn once per episode).
+    ``reset(options=...)`` takes ``{"trajectory": name, (T, 3) poses or a .npy/.csv path,
+    "initial_positions": (dof,)}``; options apply to that reset only.
+
+    ## Episode End
+
+    One pass along the trajectory: after ``T - 1`` steps ``terminated=True``, whatever its
+    length (``trajectory_length``, a hard path's own, a reset option's). The registration
+    carries no step limit that could cut it short; ``gym.make(..., max_episode_steps=n)``
+    adds Gymnasium's ``TimeLimit`` where a wrapper needs one.
 
     ## Arguments
 
-    ``gymnasium.make("cable_envs/CableTransport-v0", scenario="mixed", **kwargs)``: the
-    arguments of ``GantryTransport-v0``; ``scenario`` may be any team (built-in ``"paper"``,
-    ``"mobile"``, ``"mixed"``, ``"paper6"``, or a scenario TOML path).
+    ``gymnasium.make("cable_envs/CableTransport-v0", scenario="mixed", **kwargs)``:
+
+    =========================  ============  ================================================
+    argument                   default       meaning
+    =========================  ============  ================================================
+    ``scenario``               ``"paper"``   built-in name (``"paper"``, ``"mobile"``,
+                                             ``"mixed"``, ``"paper6"``, ``"arms"``), a
+                                             scenario TOML path or a Scenario
+    ``trajectory``             None          a named trajectory; None: random per seed
+    ``trajectory_length``      100           poses of a random (or named) trajectory
+    ``dt``                     0.1           time step, s
+    ``v_max``                  0.5           every winch's speed limit, m/s
+    ``payload_max_speed``      0.2           random paths' COM speed bound (or a range)
+    ``payload_max_turn_rate``  0.5           random paths' turn-rate bound, rad/s (or a range)
+    ``payload_tempo``          1.0           random paths' frequency multiplier (or a range)
+    ``hard_paths``             0.0           share of random episodes on a hard path
+    ``initial_positions``      the middle    the team's configuration at the first pose
+    ``horizon``                5             ``K``: poses of the path ahead observed
+    ``obs_include``            core parts    observation parts (see above)
+    ``ahead_steps``            (5,10,15,20)  poses ahead of the ``ahead`` part
+    ``action_mode``            "position"    or "velocity"
+    ``reward_weights``         {"tf": 1.0}   weights of the reward's named terms
+    ``closure_reward``         -1.0          the ``tf`` term outside wrench closure
+    ``render_mode``            None          "human" or "rgb_array"
+    =========================  ============  ================================================
+
+    An unknown argument raises a ``TypeError`` (also a ``ValueError``) that lists these;
+    every bad value a ``ValueError`` that starts with the env's name.
+
+    ## Info
+
+    ``tf``, ``closed``, ``q`` (the team's configuration after the step), ``pose`` (the
+    payload pose it was scored at), ``tensions`` (m, max 1), ``cable_lengths``,
+    ``cable_angles``, ``motion``, ``step``.
 
     ## Vector Env
 
     ``gymnasium.make_vec("cable_envs/CableTransport-v0", num_envs=N,
-    vectorization_mode="vector_entry_point", scenario=...)``
-    (:class:`cable_envs.envs.vector.CableTransportVectorEnv`).
+    vectorization_mode="vector_entry_point", scenario=...)`` steps ``N`` envs as arrays in
+    one compiled core (:class:`cable_envs.envs.vector.CableTransportVectorEnv`).
 
     ## Version History
 
-    * v0: the first version (the same core as ``GantryTransport-v0``, which is its
-      gantry-only case).
+    * v0: the env of any team (``GantryTransport-v0`` is its gantry-only case); over v0's
+      life: revolute arms, the part ``q`` (was ``gantries``), no registered step limit (it
+      had cut trajectories longer than 100 poses short without a word).
     """
 
     #: the env's name in its errors; GantryTransport-v0 also refuses other teams

@@ -15,8 +15,10 @@ State Shape           ``(31,)`` (the single-agent env's observation)
 State Values          finite bounds per element
 ====================  ====================================================================
 
-The dynamics, trajectories and seeding are those of ``cable_envs/GantryTransport-v0``
-(the same compiled core), so for the same seed and actions both give identical rewards.
+This is :mod:`cable_envs.multi.transport_v0` (whose docstring is the full documentation)
+for a team of gantries only; another team is refused, naming ``transport_v0``. The
+dynamics, trajectories and seeding are those of ``cable_envs/GantryTransport-v0`` (the
+same compiled core), so for the same seed and actions both give identical rewards.
 
 Agents are named ``<kind>_<n>`` in the scenario's robot order (``gantry_0`` ... ``gantry_3``
 for ``paper``). Each acts with its own target position, ``Box(-1, 1, (1,), float32)`` (0 is

@@ -7,15 +7,16 @@ Actions               Continuous
 Parallel API          Yes
 Manual Control        No
 Agents                ``<kind>_<n>`` per movable robot, ``n`` counting robots of that kind
-                      (``mixed``: ``['gantry_0', 'mobile_0', 'gantry_1']``)
-Agents                one per gantry or mobile base (a fixed winch is part of the world)
-Action Shape          a gantry ``(1,)``, a mobile base ``(2,)`` (``action_space(agent)``)
-Action Values         ``[-1, 1]`` (the target in its stroke or region's box; 0 its middle)
+                      (``mixed``: ``['gantry_0', 'mobile_0', 'gantry_1']``; a fixed winch is
+                      part of the world)
+Action Shape          its robot's variables: a gantry or an arm ``(1,)``, a mobile base
+                      ``(2,)`` (``action_space(agent)``)
+Action Values         ``[-1, 1]`` (the target in its range; 0 its middle)
 Observation Shape     local: pose, path, own coordinates, own cable, agent id; global:
                       the single-agent env's observation
 Observation Values    finite bounds per element (``observation_space(agent)``)
 State Shape           the single-agent env's observation (``state_space``)
-Observation Values    finite bounds per element
+State Values          finite bounds per element
 ====================  ====================================================================
 
 The dynamics, trajectories and seeding are those of ``cable_envs/CableTransport-v0``
@@ -28,7 +29,8 @@ Observation modes:
     Every agent sees the single-agent env's full observation.
 ``"local"``
     What one robot could sense: the payload pose and path ahead, its own coordinates
-    (a gantry's carriage, a mobile base's ``x`` and ``y``, scaled to [-1, 1]), its own
+    (a gantry's carriage, a mobile base's ``x`` and ``y``, an arm's angle, scaled to
+    [-1, 1]), its own
     cable angle and length, and a one-hot agent id (so one shared policy can tell the
     robots apart). The optional parts of ``obs_include`` add, where named: ``"probe"``,
     the team's TF at the next pose and its change when this robot alone moves;
