@@ -25,7 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cable_envs.model import Scenario, load_scenario
-from cable_envs.problem import DEFAULTS, Problem, team_toward
+from cable_envs.model.moves import team_toward
+from cable_envs.problem import DEFAULTS, Problem
 from cable_envs.trajectories import is_trajectory_file, make_trajectory, resolve_trajectory
 
 __all__ = ["VELOCITY_TOL", "Task", "make_task"]
@@ -136,7 +137,7 @@ class Task:
 
     def toward(self, q: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
         """One step from ``q`` toward ``target`` at the velocity limit: the envs' move
-        (:func:`cable_envs.problem.team_toward`)."""
+        (:func:`cable_envs.model.moves.team_toward`)."""
         q = np.array(q, dtype=float).reshape(1, self.m)
         target = np.ascontiguousarray(np.asarray(target, dtype=float).reshape(1, self.m))
         team_toward(q, target, *self.problem.motion(), np.empty_like(q))

@@ -10,8 +10,9 @@ from agents import make_task
 from cable_envs.envs import GantryTransportEnv, GantryTransportVectorEnv
 from cable_envs.envs.config import EnvConfig
 from cable_envs.envs.rewards import REWARD_TERMS, register_reward_term, unregister_reward_term
+from cable_envs.model.moves import move_toward
 from cable_envs.multi import gantry_v0
-from cable_envs.problem import DEFAULTS, Problem, move_toward
+from cable_envs.problem import DEFAULTS, Problem
 
 
 def test_defaults_live_in_one_place():

@@ -6,7 +6,7 @@ fixed winches), so all of them give the same numbers for the same seeds and acti
 construction. A step is, in order (docs/design.md):
 
 1. **move** the team (:func:`cable_envs.envs.parts.team_move`, which moves each robot by
-   :func:`cable_envs.problem.team_toward`): at most ``v_max * dt``, within its stroke or
+   :func:`cable_envs.model.moves.team_toward`): at most its step limit, within its range or
    region;
 2. **advance** the payload to its next pose;
 3. **evaluate** the new configuration there: closure, TF, tensions, cable geometry;
@@ -93,7 +93,7 @@ class TransportCore:
         self.q_start = self.q.copy()  #: each env's configuration at its episode's first pose
         self.dq = np.zeros((self.N, self.d))
         self._target = np.zeros((self.N, self.d))
-        self.dl_prev = np.zeros((self.N, self.d))
+        self.dq_prev = np.zeros((self.N, self.d))
         self.tf = np.full(self.N, -1.0)
         self.tf_reward = np.full(self.N, -1.0)
         self.status = np.zeros(self.N, dtype=np.int8)
@@ -189,7 +189,7 @@ class TransportCore:
         self.k[idx] = 0
         self.q_start[idx] = self.q_default if start is None else start
         self.q[idx] = self.q_start[idx]
-        self.dl_prev[idx] = 0.0
+        self.dq_prev[idx] = 0.0
         self.motion[idx] = 0.0
         self.accel[idx] = 0.0
         self.reward[idx] = 0.0
@@ -277,11 +277,11 @@ class TransportCore:
         ``terminated`` (the end of the trajectory)."""
         if self.rails is not None:
             parts.team_move_gantries(actions, self._velocity, self.vstep, self.lo, self.hi,
-                                     self.q, self._target, self.dq, self.dl_prev, self.motion,
+                                     self.q, self._target, self.dq, self.dq_prev, self.motion,
                                      self.accel)
         else:
             parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.planar,
-                            self.verts, self.nv, self.q, self._target, self.dq, self.dl_prev,
+                            self.verts, self.nv, self.q, self._target, self.dq, self.dq_prev,
                             self.motion, self.accel)
         parts.advance(self.k, self.t_len, self.done)
         self._evaluate(self._all)

@@ -5,7 +5,7 @@ all ``N`` envs at once (arrays), so the single, vector and PettingZoo envs share
 
 =================  ==========================================================
 :func:`team_move`  each robot toward its target (or at its commanded velocity),
-                   by :func:`cable_envs.problem.team_toward` / ``team_velocity``
+                   by :func:`cable_envs.model.moves.team_toward` / ``team_velocity``
 :func:`advance`    the payload to its next pose
 :func:`evaluate`   closure, TF, tensions, cable geometry; the "tf" reward term
 :func:`features`   the parts pose, path, robots (``q``), cables and tf
@@ -27,7 +27,7 @@ from ..model.kernels import (
     rail_map,
     winch_map_of,
 )
-from ..problem import move_toward, move_velocity, team_toward, team_velocity
+from ..model.moves import move_toward, move_velocity, team_toward, team_velocity
 
 __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "features", "observation",
            "evaluate_rails", "observations", "probe",
@@ -190,7 +190,7 @@ def _tf_at(pose, q, wmap, attach, inv_lc, P, f, lengths, angles):
 @nb.njit(cache=True)
 def probe(traj, t_len, k, q, lo, hi, vstep, radii, wmap, attach, inv_lc, col, out):
     """The "probe" observation part into ``out[:, col:]``: TF at the next pose for the
-    current configuration, then for each radius and each carriage ``j`` the change of that
+    current configuration, then for each radius and each coordinate ``j`` the change of that
     TF when coordinate ``j`` of ``q`` moves by ``+r`` and by ``-r`` (within its bounds; a
     mobile base's x and y each on their own).
 
@@ -220,7 +220,7 @@ def probe(traj, t_len, k, q, lo, hi, vstep, radii, wmap, attach, inv_lc, col, ou
 
 @nb.njit(cache=True)
 def ahead(traj, t_len, k, q, steps, wmap, attach, inv_lc, col, out):
-    """The "ahead" observation part into ``out[:, col:]``: TF of the current carriages at
+    """The "ahead" observation part into ``out[:, col:]``: TF of the current ``q`` at
     the poses ``steps`` ahead (the last pose past the end).
 
     A full-stroke move takes 1 / (v_max dt) steps (20 at the defaults), so a closure loss
