@@ -116,7 +116,7 @@ class Scenario:
             start += a.dof
         att = self.payload.attachments
         lc = float(max(np.abs(att).max(), 1e-3))
-        if all(r is not None for r in rails) and all(a.dof == 1 for a in self.robots):
+        if all(r is not None for r in rails):  # every robot on a rail: the rail kernels
             origin = np.ascontiguousarray([r[0] for r in rails], dtype=float)
             direction = np.ascontiguousarray([r[1] for r in rails], dtype=float)
             self._rails = (origin, direction)

@@ -32,9 +32,6 @@ position = [x, y]                      # the winch"""
     def base_bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         return np.zeros(0), np.zeros(0)
 
-    def rail(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        return np.array([self.x, self.y], dtype=float), np.zeros(2)
-
     def winch_form(self) -> WinchForm:
         return WinchForm(np.array([self.x, self.y], dtype=float), np.zeros((2, 0)))
 
