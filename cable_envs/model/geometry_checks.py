@@ -84,8 +84,8 @@ def _in_convex_hull(pt, p: NDArray) -> bool:
 
 
 def check_geometry(robots: list[Robot], outline: NDArray, com, attachments: NDArray,
-                   arena: tuple[float, float, float, float], robot_key: str = "robots"
-                   ) -> list[tuple[str, str, bool]]:
+                   arena: tuple[float, float, float, float], robot_key: str = "robots",
+                   loaded: bool = False) -> list[tuple[str, str, bool]]:
     """Problems of a scenario's geometry, each ``(field, message, fatal)`` (see the module)."""
     out: list[tuple[str, str, bool]] = []
     p = np.asarray(outline, dtype=float)
@@ -110,10 +110,13 @@ def check_geometry(robots: list[Robot], outline: NDArray, com, attachments: NDAr
             out.append((f"{robot_key}[{i}].attachment", f"{a.tolist()} is off the payload "
                         "(outside its outline)", True))
     m = len(robots)
-    if m < MIN_CABLES:
-        out.append((robot_key, f"has {m} robot(s): wrench closure of a planar payload needs "
-                    f"at least {MIN_CABLES} cables (n + 1 for n = 3), so TF would be -1 "
-                    "everywhere", True))
+    if m < MIN_CABLES - 1 or (m < MIN_CABLES and not loaded):
+        why = ("wrench closure of a planar payload needs at least "
+               f"{MIN_CABLES} cables (n + 1 for n = 3), so TF would be -1 everywhere"
+               + ("" if loaded else "; with a load (payload.mass, an external wrench) three "
+                  "cables may hold it where the path needs") if m >= MIN_CABLES - 1 else
+               f"a planar wrench needs at least {MIN_CABLES - 1} cables")
+        out.append((robot_key, f"has {m} robot(s): {why}", True))
     xmin, xmax, ymin, ymax = arena
     margin = 1e-9 * max(xmax - xmin, ymax - ymin)
     for i, r in enumerate(robots):

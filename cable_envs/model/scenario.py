@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import kernels
+from . import feasibility, kernels
 from .closure import Closure
+from .loads import Loads, check_wrench
 from .payload import Payload
 from .regions import first_outside, project_rows
 from .robots import Robot
@@ -79,12 +80,17 @@ class Scenario:
         Where the payload's COM may go (trajectories are validated against it).
     name : str
         Shown in figures and errors.
+    loads : Loads or None
+        The payload's mass, inertia, gravity, friction, external wrench and the cables'
+        tension limits (:class:`~cable_envs.model.loads.Loads`); None: none (the paper's
+        massless payload, tensions in ``[0, inf)``).
     """
 
     robots: list[Robot]
     payload: Payload
     arena: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0)
     name: str = "scenario"
+    loads: Loads | None = None
     _rails: tuple | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -105,6 +111,12 @@ class Scenario:
         if not (xmin < xmax and ymin < ymax):
             raise ValueError(f"scenario {self.name!r}: arena must have xmin < xmax, ymin < ymax")
         self.arena = (xmin, xmax, ymin, ymax)
+        if self.loads is None:
+            self.loads = Loads()
+        try:
+            self._fmin, self._fmax = self.loads.limits(m)
+        except ValueError as exc:
+            raise ValueError(f"scenario {self.name!r}: {exc}") from None
         self._refresh()
 
     def _refresh(self) -> None:
@@ -319,11 +331,14 @@ class Scenario:
         data = {"robots": robots, "outline": num(np.asarray(self.payload.outline).tolist()),
                 "com": num(np.asarray(self.payload.com).tolist()),
                 "attachments": num(self.attachments.tolist()), "arena": num(list(self.arena))}
+        loads = self.loads.fingerprint_data()
+        if loads is not None:  # a scenario without loads keeps the fingerprint it had
+            data["loads"] = {k: v if k == "tension" else num(v) for k, v in loads.items()}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
     def with_payload(self, payload: Payload) -> Scenario:
         """A copy with another payload (e.g. other attachment points)."""
-        return Scenario(self.robots, payload, self.arena, self.name)
+        return Scenario(self.robots, payload, self.arena, self.name, self.loads)
 
     # ------------------------------------------------------------- validation
     def check_base(self, base: ArrayLike, what: str = "base coordinates") -> NDArray[np.float64]:
@@ -517,3 +532,111 @@ class Scenario:
         a = self.attachment_world(self.check_poses(pose))
         return [ag.inverse_kinematics(b[sl], a[i])
                 for i, (ag, sl) in enumerate(zip(self.robots, self._slices))]
+
+    # ------------------------------------------------------------------ loads
+    @property
+    def tension_limits(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Each cable's ``(f_min (m,), f_max (m,))`` in N (``[0, inf)`` without limits)."""
+        return self._fmin.copy(), self._fmax.copy()
+
+    def required_wrench(self, poses: ArrayLike, dt: float) -> NDArray[np.float64]:
+        """The wrench ``(T, 3)`` the cables must produce along the path ``poses (T, 3)`` at
+        time step ``dt`` (payload frame, ``P f = w``; :mod:`cable_envs.model.loads` says how
+        the accelerations and friction are computed)."""
+        p = self.check_poses(poses)
+        if p.ndim != 2 or len(p) < 1:
+            raise ValueError(f"poses must be a path (T, 3), got shape {p.shape}")
+        if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number, got {dt!r}")
+        return self.loads.required_wrench(p, float(dt))
+
+    def _wrench_batch(self, poses, q, wrench, margin: bool):
+        p = self.check_poses(poses).reshape(-1, 3)
+        b = self.check_base(q, "q")
+        b = b.reshape(int(np.prod(b.shape[:-1])), self.dof)
+        n = max(len(p), len(b))
+        if len(p) != len(b):
+            if len(p) == 1:
+                p = np.broadcast_to(p, (n, 3))
+            elif len(b) == 1:
+                b = np.broadcast_to(b, (n, self.dof))
+            else:
+                raise ValueError(f"poses ({len(p)} rows) and q ({len(b)} rows) must match")
+        w = check_wrench(wrench, n)
+        if margin and not np.all(np.isfinite(self._fmax)):
+            raise ValueError(f"scenario {self.name!r}: the capacity margin needs finite tension "
+                             "limits (give tension = [f_min, f_max] in the scenario file)")
+        p = np.ascontiguousarray(p, dtype=float)
+        b = np.ascontiguousarray(b, dtype=float)
+        if self.dof == 0:
+            b = np.zeros((n, 1))
+        feas = np.empty(n, dtype=np.int8)
+        mg = np.empty(n)
+        f = np.empty((n, self.num_cables))
+        feasibility.wrench_analysis(p, b, self._wmap, self._attach, self._inv_lc, w,
+                                    self._fmin, self._fmax, margin, feas, mg, f)
+        unknown = np.flatnonzero(feas == feasibility.FEAS_UNKNOWN)
+        for i in unknown:  # m > 4 with an unbounded tension: decided by an LP
+            feas[i] = self._lp_tensions(p[i], b[i], w[0 if len(w) == 1 else i]) is not None
+        return feas.astype(bool), mg, f
+
+    def feasible(self, poses: ArrayLike, q: ArrayLike, wrench: ArrayLike) -> NDArray[np.bool_]:
+        """Whether the cables can produce ``wrench (N, 3)`` (payload frame; one row for
+        all) at configurations ``poses (N, 3)``, ``q (N, dof)`` with every tension within
+        its limits: exact for any number of cables (:mod:`cable_envs.model.feasibility`)."""
+        return self._wrench_batch(poses, q, wrench, False)[0]
+
+    def capacity_margin(self, poses: ArrayLike, q: ArrayLike, wrench: ArrayLike
+                        ) -> NDArray[np.float64]:
+        """The signed distance ``(N,)`` in N from ``wrench`` to the boundary of the wrench
+        set the cables can produce within their limits (positive inside; moments divided by
+        the characteristic length ``l_c``, see :attr:`inverse_length_scale`); ``-inf`` for a
+        degenerate configuration. Needs finite limits."""
+        return self._wrench_batch(poses, q, wrench, True)[1]
+
+    def tensions(self, poses: ArrayLike, q: ArrayLike, wrench: ArrayLike,
+                 method: str = "closed_form") -> NDArray[np.float64]:
+        """The tension distribution ``(N, m)`` in N: tensions within the limits with
+        ``P f = wrench``; NaN rows where none is found.
+
+        ``method="closed_form"``, compiled: three cables' one solution, four cables' exact
+        least-squares one (nearest the middle of the limits), Pott's improved closed-form
+        method for more (sound; it may miss a few feasible configurations near the
+        boundary: :mod:`cable_envs.model.feasibility`). ``method="lp"``: the exact
+        reference by HiGHS, the tensions nearest the middle of the limits in the largest
+        deviation (every feasible row gets one; slow: one LP a row)."""
+        if method not in ("closed_form", "lp"):
+            raise ValueError(f"method must be 'closed_form' or 'lp', got {method!r}")
+        feas, _, f = self._wrench_batch(poses, q, wrench, False)
+        if method == "closed_form":
+            return f
+        p = self.check_poses(poses).reshape(-1, 3)
+        b = self.check_base(q, "q").reshape(-1, self.dof)
+        n = len(f)
+        w = check_wrench(wrench, n)
+        out = np.full_like(f, np.nan)
+        for i in np.flatnonzero(feas):
+            sol = self._lp_tensions(p[0 if len(p) == 1 else i], b[0 if len(b) == 1 else i],
+                                    w[0 if len(w) == 1 else i])
+            if sol is not None:
+                out[i] = sol
+        return out
+
+    def _lp_tensions(self, pose, q, wrench):
+        """min t s.t. ``P f = w``, ``|f - f_ref| <= t``, limits (HiGHS); None if infeasible."""
+        from scipy.optimize import linprog
+
+        P = self.pulling_map(pose, q)
+        m = self.num_cables
+        fmin, fmax = self._fmin, self._fmax
+        ref = np.where(np.isfinite(fmax), 0.5 * (fmin + np.where(np.isfinite(fmax), fmax, 0)), fmin)
+        c = np.zeros(m + 1)
+        c[-1] = 1.0
+        A_eq = np.hstack([P, np.zeros((3, 1))])
+        A_ub = np.vstack([np.hstack([np.eye(m), -np.ones((m, 1))]),
+                          np.hstack([-np.eye(m), -np.ones((m, 1))])])
+        b_ub = np.concatenate([ref, -ref])
+        bounds = [(lo, None if not np.isfinite(hi) else hi) for lo, hi in zip(fmin, fmax)]
+        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=np.asarray(wrench, float),
+                      bounds=[*bounds, (0, None)], method="highs")
+        return res.x[:m] if res.status == 0 else None

@@ -16,6 +16,17 @@ Schema (every length in metres, angles in degrees)::
                                            #   follow (each kind's ``file_fields``)
     attachment = { vertex = 1 }            # or { edge = 1, fraction = 0.5 }
                                            # or { point = [x, y] }
+    tension = [1.0, 100.0]                 # optional: this cable's limits, N
+
+Loads, all optional (a scenario without them is the paper's massless payload)::
+
+    gravity = [0.0, -9.81]                 # m/s^2 in the plane of motion (vertical plane)
+    friction = 0.3                         # or: Coulomb coefficient against the floor
+    external_wrench = [0.0, 0.0, 0.0]      # fx, fy (world, N), tau (N m)
+    tension = [1.0, 100.0]                 # every cable's default limits, N
+    [payload]
+    mass = 2.0                             # kg
+    inertia = 0.02                         # kg m^2 about the COM
 """
 
 from __future__ import annotations
@@ -33,6 +44,7 @@ else:  # pragma: no cover
 
 from .fields import MAX_COORD, Fields, ScenarioError, ScenarioWarning
 from .geometry_checks import check_geometry
+from .loads import Loads
 from .payload import Attachment, Payload
 from .robots import ROBOT_KINDS, Robot
 from .scenario import Scenario
@@ -68,8 +80,23 @@ def _attachment(spec: Any, where: str, source: str, n_vertices: int) -> Attachme
     )
 
 
+def _triple(f: Fields, key: str) -> tuple[float, float, float]:
+    v = f.get(key, [0.0, 0.0, 0.0])
+    if not (isinstance(v, list) and len(v) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in v)):
+        raise f.fail(key, f"must be three finite numbers [fx, fy, tau] (N, N, N m), got {v!r}")
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+def _tension(f: Fields, key: str) -> tuple[float, float]:
+    lo, hi = f.pair(key, increasing=True)
+    if lo < 0:
+        raise f.fail(key, f"must be [f_min, f_max] in N with 0 <= f_min < f_max, got {[lo, hi]}")
+    return lo, hi
+
+
 def _agent(table: Any, i: int, source: str, n_vertices: int,
-           key: str = "robots") -> tuple[Robot, Attachment]:
+           key: str = "robots") -> tuple[Robot, Attachment, tuple[float, float] | None]:
     where = f"{key}[{i}]"
     f = Fields(table, where, source)
     name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
@@ -86,8 +113,9 @@ def _agent(table: Any, i: int, source: str, n_vertices: int,
     except ValueError as exc:
         raise f.fail("kind", str(exc)) from None
     att = _attachment(f.get("attachment"), f"{where}.attachment", source, n_vertices)
+    tension = _tension(f, "tension") if "tension" in f.table else None
     f.finish()
-    return agent, att
+    return agent, att, tension
 
 
 def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
@@ -108,7 +136,24 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
     if max(abs(c) for v in outline for c in v) > MAX_COORD:
         raise pay.fail("outline", f"must be within +-{MAX_COORD:g} m")
     com = pay.pair("com")
+    mass = pay.number("mass", default=0.0)
+    inertia = pay.number("inertia", default=0.0)
+    for k, v in (("mass", mass), ("inertia", inertia)):
+        if v < 0:
+            raise pay.fail(k, f"must be >= 0, got {v!r}")
     pay.finish()
+    gravity = top.pair("gravity", default=[0.0, 0.0])
+    friction = top.number("friction", default=0.0)
+    if friction < 0:
+        raise top.fail("friction", f"must be >= 0 (a Coulomb coefficient), got {friction!r}")
+    if friction > 0 and any(gravity):
+        raise top.fail("friction", "is a floor's, and gravity in the plane of motion means no "
+                       "floor: give friction or gravity, not both")
+    if friction > 0 and mass == 0:
+        raise top.fail("friction", "needs the payload's mass (payload.mass): its normal load "
+                       "is m g0")
+    external = _triple(top, "external_wrench")
+    default_tension = _tension(top, "tension") if "tension" in top.table else None
     # [[robots]]; files from before the rename say [[agents]], which still loads
     key = "agents" if "agents" in top.table and "robots" not in top.table else "robots"
     if "agents" in top.table and "robots" in top.table:
@@ -117,15 +162,28 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
     if not isinstance(robots_raw, list) or not robots_raw:
         raise top.fail(key, f"must be a non-empty array of tables ([[{key}]])")
     top.finish()
-    pairs = [_agent(t, i, source, len(outline), key) for i, t in enumerate(robots_raw)]
+    triples = [_agent(t, i, source, len(outline), key) for i, t in enumerate(robots_raw)]
+    pairs = [(a, att) for a, att, _ in triples]
     payload = Payload(outline, com, tuple(att for _, att in pairs))
+    limits = [t if t is not None else default_tension for _, _, t in triples]
+    if all(t is None for t in limits):
+        tension = None
+    elif any(t is None for t in limits):
+        i = next(i for i, t in enumerate(limits) if t is None)
+        raise ScenarioError(f"{source}: {key}[{i}].tension: is missing (other cables give "
+                            "theirs): give it here, or every cable's default as a top-level "
+                            "tension = [f_min, f_max]")
+    else:
+        tension = limits
+    loads = Loads(mass, inertia, gravity, friction, external, tension)
     try:
-        scenario = Scenario([a for a, _ in pairs], payload, (*ax, *ay), name)
+        scenario = Scenario([a for a, _ in pairs], payload, (*ax, *ay), name, loads)
     except ValueError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
     robots = [a for a, _ in pairs]
     for field, msg, fatal in check_geometry(robots, payload.outline, payload.com,
-                                            payload.attachments + payload.com, (*ax, *ay), key):
+                                            payload.attachments + payload.com, (*ax, *ay), key,
+                                            loads.moves_mass):
         if fatal:
             raise ScenarioError(f"{source}: {field}: {msg}")
         warnings.warn(f"{source}: {field}: {msg}", ScenarioWarning, stacklevel=3)

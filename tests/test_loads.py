@@ -1,0 +1,226 @@
+"""Payloads with mass and cables with limits: the required wrench, wrench feasibility, the
+tension distribution and the capacity margin, each checked against an independent
+computation (an LP written here, finite differences, Newton-Euler by hand)."""
+
+import math
+import zlib
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from cable_envs.model import BUILTIN_SCENARIOS, Scenario, load_scenario
+from cable_envs.model.loads import FLOOR_GRAVITY, Loads
+from cable_envs.model.scenario_file import BUILTIN_DIR, ScenarioError, scenario_from_dict, tomllib
+
+LIMITS = (1.0, 100.0)
+
+
+def loaded(name: str) -> Scenario:
+    """A built-in with loads: its own, or 2 kg under gravity with [1, 100] N limits."""
+    s = load_scenario(name)
+    if s.loads != Loads():
+        return s
+    return Scenario(s.robots, s.payload, s.arena, f"{name}+load",
+                    Loads(mass=2.0, inertia=0.02, gravity=(0.0, -9.81),
+                          tension=np.tile(LIMITS, (s.num_cables, 1))))
+
+
+def lp_feasible(P, w, fmin, fmax):
+    """Independent: is there ``f`` with ``P f = w`` within the limits (HiGHS)?"""
+    res = linprog(np.zeros(P.shape[1]), A_eq=P, b_eq=w,
+                  bounds=[(a, None if not np.isfinite(b) else b) for a, b in zip(fmin, fmax)],
+                  method="highs")
+    return res.status == 0
+
+
+def random_configs(s: Scenario, n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    lo, hi = s.q_bounds
+    q = s.project(rng.uniform(lo, hi, (n, s.dof)))
+    poses = np.column_stack([rng.uniform(-0.35, 0.35, (n, 2)), rng.uniform(-0.8, 0.8, n)])
+    # wrenches of tensions drawn a little beyond the limits: about half of them feasible
+    fmin, fmax = s.tension_limits
+    top = np.where(np.isfinite(fmax), fmax, 50.0)
+    span = top - fmin
+    f = rng.uniform(fmin - 0.25 * span, top + 0.1 * span, (n, s.num_cables))
+    w = np.einsum("nij,nj->ni", s.pulling_map(poses, q), f)
+    return poses, q, w
+
+
+@pytest.mark.parametrize("name", [*BUILTIN_SCENARIOS, "paper_unlimited"])
+def test_feasibility_and_margin_agree_with_an_lp_on_random_configurations(name):
+    """10^4 random configurations per built-in: ``feasible`` equals the LP's answer, the
+    margin's sign agrees with it, and the closed-form tensions (where found) produce the
+    wrench within the limits; the closed form never calls feasible what the LP does not."""
+    if name == "paper_unlimited":  # the paper's team with no limits at all: [0, inf)
+        s = load_scenario("paper")
+    else:
+        s = loaded(name)
+    n = 10_000
+    poses, q, w = random_configs(s, n, seed=zlib.crc32(name.encode()))
+    feas = s.feasible(poses, q, w)
+    f = s.tensions(poses, q, w)
+    fmin, fmax = s.tension_limits
+    finite = bool(np.isfinite(fmax).all())
+    margin = s.capacity_margin(poses, q, w) if finite else None
+    check = np.random.default_rng(1).choice(n, 600, replace=False)  # the LP on a sample
+    for i in check:
+        P = s.pulling_map(poses[i], q[i])
+        assert feas[i] == lp_feasible(P, w[i], fmin, fmax), (name, i)
+    assert 0.05 < feas.mean() < 0.95  # both answers are exercised
+    found = np.isfinite(f).all(axis=1)
+    assert not np.any(found & ~feas)  # the closed form is sound
+    assert found.sum() >= 0.97 * feas.sum()  # and misses few
+    for i in np.flatnonzero(found)[:400]:
+        P = s.pulling_map(poses[i], q[i])
+        np.testing.assert_allclose(P @ f[i], w[i], atol=1e-7 * max(1.0, np.abs(w[i]).max()))
+        assert np.all(f[i] >= fmin - 1e-9) and np.all(f[i] <= fmax + 1e-9)
+    if margin is not None:
+        sure = np.abs(margin) > 1e-6
+        np.testing.assert_array_equal((margin >= 0)[sure], feas[sure])
+
+
+def test_the_margin_is_the_distance_to_the_wrench_sets_boundary():
+    """Inside, moving the wrench by the margin along the nearest facet's normal reaches the
+    boundary: a wrench ``margin`` away in some direction is infeasible, and every wrench
+    within ``margin`` (sampled on a sphere of radius 0.99 margin) is feasible."""
+    s = loaded("paper")
+    pose, q = np.array([0.05, -0.1, 0.2]), np.array([0.45, 0.55, 0.5, 0.4])
+    w = s.required_wrench(np.tile(pose, (3, 1)), 0.1)[1]
+    mg = s.capacity_margin(pose, q, w)[0]
+    assert mg > 1.0
+    lc = 1.0 / s.inverse_length_scale
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(400, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d_wrench = d * [1.0, 1.0, lc]  # moments in N m: the margin measures them in N / l_c
+    assert s.feasible(np.tile(pose, (400, 1)), q[None], w + 0.99 * mg * d_wrench).all()
+    outside = s.feasible(np.tile(pose, (400, 1)), q[None], w + 1.2 * mg * d_wrench)
+    assert not outside.all()
+
+
+def test_a_square_team_has_one_distribution():
+    s = load_scenario("tow3")
+    rng = np.random.default_rng(3)
+    lo, hi = s.q_bounds
+    for _ in range(50):
+        q = s.project(rng.uniform(lo, hi, s.dof))
+        pose = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-1, 1)])
+        P = s.pulling_map(pose, q)
+        f_true = rng.uniform(2.0, 50.0, 3)
+        w = P @ f_true
+        f = s.tensions(pose, q, w)[0]
+        np.testing.assert_allclose(f, f_true, rtol=1e-8)
+        np.testing.assert_allclose(s.tensions(pose, q, w, method="lp")[0], f_true, rtol=1e-6)
+        assert s.feasible(pose, q, w)[0]
+
+
+def test_the_lp_reference_distribution_is_feasible_and_centred():
+    s = loaded("paper6")
+    poses, q, w = random_configs(s, 200, seed=5)
+    feas = s.feasible(poses, q, w)
+    f = s.tensions(poses, q, w, method="lp")
+    assert np.array_equal(np.isfinite(f).all(axis=1), feas)  # exact: a row for every feasible one
+    fmin, fmax = s.tension_limits
+    for i in np.flatnonzero(feas)[:50]:
+        np.testing.assert_allclose(s.pulling_map(poses[i], q[i]) @ f[i], w[i], atol=1e-6)
+        assert np.all(f[i] >= fmin - 1e-7) and np.all(f[i] <= fmax + 1e-7)
+
+
+def test_the_required_wrench_is_newton_euler_of_the_path():
+    s = Scenario(load_scenario("paper").robots, load_scenario("paper").payload, name="x",
+                 loads=Loads(mass=2.0, inertia=0.05, gravity=(0.0, -9.81),
+                             external=(1.0, 0.5, 0.2)))
+    dt, T = 0.05, 80
+    t = np.arange(T) * dt
+    poses = np.column_stack([0.2 * np.sin(t), 0.1 * t ** 2, 0.3 * np.cos(2 * t)])
+    w = s.required_wrench(poses, dt)
+    # analytic accelerations; the finite differences match them to O(dt^2)
+    acc = np.column_stack([-0.2 * np.sin(t), np.full(T, 0.2), -1.2 * np.cos(2 * t)])
+    F = 2.0 * (acc[:, :2] - [0.0, -9.81]) - [1.0, 0.5]
+    tau = 0.05 * acc[:, 2] - 0.2
+    c, sn = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    want = np.column_stack([c * F[:, 0] + sn * F[:, 1], -sn * F[:, 0] + c * F[:, 1], tau])
+    np.testing.assert_allclose(w[1:-1], want[1:-1], atol=2e-3)
+    # a payload at rest under gravity alone: the cables carry its weight, straight up
+    rest = s.required_wrench(np.zeros((5, 3)), 0.1)
+    np.testing.assert_allclose(rest, np.tile([-1.0, 19.62 - 0.5, -0.2], (5, 1)))
+
+
+def test_floor_friction_opposes_the_motion():
+    s = load_scenario("tow3")
+    m, mu = s.loads.mass, s.loads.friction
+    poses = np.column_stack([np.linspace(0, 0.5, 11), np.zeros(11), np.full(11, 0.4)])
+    w = s.required_wrench(poses, 0.1)  # a constant-speed slide along x, heading 0.4 rad
+    F = mu * m * FLOOR_GRAVITY
+    want = np.array([F * math.cos(0.4), -F * math.sin(0.4), 0.0])  # +x world, in {o}
+    np.testing.assert_allclose(w, np.tile(want, (11, 1)), atol=1e-9)
+    still = s.required_wrench(np.zeros((4, 3)), 0.1)
+    np.testing.assert_array_equal(still, 0.0)  # at rest: no friction asked for
+
+
+def test_some_poses_need_a_reconfiguration_to_be_feasible():
+    """The built-ins' point: at mid-range some poses of a built-in path are infeasible,
+    and another configuration within reach makes them feasible."""
+    from cable_envs.trajectories import make_trajectory
+
+    for name, traj in (("paper_vertical", "fast_eight"), ("tow3", "line")):
+        s = load_scenario(name)
+        poses = make_trajectory(traj, 100)
+        w = s.required_wrench(poses, 0.1)
+        at_mid = s.feasible(poses, s.q_mid[None], w)
+        assert 0 < at_mid.mean() < 1, name
+        bad = int(np.flatnonzero(~at_mid)[0])
+        rng = np.random.default_rng(0)
+        lo, hi = s.q_bounds
+        Q = s.project(rng.uniform(lo, hi, (4000, s.dof)))
+        assert s.feasible(np.tile(poses[bad], (len(Q), 1)), Q, w[bad]).any(), name
+
+
+@pytest.mark.parametrize("edit,msg", [
+    (("mass = 3.0", "mass = -1.0"), r"payload\.mass: must be >= 0"),
+    (("tension = [1.0, 100.0]", "tension = [50.0, 10.0]"), r"tension: must be increasing"),
+    (("tension = [1.0, 100.0]", "tension = [-1.0, 10.0]"), r"tension: must be \[f_min, f_max\]"),
+    (("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81]\nfriction = 0.2"),
+     r"friction: is a floor's"),
+    (("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81]\nexternal_wrench = [1.0, 2.0]"),
+     r"external_wrench: must be three finite numbers"),
+])
+def test_bad_loads_are_refused_naming_the_field(edit, msg):
+    text = (BUILTIN_DIR / "paper_vertical.toml").read_text()
+    assert edit[0] in text
+    with pytest.raises(ScenarioError, match=msg):
+        scenario_from_dict(tomllib.loads(text.replace(edit[0], edit[1], 1)), "pv.toml")
+
+
+def test_a_robots_own_tension_limits_and_the_default():
+    text = (BUILTIN_DIR / "paper_vertical.toml").read_text().replace(
+        'attachment = { vertex = 2 }', 'attachment = { vertex = 2 }\ntension = [2.0, 50.0]')
+    s = scenario_from_dict(tomllib.loads(text), "pv.toml")
+    np.testing.assert_array_equal(s.tension_limits[0], [1.0, 2.0, 1.0, 1.0])
+    np.testing.assert_array_equal(s.tension_limits[1], [100.0, 50.0, 100.0, 100.0])
+    no_default = text.replace("tension = [1.0, 100.0]\n", "", 1)
+    with pytest.raises(ScenarioError, match=r"robots\[0\]\.tension: is missing"):
+        scenario_from_dict(tomllib.loads(no_default), "pv.toml")
+
+
+def test_no_load_leaves_the_scenario_as_it_was():
+    paper = load_scenario("paper")
+    assert paper.loads == Loads()
+    np.testing.assert_array_equal(paper.tension_limits[1], np.inf)
+    with pytest.raises(ValueError, match="capacity margin needs finite tension limits"):
+        paper.capacity_margin(np.zeros(3), paper.q_mid, np.zeros(3))
+    # the fingerprint of a scenario without loads is the one it always had
+    assert paper.fingerprint() == Scenario(paper.robots, paper.payload, paper.arena).fingerprint()
+    assert loaded("paper").fingerprint() != paper.fingerprint()
+
+
+def test_bad_wrench_input_is_refused_by_name():
+    s = loaded("paper")
+    with pytest.raises(ValueError, match=r"wrench must have shape \(2, 3\) or \(3,\)"):
+        s.feasible(np.zeros((2, 3)), np.tile(s.q_mid, (2, 1)), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match=r"wrench row 1 is not finite"):
+        s.feasible(np.zeros((2, 3)), np.tile(s.q_mid, (2, 1)), [[0, 0, 0], [np.nan, 0, 0]])
+    with pytest.raises(ValueError, match="method must be 'closed_form' or 'lp'"):
+        s.tensions(np.zeros(3), s.q_mid, np.zeros(3), method="pott")
