@@ -51,21 +51,23 @@ def test_the_readme_is_short():
 
 
 def test_the_env_docstrings_match_the_envs():
-    """The Gymnasium env's Arguments table names every option; gantry_v0's property
-    table gives the shapes the env has."""
+    """The general Gymnasium env's Arguments table names every option (the gantry-only
+    env refers to it); gantry_v0's property table gives the shapes the env has."""
     from dataclasses import fields
 
     from cable_envs.envs.config import EnvConfig
     from cable_envs.envs.gantry import GantryTransportEnv
+    from cable_envs.envs.transport import CableTransportEnv
     from cable_envs.multi import gantry_v0
 
-    doc = GantryTransportEnv.__doc__
+    assert "CableTransportEnv" in GantryTransportEnv.__doc__
+    doc = CableTransportEnv.__doc__
     for section in ("Description", "Action Space", "Observation Space", "Rewards",
                     "Starting State", "Episode End", "Arguments", "Version History"):
         assert f"## {section}" in doc
     args = doc[doc.index("## Arguments"):doc.index("## Info")]
     for f in fields(EnvConfig):
-        if f.init:
+        if f.init and f.name != "who":  # who: the env's name, set by the env itself
             assert f"``{f.name}``" in args, f.name
     table = gantry_v0.__doc__
     local, glob = gantry_v0.parallel_env(), gantry_v0.parallel_env(obs_mode="global")

@@ -451,16 +451,16 @@ def test_local_observations_add_this_gantrys_probe_and_the_teams_tf_ahead():
 
 
 def test_hard_paths_share_of_episodes_and_their_own_lengths():
-    from cable_envs.envs.core import EnvConfig, GantryCore
+    from cable_envs.envs.core import EnvConfig, TransportCore
     from cable_envs.trajectories import draw_hard
 
     T = 60
-    plain = GantryCore(EnvConfig(trajectory_length=T))
-    off = GantryCore(EnvConfig(trajectory_length=T, hard_paths=0.0))
+    plain = TransportCore(EnvConfig(trajectory_length=T))
+    off = TransportCore(EnvConfig(trajectory_length=T, hard_paths=0.0))
     # 0 leaves the random stream as it was: the same paths as without the option
     np.testing.assert_array_equal(plain.draw_trajectories([np.random.default_rng(3)]),
                                   off.draw_trajectories([np.random.default_rng(3)]))
-    half = GantryCore(EnvConfig(trajectory_length=T, hard_paths=0.5))
+    half = TransportCore(EnvConfig(trajectory_length=T, hard_paths=0.5))
     paths = half.draw_trajectories([np.random.default_rng(s) for s in range(400)])
     hard = [p for p in paths if len(p) != T]
     assert 160 < len(hard) < 240  # about half, binomial(400, 0.5) within 4 sigma
@@ -471,9 +471,9 @@ def test_hard_paths_share_of_episodes_and_their_own_lengths():
     assert min(v for v, p in zip(speed, paths) if len(p) != T) > smooth_peak
     # the drawn path is draw_hard's, from the generator where the env left it
     r = np.random.default_rng(7)
-    got = GantryCore(EnvConfig(trajectory_length=T, hard_paths=1.0)).draw_trajectories([r])[0]
+    got = TransportCore(EnvConfig(trajectory_length=T, hard_paths=1.0)).draw_trajectories([r])[0]
     r2 = np.random.default_rng(7)
-    GantryCore(EnvConfig(trajectory_length=T)).draw_trajectories([r2])  # the smooth draws
+    TransportCore(EnvConfig(trajectory_length=T)).draw_trajectories([r2])  # the smooth draws
     r2.random()
     np.testing.assert_array_equal(got, draw_hard(r2))
     # episodes run to each path's own end, and the vector env autoresets across lengths

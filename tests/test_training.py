@@ -203,7 +203,7 @@ def test_config_round_trip(tmp_path):
     ('[algo_kwargs]\nlearning_rat = 0.1', r"\['learning_rat'\] not accepted by PPO"),
     ('[algo_kwargs]\nseed = 3', r"\['seed'\] not accepted by PPO \(set by the trainer"),
     ('[env]\nv_maxx = 1.0',
-     r"\[env\]: GantryTransport.__init__\(\) got an unexpected keyword argument 'v_maxx'"),
+     r"\[env\]: CableTransport.__init__\(\) got an unexpected keyword argument 'v_maxx'"),
     ('[env]\ntrajectory = "circle"', "env.trajectory must be unset"),
     ('[eval]\ntrajectories = ["spiral"]', "unknown evaluation trajectory 'spiral'"),
     ('mode = "shared"\nalgo = "sac"', r"the multi-agent modes train \[.ppo., .a2c.\] only"),
@@ -649,8 +649,8 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     from agents.drive import action_for, task_of_core
     from cable_envs.envs import GantryTransportEnv
     from cable_envs.trajectories import random_hard
-    from training import imitation as im
     from training.protocol.seeds import SEED_BASES
+    from training.runs import imitation as im
     from training.runs.plan_cache import PlanCache
 
     cfg = tiny("ppo")
@@ -696,8 +696,8 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
 
 def test_hard_demos_skip_paths_near_the_benchmarks():
     from cable_envs.trajectories import make_trajectory, random_hard
-    from training import imitation as im
     from training.protocol.seeds import DEFAULT_TRAJECTORIES
+    from training.runs import imitation as im
 
     # the distance: a copy shifted by (0.03, 0.04) m is 0.05 m away; the common length counts
     p = make_trajectory("circle", 50)

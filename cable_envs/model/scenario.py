@@ -573,8 +573,12 @@ class Scenario:
         feas = np.empty(n, dtype=np.int8)
         mg = np.empty(n)
         f = np.empty((n, self.num_cables))
-        feasibility.wrench_analysis(p, b, self._wmap, self._attach, self._inv_lc, w,
-                                    self._fmin, self._fmax, margin, feas, mg, f)
+        if self.num_cables == 4 and np.all(np.isfinite(self._fmax)):  # the scalar fast path
+            feasibility.wrench_analysis4(p, b, self._wmap, self._attach, self._inv_lc, w,
+                                         self._fmin, self._fmax, feas, mg, f)
+        else:
+            feasibility.wrench_analysis(p, b, self._wmap, self._attach, self._inv_lc, w,
+                                        self._fmin, self._fmax, margin, feas, mg, f)
         unknown = np.flatnonzero(feas == feasibility.FEAS_UNKNOWN)
         for i in unknown:  # m > 4 with an unbounded tension: decided by an LP
             feas[i] = self._lp_tensions(p[i], b[i], w[0 if len(w) == 1 else i]) is not None

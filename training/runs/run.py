@@ -15,6 +15,7 @@ import io
 import math
 import time
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -147,8 +148,7 @@ class Run:
         for i, key in enumerate(keys):
             venv = self.vec_env(key)
             shift = seed_offset + (i if len(keys) > 1 else 0)
-            model_cfg = self.cfg if shift == 0 else TrainConfig(
-                **{**self.cfg.__dict__, "seed": self.cfg.seed + shift})
+            model_cfg = self.cfg if shift == 0 else replace(self.cfg, seed=self.cfg.seed + shift)
             self.models[key] = build_model(model_cfg, venv, None)
             self.vecnorms[key] = venv if self.cfg.normalize.obs else None
 

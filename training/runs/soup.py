@@ -20,6 +20,7 @@ import argparse
 import io
 import zipfile
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -27,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from training.base.algos import build_model
-from training.base.config import SoupConfig, TrainConfig, dump_config, load_config, tomllib
+from training.base.config import SoupConfig, dump_config, load_config, tomllib
 from training.base.policy_file import (
     PolicyFileError,
     load_bundle,
@@ -162,7 +163,7 @@ def _run(args: argparse.Namespace) -> int:
 def soup_key(cfg) -> str:
     """What a fine-tune depends on: the config but its ``[soup]`` table (more runs or
     another clone weight reuse the finished fine-tunes)."""
-    return dump_config(TrainConfig(**{**cfg.__dict__, "soup": SoupConfig()}))
+    return dump_config(replace(cfg, soup=SoupConfig()))
 
 
 class SoupRun:
@@ -209,7 +210,7 @@ class SoupRun:
             with zipfile.ZipFile(clone) as z:
                 self._clone = (vns, {key: z.read(f"model_{key}.zip") for key in run.keys()})
         vns, model_bytes = self._clone
-        seed_cfg = TrainConfig(**{**run.cfg.__dict__, "seed": run.cfg.seed + i})
+        seed_cfg = replace(run.cfg, seed=run.cfg.seed + i)
         for key in run.keys():
             venv = run.vec_env(key)
             model = build_model(seed_cfg, venv, None)
