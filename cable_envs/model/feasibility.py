@@ -263,11 +263,29 @@ def _facet(ax, ay, az, bx, by, bz, ha, hb, da, db, ex, ey, ez):
     return s / nn if nn > 1e-12 else np.inf
 
 
+_BLOCK = 256
+
+
+@nb.njit(inline="always", fastmath=_FAST, error_model="numpy")
+def _bound(fp, u, lo, hi, tol):
+    """The interval of ``lambda`` keeping ``fp + lambda u`` in ``[lo - tol, hi + tol]``
+    (branch-free: ``u`` is never 0 where the configuration has rank 3, see the caller)."""
+    iu = 1.0 / u
+    t1 = (lo - tol - fp) * iu
+    t2 = (hi + tol - fp) * iu
+    return min(t1, t2), max(t1, t2)
+
+
 @nb.njit(cache=True, fastmath=_FAST, error_model="numpy")
 def wrench_analysis4(poses, q, wmap, attach, inv_lc, wrench, fmin, fmax, feasible, margin,
                      tensions):
-    """:func:`wrench_analysis` for four cables, every step in closed form and scalars (the
-    fast path: no LP, no arrays per configuration). ``fmax`` finite; the margin always."""
+    """:func:`wrench_analysis` for four cables, every step in closed form on scalars (the
+    fast path: no LP, no arrays per configuration; in blocks, a first pass places the
+    winches, a second, branch-free, does the rest). ``fmax`` finite; the margin always.
+
+    A zero entry of the null vector means three columns are dependent; the Gram
+    determinant of such a configuration is not zero in general, so it is caught by the
+    entry's size instead (degenerate, as a cable too short)."""
     min_len2 = (LENGTH_TOL / inv_lc) ** 2
     px0, py0, px1, py1 = attach[0, 0], attach[0, 1], attach[1, 0], attach[1, 1]
     px2, py2, px3, py3 = attach[2, 0], attach[2, 1], attach[3, 0], attach[3, 1]
@@ -277,83 +295,89 @@ def wrench_analysis4(poses, q, wmap, attach, inv_lc, wrench, fmin, fmax, feasibl
     d0, d1, d2, d3 = 0.5 * (hi0 - lo0), 0.5 * (hi1 - lo1), 0.5 * (hi2 - lo2), 0.5 * (hi3 - lo3)
     tol = FEAS_TOL * max(1.0, max(max(hi0, hi1), max(hi2, hi3)))
     one = wrench.shape[0] == 1
-    for k in range(poses.shape[0]):
-        x, y, ph = poses[k, 0], poses[k, 1], poses[k, 2]
-        kw = 0 if one else k
-        s, c = sincos(ph)
-        w0 = c * wrench[kw, 0] - s * wrench[kw, 1]
-        w1 = s * wrench[kw, 0] + c * wrench[kw, 1]
-        w2 = wrench[kw, 2] * inv_lc
-        qk = q[k]
-        wx, wy = winch_at(0, qk, wmap)
-        a0, b0, c0, s0 = _unit_column(x, y, s, c, wx, wy, px0, py0, inv_lc, min_len2)
-        wx, wy = winch_at(1, qk, wmap)
-        a1, b1, c1, s1 = _unit_column(x, y, s, c, wx, wy, px1, py1, inv_lc, min_len2)
-        wx, wy = winch_at(2, qk, wmap)
-        a2, b2, c2, s2 = _unit_column(x, y, s, c, wx, wy, px2, py2, inv_lc, min_len2)
-        wx, wy = winch_at(3, qk, wmap)
-        a3, b3, c3, s3 = _unit_column(x, y, s, c, wx, wy, px3, py3, inv_lc, min_len2)
-        h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
-        # G = P P^T and its adjugate: the least-norm solution f_p = P^T G^-1 w
-        g00 = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3
-        g01 = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
-        g02 = a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3
-        g11 = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3
-        g12 = b0 * c0 + b1 * c1 + b2 * c2 + b3 * c3
-        g22 = c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3
-        A = g11 * g22 - g12 * g12
-        B = g02 * g12 - g01 * g22
-        C = g01 * g12 - g02 * g11
-        det = g00 * A + g01 * B + g02 * C
-        bad = s0 | s1 | s2 | s3 | (not abs(det) > RANK_TOL * (g00 + g11 + g22) ** 3)
-        inv = 1.0 / det if not bad else 0.0
-        D = g00 * g22 - g02 * g02
-        E = g01 * g02 - g00 * g12
-        F = g00 * g11 - g01 * g01
-        y0 = (A * w0 + B * w1 + C * w2) * inv
-        y1 = (B * w0 + D * w1 + E * w2) * inv
-        y2 = (C * w0 + E * w1 + F * w2) * inv
-        fp0 = a0 * y0 + b0 * y1 + c0 * y2
-        fp1 = a1 * y0 + b1 * y1 + c1 * y2
-        fp2 = a2 * y0 + b2 * y1 + c2 * y2
-        fp3 = a3 * y0 + b3 * y1 + c3 * y2
-        hn = np.sqrt(h0 * h0 + h1 * h1 + h2 * h2 + h3 * h3)
-        ih = 1.0 / hn if hn > 0.0 else 0.0
-        u0, u1, u2, u3 = h0 * ih, h1 * ih, h2 * ih, h3 * ih
-        # the interval of lambda with f_p + lambda u in the box (u_j = 0 never here: rank 3
-        # with a zero null entry would make three columns dependent, caught by det)
-        lo_l, hi_l = -np.inf, np.inf
-        for fp, u, lo_, hi_ in ((fp0, u0, lo0, hi0), (fp1, u1, lo1, hi1), (fp2, u2, lo2, hi2),
-                                (fp3, u3, lo3, hi3)):
-            if abs(u) > 1e-12:
-                t1 = (lo_ - tol - fp) / u
-                t2 = (hi_ + tol - fp) / u
-                lo_l = max(lo_l, min(t1, t2))
-                hi_l = min(hi_l, max(t1, t2))
-            elif fp < lo_ - tol or fp > hi_ + tol:
-                lo_l = np.inf
-        ok = (not bad) and lo_l <= hi_l
-        feasible[k] = 1 if ok else 0
-        if ok:
+    n_cfg = poses.shape[0]
+    buf = np.empty((14, _BLOCK))
+    X, Y, PH, W0, W1, W2 = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]
+    WX = buf[6:10]
+    WY = buf[10:14]
+    for start in range(0, n_cfg, _BLOCK):
+        nb_ = min(_BLOCK, n_cfg - start)
+        for i in range(nb_):
+            k = start + i
+            kw = 0 if one else k
+            X[i] = poses[k, 0]
+            Y[i] = poses[k, 1]
+            PH[i] = poses[k, 2]
+            W0[i] = wrench[kw, 0]
+            W1[i] = wrench[kw, 1]
+            W2[i] = wrench[kw, 2]
+            for j in range(4):
+                wx, wy = winch_at(j, q[k], wmap)
+                WX[j, i] = wx
+                WY[j, i] = wy
+        for i in range(nb_):
+            k = start + i
+            x, y = X[i], Y[i]
+            s, c = sincos(PH[i])
+            w0 = c * W0[i] - s * W1[i]  # payload frame -> world
+            w1 = s * W0[i] + c * W1[i]
+            w2 = W2[i] * inv_lc
+            a0, b0, c0, s0 = _unit_column(x, y, s, c, WX[0, i], WY[0, i], px0, py0, inv_lc, min_len2)
+            a1, b1, c1, s1 = _unit_column(x, y, s, c, WX[1, i], WY[1, i], px1, py1, inv_lc, min_len2)
+            a2, b2, c2, s2 = _unit_column(x, y, s, c, WX[2, i], WY[2, i], px2, py2, inv_lc, min_len2)
+            a3, b3, c3, s3 = _unit_column(x, y, s, c, WX[3, i], WY[3, i], px3, py3, inv_lc, min_len2)
+            h0, h1, h2, h3 = _null4(a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3)
+            # G = P P^T and its adjugate: the least-norm solution f_p = P^T G^-1 w
+            g00 = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3
+            g01 = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
+            g02 = a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3
+            g11 = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3
+            g12 = b0 * c0 + b1 * c1 + b2 * c2 + b3 * c3
+            g22 = c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3
+            A = g11 * g22 - g12 * g12
+            B = g02 * g12 - g01 * g22
+            C = g01 * g12 - g02 * g11
+            D = g00 * g22 - g02 * g02
+            E = g01 * g02 - g00 * g12
+            F = g00 * g11 - g01 * g01
+            det = g00 * A + g01 * B + g02 * C
+            hn = np.sqrt(h0 * h0 + h1 * h1 + h2 * h2 + h3 * h3)
+            hmin = min(min(abs(h0), abs(h1)), min(abs(h2), abs(h3)))
+            bad = (s0 | s1 | s2 | s3 | (abs(det) <= RANK_TOL * (g00 + g11 + g22) ** 3)
+                   | (hmin <= 1e-12 * hn))
+            inv = 1.0 / (det if not bad else 1.0)
+            ih = 1.0 / (hn if not bad else 1.0)
+            y0 = (A * w0 + B * w1 + C * w2) * inv
+            y1 = (B * w0 + D * w1 + E * w2) * inv
+            y2 = (C * w0 + E * w1 + F * w2) * inv
+            fp0 = a0 * y0 + b0 * y1 + c0 * y2
+            fp1 = a1 * y0 + b1 * y1 + c1 * y2
+            fp2 = a2 * y0 + b2 * y1 + c2 * y2
+            fp3 = a3 * y0 + b3 * y1 + c3 * y2
+            u0, u1, u2, u3 = h0 * ih, h1 * ih, h2 * ih, h3 * ih
+            l0, r0 = _bound(fp0, u0 if not bad else 1.0, lo0, hi0, tol)
+            l1, r1 = _bound(fp1, u1 if not bad else 1.0, lo1, hi1, tol)
+            l2, r2 = _bound(fp2, u2 if not bad else 1.0, lo2, hi2, tol)
+            l3, r3 = _bound(fp3, u3 if not bad else 1.0, lo3, hi3, tol)
+            lo_l = max(max(l0, l1), max(l2, l3))
+            hi_l = min(min(r0, r1), min(r2, r3))
+            ok = (lo_l <= hi_l) & ~bad
             lam = u0 * (m0 - fp0) + u1 * (m1 - fp1) + u2 * (m2 - fp2) + u3 * (m3 - fp3)
             lam = min(max(lam, lo_l), hi_l)
-            tensions[k, 0] = min(max(fp0 + lam * u0, lo0), hi0)
-            tensions[k, 1] = min(max(fp1 + lam * u1, lo1), hi1)
-            tensions[k, 2] = min(max(fp2 + lam * u2, lo2), hi2)
-            tensions[k, 3] = min(max(fp3 + lam * u3, lo3), hi3)
-        else:
-            tensions[k, :] = np.nan
-        if bad:
-            margin[k] = -np.inf
-            continue
-        # the margin: six facets, one per pair of columns (complement in the null entries)
-        ex = w0 - (a0 * m0 + a1 * m1 + a2 * m2 + a3 * m3)
-        ey = w1 - (b0 * m0 + b1 * m1 + b2 * m2 + b3 * m3)
-        ez = w2 - (c0 * m0 + c1 * m1 + c2 * m2 + c3 * m3)
-        mg = _facet(a0, b0, c0, a1, b1, c1, h2, h3, d2, d3, ex, ey, ez)
-        mg = min(mg, _facet(a0, b0, c0, a2, b2, c2, h1, h3, d1, d3, ex, ey, ez))
-        mg = min(mg, _facet(a0, b0, c0, a3, b3, c3, h1, h2, d1, d2, ex, ey, ez))
-        mg = min(mg, _facet(a1, b1, c1, a2, b2, c2, h0, h3, d0, d3, ex, ey, ez))
-        mg = min(mg, _facet(a1, b1, c1, a3, b3, c3, h0, h2, d0, d2, ex, ey, ez))
-        mg = min(mg, _facet(a2, b2, c2, a3, b3, c3, h0, h1, d0, d1, ex, ey, ez))
-        margin[k] = mg
+            nan = np.nan
+            feasible[k] = 1 if ok else 0
+            tensions[k, 0] = min(max(fp0 + lam * u0, lo0), hi0) if ok else nan
+            tensions[k, 1] = min(max(fp1 + lam * u1, lo1), hi1) if ok else nan
+            tensions[k, 2] = min(max(fp2 + lam * u2, lo2), hi2) if ok else nan
+            tensions[k, 3] = min(max(fp3 + lam * u3, lo3), hi3) if ok else nan
+            # the margin: six facets, one per pair of columns (complement in the null entries)
+            ex = w0 - (a0 * m0 + a1 * m1 + a2 * m2 + a3 * m3)
+            ey = w1 - (b0 * m0 + b1 * m1 + b2 * m2 + b3 * m3)
+            ez = w2 - (c0 * m0 + c1 * m1 + c2 * m2 + c3 * m3)
+            mg = _facet(a0, b0, c0, a1, b1, c1, h2, h3, d2, d3, ex, ey, ez)
+            mg = min(mg, _facet(a0, b0, c0, a2, b2, c2, h1, h3, d1, d3, ex, ey, ez))
+            mg = min(mg, _facet(a0, b0, c0, a3, b3, c3, h1, h2, d1, d2, ex, ey, ez))
+            mg = min(mg, _facet(a1, b1, c1, a2, b2, c2, h0, h3, d0, d3, ex, ey, ez))
+            mg = min(mg, _facet(a1, b1, c1, a3, b3, c3, h0, h2, d0, d2, ex, ey, ez))
+            mg = min(mg, _facet(a2, b2, c2, a3, b3, c3, h0, h1, d0, d1, ex, ey, ez))
+            margin[k] = -np.inf if bad else mg
