@@ -8,7 +8,7 @@ from cable_envs.model import BUILTIN_SCENARIOS, MobileBase, load_scenario
 from cable_envs.model.regions import inside_polygon, project_planar
 from cable_envs.model.scenario_file import ScenarioError, scenario_from_dict
 
-TEAMS = list(BUILTIN_SCENARIOS)  # paper, mixed, mobile, paper6
+TEAMS = list(BUILTIN_SCENARIOS)  # paper, mixed, mobile, paper6, arms, tow3, paper_vertical
 
 
 # ------------------------------------------------------------------ the model
@@ -32,12 +32,15 @@ def test_the_compiled_tf_equals_the_pulling_map_route_for_every_team(name):
 
     s = load_scenario(name)
     rng = np.random.default_rng(3)
-    q = rng.uniform(*s.q_bounds, size=(300, s.dof))
+    q = s.project(rng.uniform(*s.q_bounds, size=(300, s.dof)))
     poses = np.column_stack([rng.uniform(-0.4, 0.4, (300, 2)), rng.uniform(-1, 1, 300)])
     fast = s.tension_factor(poses, q)
     slow = tension_factor(s.pulling_map(poses, q), method="highs")
     np.testing.assert_allclose(fast, slow, atol=1e-7)
-    assert (fast > 0).mean() > 0.05  # a test that sees closed configurations too
+    if s.num_cables > 3:
+        assert (fast > 0).mean() > 0.05  # a test that sees closed configurations too
+    else:  # three cables never close a planar payload (the towing team needs no closure)
+        assert np.all(fast == -1.0)
 
 
 def test_polygon_regions_load_project_and_are_checked(tmp_path):

@@ -84,7 +84,8 @@ def _max_cable(core) -> float:
     (each kind's reach, and the ends of its bounds) and the arena, plus the payload."""
     s = core.scenario
     xmin, xmax, ymin, ymax = _arena(core)
-    pts = [s.winch_positions(core.lo), s.winch_positions(core.hi), [[xmin, ymin], [xmax, ymax]]]
+    pts = [s.winch_positions_unchecked(core.lo), s.winch_positions_unchecked(core.hi),
+           [[xmin, ymin], [xmax, ymax]]]
     pts += [r.reach() for r in s.robots]
     span = np.ptp(np.vstack(pts), axis=0)
     return float(np.hypot(*span) + np.abs(core.attach).max() * 2)

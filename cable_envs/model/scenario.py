@@ -388,7 +388,12 @@ class Scenario:
     # -------------------------------------------------------------- geometry
     def winch_positions(self, base: ArrayLike) -> NDArray[np.float64]:
         """World positions ``(m, 2)`` (or ``(..., m, 2)``) of the cable exit points."""
-        b = self.check_base(base)
+        return self.winch_positions_unchecked(self.check_base(base))
+
+    def winch_positions_unchecked(self, b: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`winch_positions` of ``b (..., dof)`` without checking it is admissible
+        (for bounds of spaces: a region's box corners may lie outside its polygon)."""
+        b = np.asarray(b, dtype=float)
         if self._rails is not None:
             origin, direction = self._rails
             return origin + b[..., :, None] * direction
