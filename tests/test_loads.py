@@ -224,3 +224,100 @@ def test_bad_wrench_input_is_refused_by_name():
         s.feasible(np.zeros((2, 3)), np.tile(s.q_mid, (2, 1)), [[0, 0, 0], [np.nan, 0, 0]])
     with pytest.raises(ValueError, match="method must be 'closed_form' or 'lp'"):
         s.tensions(np.zeros(3), s.q_mid, np.zeros(3), method="pott")
+
+
+# ------------------------------------------------------------------ the envs
+@pytest.mark.parametrize("name", ["tow3", "paper_vertical"])
+def test_the_envs_reward_is_the_models_margin_and_all_three_agree(name):
+    import gymnasium as gym
+
+    from cable_envs.multi import transport_v0
+
+    s = load_scenario(name)
+    single = gym.make("cable_envs/CableTransport-v0", scenario=name).unwrapped
+    assert single.config.reward_weights == {"margin": 1.0}  # a loaded scenario's default
+    vec = gym.make_vec("cable_envs/CableTransport-v0", num_envs=3,
+                       vectorization_mode="vector_entry_point", scenario=name)
+    par = transport_v0.parallel_env(scenario=name, obs_mode="global")
+    o1, info = single.reset(seed=7)
+    ov, _ = vec.reset(seed=[7, 8, 9])
+    par.reset(seed=7)
+    traj = single.trajectory
+    want_w = s.required_wrench(traj, single.config.dt)
+    scale = np.nanmax(np.where(np.isfinite(s.tension_limits[1]), s.tension_limits[1], np.nan))
+    rng = np.random.default_rng(1)
+    sl = par.agent_slices
+    seen = set()
+    for _ in range(40):
+        a = rng.uniform(-1.3, 1.3, size=(3, s.dof)).astype(np.float32)
+        o1, r1, *_, info = single.step(a[0])
+        ov, rv, *_, vinfo = vec.step(a)
+        _, rp, *_ = par.step({ag: a[0, sl[ag]] for ag in par.possible_agents})
+        np.testing.assert_array_equal(o1, ov[0])
+        assert r1 == rv[0] == rp[par.possible_agents[0]]
+        pose, q = info["pose"], info["q"]
+        np.testing.assert_allclose(info["required_wrench"], want_w[info["step"]])
+        margin = s.capacity_margin(pose, q, info["required_wrench"])[0]
+        assert info["margin"] == pytest.approx(margin, rel=1e-9, abs=1e-9)
+        assert r1 == pytest.approx(np.clip(margin / scale, -1, 1), abs=1e-12)
+        assert info["feasible"] == s.feasible(pose, q, info["required_wrench"])[0]
+        if info["feasible"]:
+            P = s.pulling_map(pose, q)
+            np.testing.assert_allclose(P @ info["cable_tensions"], info["required_wrench"],
+                                       atol=1e-7)
+        else:
+            np.testing.assert_array_equal(info["cable_tensions"], 0.0)  # never NaN
+        np.testing.assert_array_equal(vinfo["margin"][0], info["margin"])
+        seen.add(info["feasible"])
+    assert seen == {True, False}  # both kinds of step were checked
+
+
+def test_infeasible_terminate_ends_the_episode_and_penalty_does_not():
+    import gymnasium as gym
+
+    env = gym.make("cable_envs/CableTransport-v0", scenario="tow3", infeasible="terminate",
+                   reward_weights={"feasible": 1.0})
+    env.reset(seed=0)
+    *_, r, term, trunc, info = env.step(np.zeros(6, np.float32))
+    assert not info["feasible"] and term and not trunc and r == -1.0
+    env = gym.make("cable_envs/CableTransport-v0", scenario="tow3",
+                   reward_weights={"feasible": 1.0})
+    env.reset(seed=0)
+    *_, r, term, _, info = env.step(np.zeros(6, np.float32))
+    assert not info["feasible"] and not term and r == -1.0
+    with pytest.raises(ValueError, match=r"CableTransport: infeasible must be one of "
+                                         r"\('penalty', 'terminate'\)"):
+        gym.make("cable_envs/CableTransport-v0", scenario="tow3", infeasible="drop")
+
+
+def test_the_wrench_ahead_part_observes_the_paths_next_wrenches():
+    import gymnasium as gym
+
+    from cable_envs.envs.observations import OBS_PARTS
+
+    env = gym.make("cable_envs/CableTransport-v0", scenario="paper_vertical", horizon=3,
+                   obs_include=[*OBS_PARTS, "wrench_ahead"]).unwrapped
+    obs, _ = env.reset(seed=2)
+    s = env.scenario
+    w = s.required_wrench(env.trajectory, env.config.dt)
+    names = env.observation_names
+    i = names.index("wrench1_fx")
+    assert names[i:i + 9] == [f"wrench{h}_{e}" for h in (1, 2, 3) for e in ("fx", "fy", "tau")]
+    scale = np.array([1.0, 1.0, s.inverse_length_scale]) / 100.0
+    np.testing.assert_allclose(obs[i:i + 9], (w[1:4] * scale).ravel(), rtol=1e-6, atol=1e-7)
+    from cable_envs.multi import transport_v0
+
+    par = transport_v0.parallel_env(scenario="paper_vertical", horizon=3,
+                                    obs_include=[*OBS_PARTS, "wrench_ahead"])
+    o, _ = par.reset(seed=2)
+    assert all("wrench3_tau" in par.observation_names[a] for a in par.possible_agents)
+
+
+def test_the_paper_keeps_its_reward_and_needs_no_loads():
+    import gymnasium as gym
+
+    env = gym.make("cable_envs/GantryTransport-v0").unwrapped
+    assert env.config.reward_weights == {"tf": 1.0} and not env.core.loaded
+    env.reset(seed=0)
+    info = env.step(np.zeros(4, np.float32))[-1]
+    assert "margin" not in info

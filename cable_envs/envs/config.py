@@ -25,6 +25,7 @@ __all__ = ["ACTION_MODES", "AHEAD_STEPS", "OBS_PARTS", "OPTIONAL_OBS_PARTS", "PR
 AHEAD_STEPS = (5, 10, 15, 20)
 RESET_OPTIONS = ("trajectory", "initial_positions")
 ACTION_MODES = ("position", "velocity")
+INFEASIBLE_MODES = ("penalty", "terminate")
 #: the fields that are the decision problem's (validated by :class:`Problem`)
 PROBLEM_FIELDS = tuple(f.name for f in fields(Problem))
 
@@ -60,7 +61,12 @@ class EnvConfig:
     #: the "ahead" observation part: poses ahead at which it evaluates the current carriages
     ahead_steps: tuple[int, ...] = AHEAD_STEPS
     closure_reward: float = -1.0  #: the "tf" term outside wrench closure
-    reward_weights: dict[str, float] = field(default_factory=lambda: {"tf": 1.0})
+    #: the reward's terms and weights; None: ``{"tf": 1.0}``, or ``{"margin": 1.0}`` for a
+    #: scenario with loads (a payload's mass or tension limits: what it must hold)
+    reward_weights: dict[str, float] | None = None
+    #: a step where the cables cannot produce the required wrench: "penalty" (the reward
+    #: terms say so, the episode goes on) or "terminate" (it ends, as a real load drops)
+    infeasible: str = "penalty"
     #: the env whose options these are: every error message starts with it
     who: str = field(default="CableTransport", repr=False, compare=False)
     problem: Problem = field(init=False, repr=False, compare=False)
@@ -119,7 +125,12 @@ class EnvConfig:
         v = self.closure_reward
         if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v)):
             raise bad("closure_reward", f"must be a finite number, got {v!r}")
-        object.__setattr__(self, "reward_weights", _check_weights(self.reward_weights, bad))
+        weights = self.reward_weights
+        if weights is None:
+            weights = {"margin": 1.0} if problem.load_scenario().loads.is_loaded else {"tf": 1.0}
+        object.__setattr__(self, "reward_weights", _check_weights(weights, bad))
+        if self.infeasible not in INFEASIBLE_MODES:
+            raise bad("infeasible", f"must be one of {INFEASIBLE_MODES}, got {self.infeasible!r}")
 
 
 def _check_weights(weights: Any, bad) -> dict[str, float]:

@@ -26,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from ..model import feasibility
 from ..trajectories import (
     N_PARAMS,
     draw_hard,
@@ -126,6 +127,24 @@ class TransportCore:
         self.obs_index = self._obs_index(config.obs_include)
         self._all = np.arange(self.N)
         self._velocity = config.action_mode == "velocity"
+        # loads: the wrench each pose of each env's path requires, and what the cables can do
+        loads = s.loads
+        self.loaded = loads.is_loaded
+        self.fmin, self.fmax = s.tension_limits
+        finite = self.fmax[np.isfinite(self.fmax)]
+        #: the force scale of the margin reward and the wrench observation (N)
+        self.force_scale = float(finite.max()) if finite.size else 1.0
+        self.wrench = np.zeros((self.N, self.t_max, 3))
+        self.feasible = np.ones(self.N, dtype=bool)
+        self.margin = np.full(self.N, np.inf)
+        self.cable_tensions = np.zeros((self.N, self.m))
+        self.margin_reward = np.ones(self.N)
+        self._feas = np.ones(self.N, dtype=np.int8)
+        self._poses, self._w = np.zeros((self.N, 3)), np.zeros((self.N, 3))
+        self._q_loads = self.q if self.d else np.zeros((self.N, 1))  # the kernels read q[k]
+        self._four = self.m == 4 and bool(np.all(np.isfinite(self.fmax)))
+        self._undecided = self.m > 4 and not np.all(np.isfinite(self.fmax))
+        self._terminate_infeasible = config.infeasible == "terminate"
 
     @property
     def q_init(self) -> NDArray[np.float64]:
@@ -187,6 +206,15 @@ class TransportCore:
             self.traj[i, :T] = tr
             self.t_len[i] = T
         self.k[idx] = 0
+        if self.loaded:
+            if self.wrench.shape[1] < self.traj.shape[1]:
+                grown = np.zeros((self.N, self.traj.shape[1], 3))
+                grown[:, : self.wrench.shape[1]] = self.wrench
+                self.wrench = grown
+            for i in np.asarray(idx).reshape(-1):
+                T = int(self.t_len[i])
+                self.wrench[i, :T] = self.scenario.loads.required_wrench(self.traj[i, :T],
+                                                                         self.config.dt)
         self.q_start[idx] = self.q_default if start is None else start
         self.q[idx] = self.q_start[idx]
         self.dq_prev[idx] = 0.0
@@ -248,10 +276,25 @@ class TransportCore:
             parts.evaluate_rails(idx, self.traj, self.k, self.q, *self.rails, self.attach,
                                  self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
                                  self.angles, self.closure_reward, self.tf_reward)
-            return
-        parts.evaluate(idx, self.traj, self.k, self.q, self.wmap, self.attach, self.inv_lc,
-                       self.tf, self.status, self.tensions, self.lengths, self.angles,
-                       self.closure_reward, self.tf_reward)
+        else:
+            parts.evaluate(idx, self.traj, self.k, self.q, self.wmap, self.attach,
+                           self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
+                           self.angles, self.closure_reward, self.tf_reward)
+        if self.loaded:
+            self._evaluate_loads()
+
+    def _evaluate_loads(self) -> None:
+        """Feasibility, capacity margin and the tensions in N of every env's configuration
+        for the wrench its current pose requires (:func:`parts.evaluate_loads`); an
+        undecided row (more than four cables, an unbounded limit) by an LP."""
+        parts.evaluate_loads(self.traj, self.k, self.wrench, self._q_loads, self.wmap,
+                             self.attach, self.inv_lc, self.fmin, self.fmax, self._four,
+                             self.force_scale, self._poses, self._w, self._feas, self.margin,
+                             self.cable_tensions, self.feasible, self.margin_reward)
+        if self._undecided:
+            for i in np.flatnonzero(self._feas == feasibility.FEAS_UNKNOWN):
+                ok = self.scenario._lp_tensions(self._poses[i], self.q[i], self._w[i]) is not None
+                self._feas[i], self.feasible[i] = ok, ok
 
     def _observe(self) -> None:
         parts.features(self.traj, self.t_len, self.k, self.q, self.lo, self.hi, self.lengths,
@@ -287,5 +330,7 @@ class TransportCore:
         self._evaluate(self._all)
         self._observe()
         self._reward()
+        if self._terminate_infeasible:  # the load drops: the episode ends here
+            return self.done | ~self.feasible
         return self.done.copy()
 

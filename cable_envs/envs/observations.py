@@ -11,6 +11,7 @@ lays out its feature columns from it, in registry order; ``obs_include`` picks t
 ``tf``     the TF of the current configuration (-1 outside closure)
 ``probe``  optional: the TF landscape at the next pose around ``q``
 ``ahead``  optional: the TF of staying put ``ahead_steps`` poses on
+``wrench_ahead`` optional: the wrench the next ``horizon`` poses require (loads)
 =========  ==================================================================
 
 The five default parts and the two optional ones are computed by the compiled kernels of
@@ -140,6 +141,25 @@ _add(ObservationPart("ahead", lambda c: len(c.ahead_steps),
                      lambda c: [f"ahead_tf{h}" for h in c.ahead_steps],
                      lambda c: ([-1.0] * len(c.ahead_steps), [1.0] * len(c.ahead_steps)),
                      doc="TF of the current configuration ahead_steps poses on"))
+def _wrench_ahead(core) -> NDArray[np.float64]:
+    """The required wrench at the next ``horizon`` poses (the last past the end), forces
+    over the force scale, the moment also over ``l_c``: what the path will ask of the
+    cables (zero for a scenario without loads)."""
+    K = max(core.K, 1)
+    out = np.empty((core.N, 3 * K))
+    i = np.arange(core.N)
+    scale = np.array([1.0, 1.0, core.inv_lc]) / core.force_scale
+    for h in range(1, K + 1):
+        kk = np.minimum(core.k + h, core.t_len - 1)
+        out[:, 3 * (h - 1): 3 * h] = core.wrench[i, kk] * scale
+    return out
+
+
+_add(ObservationPart(
+    "wrench_ahead", lambda c: 3 * max(c.K, 1),
+    lambda c: [f"wrench{h}_{e}" for h in range(1, max(c.K, 1) + 1) for e in ("fx", "fy", "tau")],
+    lambda c: ([-10.0] * 3 * max(c.K, 1), [10.0] * 3 * max(c.K, 1)), _wrench_ahead,
+    doc="the required wrench at the next horizon poses, over the force scale"))
 _BUILT_IN = frozenset(OBSERVATION_PARTS)
 #: the default observation's parts, in order
 OBS_PARTS = tuple(n for n, p in OBSERVATION_PARTS.items() if p.default)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..model.feasibility import wrench_analysis, wrench_analysis4
 from ..model.kernels import (
     CLOSED,
     DEGENERATE,
@@ -30,7 +31,7 @@ from ..model.kernels import (
 from ..model.moves import move_toward, move_velocity, team_toward, team_velocity
 
 __all__ = ["advance", "ahead", "copy_finite", "current_poses", "evaluate", "features", "observation",
-           "evaluate_rails", "observations", "probe",
+           "evaluate_loads", "evaluate_rails", "observations", "probe",
            "team_move", "team_move_gantries"]
 
 
@@ -130,6 +131,36 @@ def evaluate(idx, traj, k, q, wmap, attach, inv_lc, tf, status, tensions,
         else:
             tf[i], status[i] = _closure(P, tensions[i])
         tf_reward[i] = tf[i] if status[i] == CLOSED else closure_reward
+
+
+@nb.njit(cache=True)
+def evaluate_loads(traj, k, wrench, q, wmap, attach, inv_lc, fmin, fmax, four, force_scale,
+                   poses, w, feas, margin, tensions, feasible, margin_reward):
+    """Feasibility, capacity margin and tensions (N) of every env at its current pose for
+    the wrench that pose requires (``wrench (N, T, 3)``), by
+    :func:`cable_envs.model.feasibility.wrench_analysis4` (``four``: four cables, finite
+    limits) or the general kernel; ``feasible`` and the "margin" reward term
+    (``margin / force_scale`` in [-1, 1]) from them; tensions not found are zeros.
+    ``poses``, ``w`` and ``feas`` are scratch space."""
+    N = k.shape[0]
+    for i in range(N):
+        for c in range(3):
+            poses[i, c] = traj[i, k[i], c]
+            w[i, c] = wrench[i, k[i], c]
+    if four:
+        wrench_analysis4(poses, q, wmap, attach, inv_lc, w, fmin, fmax, feas, margin, tensions)
+    else:
+        finite = True
+        for j in range(fmax.shape[0]):
+            finite = finite and np.isfinite(fmax[j])
+        wrench_analysis(poses, q, wmap, attach, inv_lc, w, fmin, fmax, finite, feas, margin,
+                        tensions)
+    for i in range(N):
+        feasible[i] = feas[i] == 1
+        margin_reward[i] = min(max(margin[i] / force_scale, -1.0), 1.0)
+        for j in range(tensions.shape[1]):
+            if not tensions[i, j] == tensions[i, j]:  # NaN: none found
+                tensions[i, j] = 0.0
 
 
 @nb.njit(cache=True)

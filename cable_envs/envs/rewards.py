@@ -6,6 +6,11 @@ named in the env's ``reward_weights`` (default ``{"tf": 1.0}``).
             outside wrench closure (the paper's objective)
 ``motion``  ``sum |dq|``: how far the robots moved this step, m (weight < 0: a cost)
 ``accel``   ``sum |dq - dq_prev|``: the change of the move from the last step, m
+``feasible`` 1 where the cables can produce the wrench the pose requires within
+            their tension limits, -1 where not (a scenario with loads)
+``margin``  the capacity margin over the force scale (the largest tension limit),
+            clipped to [-1, 1]: how far inside the producible wrenches the
+            required one lies (the default for a scenario with loads)
 ==========  ===================================================================
 
 A term is a function of the env core after the step (:class:`cable_envs.envs.core.GantryCore`)
@@ -79,6 +84,16 @@ def accel_term(core) -> NDArray[np.float64]:
     return core.accel
 
 
-for _fn in (tf_term, motion_term, accel_term):
+def feasible_term(core) -> NDArray[np.float64]:
+    """1 where the required wrench is feasible, -1 where not."""
+    return np.where(core.feasible, 1.0, -1.0)
+
+
+def margin_term(core) -> NDArray[np.float64]:
+    """The capacity margin over the force scale, clipped to [-1, 1]."""
+    return core.margin_reward
+
+
+for _fn in (tf_term, motion_term, accel_term, feasible_term, margin_term):
     register_reward_term(_fn.__name__.removesuffix("_term"), _fn, _fn.__doc__)
 _BUILT_IN = frozenset(REWARD_TERMS)

@@ -241,6 +241,9 @@ class CableTransportEnv(gym.Env):
             "pose": c.traj[0, c.k[0]].copy(),
             "motion": float(c.motion[0]),
             "step": int(c.k[0]),
+            **({"feasible": bool(c.feasible[0]), "margin": float(c.margin[0]),
+                "cable_tensions": c.cable_tensions[0].copy(),
+                "required_wrench": c.wrench[0, c.k[0]].copy()} if c.loaded else {}),
         }
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

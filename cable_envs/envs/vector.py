@@ -106,7 +106,10 @@ class CableTransportVectorEnv(VectorEnv):
         return {"tf": c.tf.copy(), "closed": c.status == CLOSED, "tensions": c.tensions.copy(),
                 "cable_lengths": c.lengths.copy(), "cable_angles": c.angles.copy(),
                 "q": q, "pose": c.poses(), **self._q_aliases(q), "motion": c.motion.copy(),
-                "step": c.k.copy()}
+                "step": c.k.copy(),
+                **({"feasible": c.feasible.copy(), "margin": c.margin.copy(),
+                    "cable_tensions": c.cable_tensions.copy(),
+                    "required_wrench": c.wrench[np.arange(c.N), c.k]} if c.loaded else {})}
 
     def _q_aliases(self, q: np.ndarray) -> dict[str, np.ndarray]:
         return {}

@@ -97,6 +97,12 @@ class Loads:
         """Whether the path asks the cables for anything (a mass, inertia or external wrench)."""
         return self.mass > 0 or self.inertia > 0 or any(self.external)
 
+    @property
+    def is_loaded(self) -> bool:
+        """Whether there is anything to hold: a mass, inertia or external wrench, or
+        tension limits (the envs' default reward is then the capacity margin)."""
+        return self.moves_mass or self.tension is not None
+
     def limits(self, m: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(f_min, f_max)`` of ``m`` cables."""
         if self.tension is None:

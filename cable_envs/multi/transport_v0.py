@@ -179,6 +179,8 @@ class TransportParallelEnv(ParallelEnv):
                                                  for s in (0, 1)])
             if core.ahead_col >= 0:
                 parts.append(np.arange(core.ahead_col, core.ahead_col + len(core.ahead_steps)))
+            for _, cols in core.user_parts:  # a registered part is the team's: seen whole
+                parts.append(np.arange(cols.start, cols.stop))
             out.append(np.concatenate([np.asarray(p, dtype=np.int64) for p in parts]))
         return out
 
@@ -216,6 +218,9 @@ class TransportParallelEnv(ParallelEnv):
             out[a] = {"tf": tf, "closed": closed, "tension": float(c.tensions[0, j]),
                       "cable_length": float(c.lengths[0, j]), "cable_angle": float(c.angles[0, j]),
                       "q": c.q[0, sl].copy(), "step": int(c.k[0])}
+            if c.loaded:
+                out[a].update(feasible=bool(c.feasible[0]), margin=float(c.margin[0]),
+                              cable_tension=float(c.cable_tensions[0, j]))
             if sl.stop - sl.start == 1:
                 out[a]["gantry_position"] = float(c.q[0, sl.start])
         return out
