@@ -49,7 +49,7 @@ class CascadedPlanner(Planner):
         self.info = {"recovery_steps": 0, "evaluations": 0}
 
     def _search(self, t: int, lo: NDArray, hi: NDArray, x0: NDArray | None, per_axis: int):
-        x, v, n = maximise_in_box(lambda c: self.task.tf(t, c), lo, hi, x0, per_axis, self.tol)
+        x, v, n = maximise_in_box(lambda c: self.task.score(t, c), lo, hi, x0, per_axis, self.tol)
         self.info["evaluations"] += n
         return x, v
 

@@ -61,19 +61,19 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     if len(levels) < 2:  # many variables: two lattices still, so convergence can show
         levels = tuple(range(max(2, cap - 2), cap + 1))
     best = np.full(T, -1.0)
-    best[0] = float(task.tf(0, task.q_start[None])[0])
+    best[0] = float(task.score(0, task.q_start[None])[0])
     arg = np.tile(task.q_start, (T, 1))
     means = []
     many = len(lo) > 4 or not task.box_moves  # (a mobile base: a narrow, long region)
     for n in levels:
         cand = lattice_points(lo, hi, n)
         for t in range(1, T):
-            vals = task.tf(t, cand)
+            vals = task.score(t, cand)
             k = int(np.argmax(vals))
             x0 = cand[k] if vals[k] > best[t] else arg[t]
 
             def f(c, t=t):
-                return task.tf(t, c)
+                return task.score(t, c)
 
             x, v, _ = maximise_in_box(f, lo, hi, x0=x0, per_axis=2, tol=1e-5)
             if v > best[t]:
@@ -84,7 +84,7 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
                     best[t], arg[t] = v, x
         if many:  # and back along the path, from the next pose's best
             for t in range(T - 2, 0, -1):
-                x, v, _ = maximise_in_box(lambda c, t=t: task.tf(t, c), lo, hi, x0=arg[t + 1],
+                x, v, _ = maximise_in_box(lambda c, t=t: task.score(t, c), lo, hi, x0=arg[t + 1],
                                           per_axis=2, tol=1e-5)
                 if v > best[t]:
                     best[t], arg[t] = v, x
@@ -95,7 +95,7 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
         # neighbours' bests at the last level, until one gains less than tol / 2
         for t in list(range(1, T)) + list(range(T - 2, 0, -1)):
             for x0 in (arg[t - 1], arg[min(t + 1, T - 1)]):
-                x, v, _ = maximise_in_box(lambda c, t=t: task.tf(t, c), lo, hi, x0=x0,
+                x, v, _ = maximise_in_box(lambda c, t=t: task.score(t, c), lo, hi, x0=x0,
                                           per_axis=2, tol=1e-5)
                 if v > best[t]:
                     best[t], arg[t] = v, x

@@ -94,9 +94,9 @@ class DPPlanner(Planner):
         if why is not None:
             raise ValueError(why)
         grid = StrokeGrid.for_task(task, self.points)
-        sol = solve_lattice_dp(task.tf, list(grid.axes), grid.start, grid.radius, task.T - 1,
+        sol = solve_lattice_dp(task.score, list(grid.axes), grid.start, grid.radius, task.T - 1,
                                self.memory_mb)
-        q, value, evals = refine_repeatedly(task.tf, grid.positions(sol.path), grid.spacing,
+        q, value, evals = refine_repeatedly(task.score, grid.positions(sol.path), grid.spacing,
                                              task.box_vstep, *task.bounds, self.refine)
         self.grid = grid
         self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,

@@ -22,7 +22,9 @@ def task_of_core(core: TransportCore, name: str = "env") -> Task:
     """The :class:`Task` of environment 0 of a (reset) :class:`TransportCore`."""
     c = core.config
     traj = core.traj[0, : core.t_len[0]].copy()
-    return Task(core.scenario, traj, c.dt, c.v_max, core.q_init.copy(), name)
+    # the planners maximise what the env rewards: the margin where it is the reward's term
+    objective = "margin" if list(c.reward_weights) == ["margin"] else "tf"
+    return Task(core.scenario, traj, c.dt, c.v_max, core.q_init.copy(), name, objective)
 
 
 def action_for(core: TransportCore, l1_next: NDArray) -> NDArray[np.float64]:

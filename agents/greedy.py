@@ -40,6 +40,6 @@ class GreedyPlanner(Planner):
         lo, hi = self.task.reachable_box(q)
         ok = np.all((pos >= lo - 1e-9) & (pos <= hi + 1e-9), axis=1)
         cand, pos = cand[ok], pos[ok]
-        best = int(np.argmax(self.task.tf(t + 1, pos)))
+        best = int(np.argmax(self.task.score(t + 1, pos)))
         self._index = cand[best]
         return pos[best]

@@ -22,8 +22,9 @@ __all__ = ["plan_value", "polish_plan"]
 
 
 def plan_value(task: Task, plan: NDArray) -> float:
-    """The sum of TF over poses ``1..T-1`` of a plan ``(T, m)`` (what the DP maximises)."""
-    return float(task.scenario.tension_factor(task.trajectory[1:], task.admissible(plan[1:])).sum())
+    """The sum of the objective (TF by default) over poses ``1..T-1`` of a plan ``(T, m)``
+    (what the DP maximises)."""
+    return float(task.path_score(plan)[1:].sum())
 
 
 def polish_plan(task: Task, plan: NDArray, sweeps: int = 8, tol: float = 1e-7,
@@ -34,7 +35,7 @@ def polish_plan(task: Task, plan: NDArray, sweeps: int = 8, tol: float = 1e-7,
     lo, hi = task.bounds
     v = task.box_vstep
     T = task.T
-    cur = task.scenario.tension_factor(task.trajectory, task.admissible(q))
+    cur = task.path_score(q)
     evals = T
     for _ in range(sweeps):
         gain = 0.0
@@ -45,7 +46,7 @@ def polish_plan(task: Task, plan: NDArray, sweeps: int = 8, tol: float = 1e-7,
             a, b = np.minimum(a, q[t]), np.maximum(b, q[t])  # rounding: q[t] stays inside
 
             def f(c, t=t):
-                return task.tf(t, c)
+                return task.score(t, c)
 
             x, val, n = maximise_in_box(f, a, b, x0=q[t], per_axis=per_axis, tol=1e-6)
             evals += n

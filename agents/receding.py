@@ -66,7 +66,7 @@ class RecedingHorizonPlanner(Planner):
             keep = (pts >= lo[j] - 1e-12) & (pts <= hi[j] + 1e-12)
             axes.append(np.clip(pts[keep], lo[j], hi[j]))
             start.append(int(np.flatnonzero(k[keep] == 0)[0]))
-        stage = lambda s, c: task.tf(t + s, c)  # noqa: E731
+        stage = lambda s, c: task.score(t + s, c)  # noqa: E731
         sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, sub), H)
         path = np.stack([axes[j][sol.path[:, j]] for j in range(task.m)], axis=1)
         # finer lattices in a tube around the plan

@@ -39,6 +39,17 @@ class BestStaticPlanner(Planner):
 
     def reset(self, task: Task) -> None:
         super().reset(task)
+        if task.objective != "tf":  # the best of seeded samples on the task's objective
+            rng = np.random.default_rng(self.seed)
+            lo, hi = task.bounds
+            cand = task.admissible(np.vstack([task.scenario.q_mid,
+                                              rng.uniform(lo, hi, (self.n_samples, task.m))]))
+            means = [task.path_score(np.tile(c, (task.T, 1)))[1:].mean() for c in cand]
+            best = int(np.argmax(means))
+            self.target = cand[best]
+            self.info = {"static_mean_score": float(means[best]),
+                         "target": np.round(self.target, 4).tolist()}
+            return
         res = optimise_design(task.scenario, task.trajectory, over="base",
                               n_samples=self.n_samples, n_starts=self.n_starts, seed=self.seed)
         self.target = res.base

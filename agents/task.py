@@ -29,7 +29,10 @@ from cable_envs.model.moves import team_toward
 from cable_envs.problem import DEFAULTS, Problem
 from cable_envs.trajectories import is_trajectory_file, make_trajectory, resolve_trajectory
 
-__all__ = ["VELOCITY_TOL", "Task", "make_task"]
+__all__ = ["OBJECTIVES", "VELOCITY_TOL", "Task", "make_task"]
+
+#: what a planner may maximise (:attr:`Task.objective`)
+OBJECTIVES = ("tf", "margin")
 
 #: slack on the velocity bound when checking a plan (float rounding, not a real move)
 VELOCITY_TOL = 1e-9
@@ -45,6 +48,10 @@ class Task:
     v_max: float = DEFAULTS["v_max"]
     initial_positions: NDArray[np.float64] | None = None  #: default mid-stroke
     name: str = "custom"
+    #: what the planners maximise: "tf" (the paper's), or "margin" (the capacity margin
+    #: over the force scale, clipped to [-1, 1]: the envs' reward for a loaded scenario;
+    #: its sign is feasibility, so it is feasibility first, then margin)
+    objective: str = "tf"
     q_start: NDArray[np.float64] = field(init=False, repr=False)
     problem: Problem = field(init=False, repr=False)  #: the problem this task is one case of
 
@@ -61,10 +68,18 @@ class Task:
         traj = resolve_trajectory(self.trajectory, s.arena)
         object.__setattr__(self, "trajectory", traj)
         object.__setattr__(self, "q_start", problem.start())
+        self._check_objective()
+
+    def _check_objective(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"Task: objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if self.objective == "margin" and not np.all(np.isfinite(self.scenario.tension_limits[1])):
+            raise ValueError(f"Task: objective 'margin' needs finite tension limits; scenario "
+                             f"{self.scenario.name!r} gives none (tension = [f_min, f_max])")
 
     @classmethod
     def of(cls, problem: Problem, trajectory: ArrayLike, name: str = "custom",
-           start: ArrayLike | None = None) -> Task:
+           start: ArrayLike | None = None, objective: str = "tf") -> Task:
         """The task of ``problem`` along ``trajectory`` (its scenario, limits and start, or
         ``start`` instead): the problem is passed down, not built again."""
         if start is not None:
@@ -77,8 +92,10 @@ class Task:
         for k, v in (("scenario", s), ("trajectory", resolve_trajectory(trajectory, s.arena)),
                      ("dt", problem.dt), ("v_max", problem.v_max),
                      ("initial_positions", problem.initial_positions), ("name", name),
-                     ("problem", problem), ("q_start", problem.start())):
+                     ("problem", problem), ("q_start", problem.start()),
+                     ("objective", objective)):
             object.__setattr__(self, k, v)
+        self._check_objective()
         return self
 
     @property
@@ -143,6 +160,42 @@ class Task:
         team_toward(q, target, *self.problem.motion(), np.empty_like(q))
         return q[0]
 
+    @property
+    def wrench(self) -> NDArray[np.float64]:
+        """The wrench ``(T, 3)`` every pose requires (:meth:`Scenario.required_wrench`)."""
+        w = self.__dict__.get("_wrench")
+        if w is None:
+            w = self.scenario.required_wrench(self.trajectory, self.dt)
+            object.__setattr__(self, "_wrench", w)
+        return w
+
+    @property
+    def force_scale(self) -> float:
+        """The largest finite tension limit (N): the margin objective's unit."""
+        fmax = self.scenario.tension_limits[1]
+        finite = fmax[np.isfinite(fmax)]
+        return float(finite.max()) if finite.size else 1.0
+
+    def score(self, t: int, q: ArrayLike) -> NDArray[np.float64]:
+        """The objective of candidate configurations ``q (N, m)`` at pose ``t``: their TF,
+        or their capacity margin over :attr:`force_scale` clipped to [-1, 1] (see
+        :attr:`objective`). What every planner maximises."""
+        if self.objective == "tf":
+            return self.tf(t, q)
+        cand = np.ascontiguousarray(np.asarray(q, dtype=float).reshape(-1, self.m))
+        if self.has_polygons:
+            cand = self.admissible(cand)
+        mg = self.scenario.capacity_margin(self.trajectory[t][None], cand, self.wrench[t])
+        return np.clip(mg / self.force_scale, -1.0, 1.0)
+
+    def path_score(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The objective at every pose ``(T,)`` of a plan ``q (T, m)``."""
+        q = self.admissible(np.asarray(q, dtype=float))
+        if self.objective == "tf":
+            return self.scenario.tension_factor(self.trajectory, q)
+        mg = self.scenario.capacity_margin(self.trajectory, q, self.wrench)
+        return np.clip(mg / self.force_scale, -1.0, 1.0)
+
     def tf(self, t: int, q: ArrayLike) -> NDArray[np.float64]:
         """TF of candidate configurations ``q (N, m)`` at pose ``t`` (-1 outside closure;
         a candidate outside a polygon region is scored at :meth:`admissible`'s point)."""
@@ -155,7 +208,8 @@ class Task:
 def make_task(trajectory: str | Path | ArrayLike = "paper",
               scenario: str | Path | Scenario = DEFAULTS["scenario"],
               T: int | None = None, dt: float = DEFAULTS["dt"], v_max: float = DEFAULTS["v_max"],
-              initial_positions: ArrayLike | None = None, name: str | None = None) -> Task:
+              initial_positions: ArrayLike | None = None, name: str | None = None,
+              objective: str = "tf") -> Task:
     """A :class:`Task` from a named trajectory (with ``T`` poses if given), a ``.npy``/``.csv``
     file of poses or an array, and a built-in scenario name or a scenario TOML path."""
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -166,4 +220,4 @@ def make_task(trajectory: str | Path | ArrayLike = "paper",
         label = name or (Path(trajectory).stem if isinstance(trajectory, (str, Path)) else "custom")
         if T is not None:
             raise ValueError("make_task: T applies to named trajectories only")
-    return Task(scen, trajectory, dt, v_max, initial_positions, label)
+    return Task(scen, trajectory, dt, v_max, initial_positions, label, objective)

@@ -321,3 +321,38 @@ def test_the_paper_keeps_its_reward_and_needs_no_loads():
     env.reset(seed=0)
     info = env.step(np.zeros(4, np.float32))[-1]
     assert "margin" not in info
+
+
+# ----------------------------------------------------------- planners on loads
+def test_the_planners_and_the_ceiling_plan_for_the_load():
+    """On the margin objective every planner keeps the vertical payload feasible where the
+    carriages at mid-stroke do not, the DP is the best of them and the ceiling bounds it."""
+    from agents import make_planner, make_task, rollout
+    from agents.ceiling import velocity_free_ceiling
+
+    task = make_task("fast_eight", T=30, scenario="paper_vertical", objective="margin")
+    static = task.path_score(np.tile(task.q_start, (task.T, 1)))
+    feasible_static = task.scenario.feasible(task.trajectory, task.q_start[None], task.wrench)
+    assert feasible_static[1:].mean() < 0.9
+    means = {}
+    for m in ("best_static", "greedy", "cascaded", "receding", "dp"):
+        r = rollout(make_planner(m, **({"points": 15} if m in ("dp", "greedy") else {})), task)
+        assert r.metrics.velocity_violations == 0
+        score = task.path_score(r.plan.q)
+        np.testing.assert_allclose(score, np.clip(task.scenario.capacity_margin(
+            task.trajectory, r.plan.q, task.wrench) / 100.0, -1, 1))
+        means[m] = score[1:].mean()
+        assert means[m] > static[1:].mean()
+    feas = task.scenario.feasible(task.trajectory, make_planner("cascaded").plan(task).q, task.wrench)
+    assert feas[1:].all()
+    assert means["dp"] >= max(means.values()) - 1e-9
+    assert velocity_free_ceiling(task).tf[1:].mean() >= means["dp"] - 1e-9
+
+
+def test_the_margin_objective_needs_limits():
+    from agents import make_task
+
+    with pytest.raises(ValueError, match="objective 'margin' needs finite tension limits"):
+        make_task("line", scenario="paper", objective="margin")
+    with pytest.raises(ValueError, match=r"objective must be one of \('tf', 'margin'\)"):
+        make_task("line", scenario="paper_vertical", objective="wrench")

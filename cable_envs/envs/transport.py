@@ -118,10 +118,17 @@ class CableTransportEnv(gym.Env):
     ``{"tf": 1.0}``), from :data:`cable_envs.envs.rewards.REWARD_TERMS`:
 
     ==========  ============================================================
-    ``tf``      TF of the new configuration; ``closure_reward`` outside closure
-    ``motion``  ``sum |dq|`` this step (a negative weight makes it a cost)
-    ``accel``   ``sum |dq - dq_prev|``
+    ``tf``        TF of the new configuration; ``closure_reward`` outside closure
+    ``motion``    ``sum |dq|`` this step (a negative weight makes it a cost)
+    ``accel``     ``sum |dq - dq_prev|``
+    ``feasible``  1 where the cables can produce the wrench the pose requires, -1 not
+    ``margin``    the capacity margin over the largest tension limit, in [-1, 1]
     ==========  ============================================================
+
+    A scenario with **loads** (a payload mass, gravity, friction, tension limits:
+    ``tow3``, ``paper_vertical``) asks whether the cables can hold the payload along the
+    path, not only closure: its default reward is ``{"margin": 1.0}``, whose sign is the
+    wrench feasibility (:meth:`cable_envs.model.Scenario.capacity_margin`).
 
     :func:`cable_envs.envs.rewards.register_reward_term` adds a term.
 
@@ -150,7 +157,8 @@ class CableTransportEnv(gym.Env):
     argument                   default       meaning
     =========================  ============  ================================================
     ``scenario``               ``"paper"``   built-in name (``"paper"``, ``"mobile"``,
-                                             ``"mixed"``, ``"paper6"``, ``"arms"``), a
+                                             ``"mixed"``, ``"paper6"``, ``"arms"``, ``"tow3"``,
+                                             ``"paper_vertical"``), a
                                              scenario TOML path or a Scenario
     ``trajectory``             None          a named trajectory; None: random per seed
     ``trajectory_length``      100           poses of a random (or named) trajectory
@@ -166,7 +174,10 @@ class CableTransportEnv(gym.Env):
     ``ahead_steps``            (5,10,15,20)  poses ahead of the ``ahead`` part
     ``action_mode``            "position"    or "velocity"
     ``reward_weights``         {"tf": 1.0}   weights of the reward's named terms
+                                             (``{"margin": 1.0}`` for a loaded scenario)
     ``closure_reward``         -1.0          the ``tf`` term outside wrench closure
+    ``infeasible``             "penalty"     a step whose wrench the cables cannot produce:
+                                             "penalty" or "terminate" (the load drops)
     ``render_mode``            None          "human" or "rgb_array"
     =========================  ============  ================================================
 
@@ -177,7 +188,9 @@ class CableTransportEnv(gym.Env):
 
     ``tf``, ``closed``, ``q`` (the team's configuration after the step), ``pose`` (the
     payload pose it was scored at), ``tensions`` (m, max 1), ``cable_lengths``,
-    ``cable_angles``, ``motion``, ``step``.
+    ``cable_angles``, ``motion``, ``step``; with loads also ``feasible``, ``margin`` (N),
+    ``cable_tensions`` (N; zeros where none is found) and ``required_wrench`` (payload
+    frame).
 
     ## Vector Env
 
