@@ -1,7 +1,7 @@
 """``cable-envs``: the sub-commands of every layer under one command.
 
 ==============  ===============================================================
-``figures``     the paper's Figs. 4-8 (PNG + CSV)
+``figures``     the paper's Figs. 4-8 (PNG + CSV); ``loads`` for a loaded scenario
 ``plan``        planners along a trajectory, their metrics
 ``train``       an SB3 policy from a config file
 ``benchmark``   the quality benchmark: every method and shipped policy, held-out paths
@@ -22,10 +22,15 @@ __all__ = ["build_parser", "main"]
 
 def _figures(args: argparse.Namespace) -> int:
     from agents.figure8 import fig8
+    from agents.loads_figure import fig_loads
     from cable_envs.figures import FIGURES, make_figures
+    from cable_envs.model import load_scenario
 
+    figures = {**FIGURES, "8": fig8}
+    if load_scenario(args.scenario).loads.is_loaded or "loads" in (args.only or []):
+        figures["loads"] = fig_loads  # a loaded scenario: where it can hold its payload
     make_figures(args.out, args.scenario, args.only, trajectory=args.trajectory,
-                 figures={**FIGURES, "8": fig8})
+                 figures=figures)
     return 0
 
 

@@ -22,6 +22,7 @@ from cable_envs.model import load_scenario, tension_factor
 from cable_envs.model.reference import (
     numpy_pulling_maps,
     numpy_tf_closed_form,
+    numpy_wrench_analysis4,
     random_configurations,
     ring_scenario,
 )
@@ -36,6 +37,33 @@ def _best(fn: Callable[[], object], repeats: int = 5) -> float:
         fn()
         times.append(time.perf_counter() - t)
     return min(times)
+
+
+def _bench_loads(n: int) -> list[tuple[str, str, str]]:
+    """Feasibility, capacity margin and the tension distribution of a loaded four-cable
+    team (``paper_vertical``), batched and compiled, against the same computation in plain
+    numpy (:func:`cable_envs.model.reference.numpy_wrench_analysis4`) in the same run."""
+    scen = load_scenario("paper_vertical")
+    poses, base = random_configurations(scen, n, seed=2)
+    poses[:, 2] *= 0.2  # a payload that hangs roughly level, so both answers occur
+    rng = np.random.default_rng(3)
+    w = np.column_stack([rng.normal(0, 8, n), 29.4 + rng.normal(0, 8, n), rng.normal(0, 0.5, n)])
+    scen._wrench_batch(poses[:8], base[:8], w[:8], True)  # compile
+    t_fast = _best(lambda: scen._wrench_batch(poses, base, w, True), 3)
+    feas, margin, _ = scen._wrench_batch(poses, base, w, True)
+    n_ref = min(n, 100_000)
+    fmin, fmax = scen.tension_limits
+
+    def reference():
+        return numpy_wrench_analysis4(scen.pulling_map(poses[:n_ref], base[:n_ref]), w[:n_ref],
+                                      fmin, fmax, scen.inverse_length_scale)
+
+    t_ref = _best(reference, 3) * n / n_ref
+    agree = float(np.mean(reference()[0] == feas[:n_ref]))
+    return [(f"configs -> feasible, margin, tensions (paper_vertical, {n:.0e})",
+             f"{n / t_fast / 1e6:.1f} M/s",
+             f"{t_ref / t_fast:.0f}x plain numpy ({n / t_ref / 1e6:.2f} M/s); {feas.mean():.0%} "
+             f"feasible, numpy agrees on {agree:.2%}")]
 
 
 def bench_model(n: int) -> list[tuple[str, str, str]]:
@@ -64,6 +92,7 @@ def bench_model(n: int) -> list[tuple[str, str, str]]:
     t2 = _best(lambda: [scen.evaluate(poses[i], base[i]) for i in range(k // 4)])
     rows.append(("one config -> TF, closure, tensions, geometry (evaluate)",
                  f"{t2 / (k // 4) * 1e6:.2f} us", ""))
+    rows += _bench_loads(n)
     ring = ring_scenario(6)
     rp, rb = random_configurations(ring, 20_000, seed=1)
     P = ring.pulling_map(rp, rb)
@@ -134,9 +163,10 @@ def bench_envs(n: int) -> list[tuple[str, str, str]]:
 
 
 def bench_teams(steps: int, k: int, cart_rate: float) -> list[tuple[str, str, str]]:
-    """``CableTransport-v0`` on the "mixed", "mobile" and "arms" teams: the single step
+    """``CableTransport-v0`` on the "mixed", "mobile", "arms" teams and the loaded ones
+    ("tow3", "paper_vertical"): the single step
     (against CartPole-v1's in the same run), the 1024-env VectorEnv and the PettingZoo env."""
-    return [row for name in ("mixed", "mobile", "arms")
+    return [row for name in ("mixed", "mobile", "arms", "tow3", "paper_vertical")
             for row in _bench_team(name, steps, k, cart_rate)]
 
 

@@ -176,6 +176,8 @@ def make_figures(out: str | Path = "results/figures", scenario: str | Scenario =
     for k, name in enumerate(names, 1):
         log(f"[{k}/{len(names)}] figure {name} ...")
         extra = {"trajectory": trajectory} if name == "8" else {}
+        if name == "loads" and trajectory != "paper":
+            extra = {"trajectory": trajectory}
         paths += available[name](scen, out, **extra)
     for p in paths:
         log(f"  wrote {p}")

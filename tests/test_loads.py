@@ -356,3 +356,18 @@ def test_the_margin_objective_needs_limits():
         make_task("line", scenario="paper", objective="margin")
     with pytest.raises(ValueError, match=r"objective must be one of \('tf', 'margin'\)"):
         make_task("line", scenario="paper_vertical", objective="wrench")
+
+
+def test_the_loads_figure_is_drawn_for_a_loaded_scenario_and_refused_without_limits(tmp_path):
+    import csv
+
+    from cable_cli.main import main
+
+    assert main(["figures", "--scenario", "paper_vertical", "--only", "loads", "--out",
+                 str(tmp_path)]) == 0
+    rows = list(csv.DictReader(open(tmp_path / "fig_loads_paper_vertical.csv")))
+    assert (tmp_path / "fig_loads_paper_vertical.png").stat().st_size > 10_000
+    mid = np.mean([r["feasible_mid"] == "True" for r in rows])
+    planned = np.mean([r["feasible_planned"] == "True" for r in rows])
+    assert mid < planned == 1.0
+    assert main(["figures", "--scenario", "paper", "--only", "loads", "--out", str(tmp_path)]) == 2

@@ -13,7 +13,8 @@ from .payload import Attachment, Payload
 from .robots import Gantry
 from .scenario import Scenario
 
-__all__ = ["numpy_pulling_maps", "numpy_tf_closed_form", "random_configurations", "ring_scenario"]
+__all__ = ["numpy_pulling_maps", "numpy_tf_closed_form", "numpy_wrench_analysis4", "random_configurations",
+           "ring_scenario"]
 
 
 def numpy_pulling_maps(poses: NDArray, winches: NDArray, attachments: NDArray) -> NDArray:
@@ -38,6 +39,36 @@ def numpy_tf_closed_form(P: NDArray) -> NDArray:
     same = np.all(h > 0, -1) | np.all(h < 0, -1)
     ok = same & (a.min(-1) > 1e-12 * amax) & (amax > 1e-12)
     return np.where(ok, a.min(-1) / np.where(amax > 0, amax, 1.0), -1.0)
+
+
+def numpy_wrench_analysis4(P: NDArray, w: NDArray, fmin: NDArray, fmax: NDArray, inv_lc: float
+                           ) -> tuple[NDArray, NDArray, NDArray]:
+    """Four cables' ``(feasible, margin, tensions)`` for maps ``P (N, 3, 4)`` and wrenches
+    ``w (N, 3)`` (one frame), limits ``(4,)`` finite, by numpy broadcasting: the least-norm
+    solution and the null vector's interval, the tensions nearest the middle on it, and the
+    zonotope's six facets (moments over ``l_c``). NaN tensions where infeasible."""
+    S = np.array([1.0, 1.0, inv_lc])
+    P = P * S[None, :, None]
+    w = w * S
+    mid, half = 0.5 * (fmin + fmax), 0.5 * (fmax - fmin)
+    h = np.stack([(-1) ** i * np.linalg.det(np.delete(P, i, axis=-1)) for i in range(4)], -1)
+    u = h / np.linalg.norm(h, axis=-1, keepdims=True)
+    fp = np.einsum("nij,ni->nj", P, np.linalg.solve(P @ P.transpose(0, 2, 1), w[..., None])[..., 0])
+    t1, t2 = (fmin - fp) / u, (fmax - fp) / u
+    lo = np.minimum(t1, t2).max(-1)
+    hi = np.maximum(t1, t2).min(-1)
+    feasible = lo <= hi
+    lam = np.clip(np.einsum("nj,nj->n", u, mid - fp), lo, hi)
+    f = np.where(feasible[:, None], np.clip(fp + lam[:, None] * u, fmin, fmax), np.nan)
+    e = w - P @ mid
+    margin = np.full(len(P), np.inf)
+    for i in range(4):
+        for j in range(i + 1, 4):
+            n = np.cross(P[:, :, i], P[:, :, j])
+            n /= np.linalg.norm(n, axis=-1, keepdims=True)
+            reach = np.abs(np.einsum("ni,nik->nk", n, P)) @ half
+            margin = np.minimum(margin, reach - np.abs(np.einsum("ni,ni->n", n, e)))
+    return feasible, margin, f
 
 
 def ring_scenario(m: int) -> Scenario:
