@@ -37,7 +37,9 @@ Observation modes:
     ``"ahead"``, the team's TF at the poses ahead.
 
 ``max_cycles`` truncates an episode after that many steps (default: the trajectory).
-Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC.
+Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC, and :func:`vector_env`
+for ``num_envs`` teams as one compiled batch (agents grouped by robot kind; MARL
+libraries' vectorised form: :mod:`cable_envs.multi.batched`).
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ from ..envs.parts import copy_finite, observation
 from ..envs.transport import check_action
 from ..model.kernels import CLOSED
 
-__all__ = ["TransportParallelEnv", "agent_names", "env", "pad", "parallel_env", "raw_env"]
+__all__ = ["TransportParallelEnv", "agent_names", "env", "pad", "parallel_env", "raw_env", "vector_env"]
 
 OBS_MODES = ("global", "local")
 
@@ -289,6 +291,15 @@ class TransportParallelEnv(ParallelEnv):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def vector_env(num_envs: int = 16, **kwargs: Any):
+    """``num_envs`` teams as one compiled batch, agents grouped by robot kind
+    (:class:`cable_envs.multi.batched.TransportBatchEnv`; keyword arguments as in
+    :class:`TransportParallelEnv`, and ``autoreset``)."""
+    from .batched import TransportBatchEnv
+
+    return TransportBatchEnv(num_envs, **kwargs)
 
 
 def parallel_env(**kwargs: Any) -> TransportParallelEnv:

@@ -1,0 +1,94 @@
+"""The natively batched multi-agent env equals transport_v0 step for step, on every team."""
+
+import numpy as np
+import pytest
+
+from cable_envs.model import BUILTIN_SCENARIOS
+from cable_envs.multi import transport_v0
+
+
+@pytest.mark.parametrize("obs_mode", ["local", "global"])
+@pytest.mark.parametrize("name", list(BUILTIN_SCENARIOS))
+def test_the_batch_equals_transport_v0_step_for_step(name, obs_mode):
+    n = 3
+    vec = transport_v0.vector_env(n, scenario=name, obs_mode=obs_mode, trajectory_length=15)
+    pars = [transport_v0.parallel_env(scenario=name, obs_mode=obs_mode, trajectory_length=15)
+            for _ in range(n)]
+    obs, _ = vec.reset(seed=[11, 12, 13])
+    pobs = [p.reset(seed=11 + i)[0] for i, p in enumerate(pars)]
+    rng = np.random.default_rng(0)
+    for t in range(40):  # across two episode ends (autoreset of the ended envs)
+        for i, p in enumerate(pars):
+            for g, names in vec.groups.items():
+                for j, a in enumerate(names):
+                    np.testing.assert_array_equal(obs[g][i, j], pobs[i][a], err_msg=f"{t} {i} {a}")
+            np.testing.assert_array_equal(vec.state()[i], p.state())
+        acts = {g: rng.uniform(-1.2, 1.2, (n, *sp.shape)).astype(np.float32)
+                for g, sp in vec.action_spaces.items()}
+        obs, rew, term, trunc, info = vec.step(acts)
+        for i, p in enumerate(pars):
+            pa = {a: acts[g][i, j] for g, names in vec.groups.items() for j, a in enumerate(names)}
+            pobs_i, prew, pterm, *_ = p.step(pa)
+            for g, names in vec.groups.items():
+                for j, a in enumerate(names):
+                    assert rew[g][i, j] == prew[a] and term[g][i, j] == pterm[a]
+            if pterm[p.possible_agents[0]]:
+                assert info["_final"][i]
+                for g, names in vec.groups.items():
+                    for j, a in enumerate(names):
+                        np.testing.assert_array_equal(info["final_observation"][g][i, j], pobs_i[a])
+                pobs_i, _ = p.reset()  # the batch reset env i with its own generator
+            pobs[i] = pobs_i
+
+
+def test_groups_are_robot_kinds_with_stacked_agents():
+    vec = transport_v0.vector_env(4, scenario="mixed")
+    assert vec.groups == {"gantry": ["gantry_0", "gantry_1"], "mobile": ["mobile_0"]}
+    obs, _ = vec.reset(seed=0)
+    assert obs["gantry"].shape == (4, *vec.observation_spaces["gantry"].shape)
+    assert vec.action_spaces["mobile"].shape == (1, 2)
+    acts = {g: np.zeros((4, *sp.shape), np.float32) for g, sp in vec.action_spaces.items()}
+    _, rew, term, trunc, _ = vec.step(acts)
+    assert rew["gantry"].shape == (4, 2) and term["mobile"].shape == (4, 1)
+    assert np.all(rew["gantry"][:, 0] == rew["mobile"][:, 0])  # one team reward
+
+
+def test_a_partial_reset_touches_only_the_masked_envs():
+    vec = transport_v0.vector_env(3, scenario="paper")
+    vec.reset(seed=0)
+    acts = {g: np.full((3, *sp.shape), 0.7, np.float32) for g, sp in vec.action_spaces.items()}
+    for _ in range(5):
+        vec.step(acts)
+    before = vec.core.q.copy(), vec.core.k.copy()
+    vec.reset(options={"reset_mask": np.array([False, True, False])})
+    np.testing.assert_array_equal(vec.core.q[[0, 2]], before[0][[0, 2]])
+    np.testing.assert_array_equal(vec.core.k, [before[1][0], 0, before[1][2]])
+    with pytest.raises(ValueError, match=r"env_ids must be integers in 0..2, got \[5\]"):
+        vec.reset(options={"env_ids": [1, 5]})
+
+
+@pytest.mark.parametrize("bad,msg", [
+    (lambda a: {**a, "gantry": a["gantry"][:, :1]}, r"group 'gantry': actions must have shape \(3, 2, 1\)"),
+    (lambda a: {"mobile": a["mobile"]}, r"no actions for group\(s\) \['gantry'\]"),
+    (lambda a: {**a, "crane": a["mobile"]}, r"unknown group\(s\) \['crane'\]"),
+    (lambda a: {**a, "gantry": a["gantry"].astype(str)}, r"group 'gantry': actions must be numbers"),
+])
+def test_a_bad_action_batch_is_refused_naming_the_group(bad, msg):
+    vec = transport_v0.vector_env(3, scenario="mixed")
+    vec.reset(seed=0)
+    acts = {g: np.zeros((3, *sp.shape), np.float32) for g, sp in vec.action_spaces.items()}
+    with pytest.raises(ValueError, match=msg):
+        vec.step(bad(acts))
+
+
+def test_nan_in_one_envs_row_names_it_and_moves_no_env():
+    vec = transport_v0.vector_env(3, scenario="mixed")
+    vec.reset(seed=0)
+    acts = {g: np.full((3, *sp.shape), 0.5, np.float32) for g, sp in vec.action_spaces.items()}
+    acts["mobile"][2, 0, 1] = np.nan
+    q, k = vec.core.q.copy(), vec.core.k.copy()
+    with pytest.raises(ValueError, match=r"group 'mobile': env 2, agent 'mobile_0' has a "
+                                         r"non-finite action \[0.5, nan\]"):
+        vec.step(acts)
+    np.testing.assert_array_equal(vec.core.q, q)
+    np.testing.assert_array_equal(vec.core.k, k)
