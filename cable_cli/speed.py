@@ -185,6 +185,13 @@ def _bench_team(name: str, steps: int, k: int, cart_rate: float) -> list[tuple[s
     t = _best(lambda: [vec.step(va) for _ in range(k)], 3)
     rows.append((f"batched VectorEnv, 1024 envs, {name!r}", f"{1024 * k / t / 1e6:.2f} M steps/s",
                  ""))
+    mvec = transport_v0.vector_env(1024, scenario=name)
+    mvec.reset(seed=0)
+    ma = {g: np.zeros((1024, *sp.shape), np.float32) for g, sp in mvec.action_spaces.items()}
+    tm = _best(lambda: [mvec.step(ma) for _ in range(k)], 3)
+    rows.append((f"batched multi-agent transport_v0.vector_env, 1024 envs, {name!r}",
+                 f"{1024 * k / tm / 1e6:.2f} M team steps/s",
+                 f"{t / tm:.2f}x the single-agent VectorEnv"))
     par = transport_v0.parallel_env(scenario=name, obs_mode="local")
     acts = {ag: np.zeros(par.action_space(ag).shape, np.float32) for ag in par.possible_agents}
     prate = _steps_per_second(lambda: not par.step(acts)[0] or not par.agents,

@@ -92,3 +92,48 @@ def test_nan_in_one_envs_row_names_it_and_moves_no_env():
         vec.step(acts)
     np.testing.assert_array_equal(vec.core.q, q)
     np.testing.assert_array_equal(vec.core.k, k)
+
+
+# ------------------------------------------------------------------ TorchRL
+@pytest.mark.parametrize("name", list(BUILTIN_SCENARIOS))
+def test_torchrl_env_passes_check_env_specs_on_every_team(name):
+    pytest.importorskip("torchrl")
+    from torchrl.envs.utils import check_env_specs
+
+    from cable_envs.multi.torchrl import TorchTransportEnv
+
+    env = TorchTransportEnv(num_envs=3, scenario=name, trajectory_length=12)
+    assert env.batch_size == (3,)
+    assert set(env.group_map) == set(env.batch.groups)
+    check_env_specs(env, seed=0)
+
+
+def test_torchrl_rolls_out_1024_envs_with_partial_resets_and_matches_the_batch():
+    pytest.importorskip("torchrl")
+    import torch
+
+    from cable_envs.multi.torchrl import TorchTransportEnv
+
+    env = TorchTransportEnv(num_envs=1024, scenario="mixed", trajectory_length=10)
+    env.set_seed(5)
+    td = env.rollout(25, break_when_any_done=False)  # two episode ends per env
+    assert td["next", "gantry", "reward"].shape == (1024, 25, 2, 1)
+    assert td["next", "done"].sum().item() == 2 * 1024
+    # the rewards are the batch env's for the same seeds and actions
+    ref = transport_v0.vector_env(1024, scenario="mixed", trajectory_length=10, autoreset=False)
+    ref.reset(seed=5)
+    acts = {g: td[g, "action"][:, 0].numpy() for g in ref.groups}
+    _, rew, *_ = ref.step(acts)
+    np.testing.assert_allclose(td["next", "mobile", "reward"][:, 0, :, 0].numpy(), rew["mobile"],
+                               rtol=1e-6)
+    # a partial reset starts over only the masked envs
+    env.reset()
+    env.rand_step()
+    k_before = env.batch.core.k.copy()
+    mask = torch.zeros(1024, 1, dtype=torch.bool)
+    mask[3] = True
+    from tensordict import TensorDict
+
+    env.reset(TensorDict({"_reset": mask}, batch_size=[1024]))
+    assert env.batch.core.k[3] == 0 and np.array_equal(np.delete(env.batch.core.k, 3),
+                                                        np.delete(k_before, 3))
