@@ -387,7 +387,7 @@ def test_parallel_env_vec_env_matches_the_pettingzoo_env():
     view.reset()
     view.step(np.ones((2, 1)))
     assert seen == ["gantry_0", "gantry_1", "gantry_3"]
-    assert np.all(view.team.envs[0].core.q[0, 2] > 0.5) and view.team.envs[0].core.q[0, 0] == 0.5
+    assert np.all(view.team.batch.core.q[:, 2] > 0.5) and np.all(view.team.batch.core.q[:, 0] == 0.5)
 
 
 def test_without_tensorboard_or_tqdm_it_logs_csv_and_prints_progress(tmp_path, monkeypatch, capsys):

@@ -1,8 +1,10 @@
 """Stable-Baselines3 on the PettingZoo env with parameter sharing, with no glue.
 
-:class:`SB3ParallelVecEnv` turns ``n`` copies of a PettingZoo parallel env into
-``n * agents`` SB3 sub-envs, one per (copy, agent), so that one SB3 policy acts for every
-agent on its own observation (parameter sharing). It is SuperSuit's
+:class:`SB3ParallelVecEnv` turns ``n`` copies of a team into ``n * agents`` SB3 sub-envs,
+one per (copy, agent), so that one SB3 policy acts for every agent on its own observation
+(parameter sharing). The copies step as one compiled batch
+(:func:`cable_envs.multi.transport_v0.vector_env`: no Python loop over them), with the
+numbers of ``n`` ``transport_v0`` parallel envs. It is SuperSuit's
 ``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` in one small class, plus what
 SB3 needs from them:
 
@@ -34,42 +36,59 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from .batched import TransportBatchEnv
 from .transport_v0 import pad
 
 __all__ = ["SB3ParallelVecEnv", "TeamCopies", "make_parallel_envs", "pad"]
 
 
-def make_parallel_envs(n: int, env_kwargs: dict, obs_mode: str = "local") -> list:
-    """``n`` copies of ``transport_v0.parallel_env(obs_mode=obs_mode, **env_kwargs)`` (any
-    team; for a gantry team the same env as ``gantry_v0``)."""
+def make_parallel_envs(n: int, env_kwargs: dict, obs_mode: str = "local") -> TransportBatchEnv:
+    """``n`` team copies of ``transport_v0`` (any team; for a gantry team the env of
+    ``gantry_v0``) as one compiled batch (:func:`transport_v0.vector_env`)."""
     from . import transport_v0
 
-    return [transport_v0.parallel_env(obs_mode=obs_mode, **env_kwargs) for _ in range(n)]
+    return transport_v0.vector_env(n, obs_mode=obs_mode, **env_kwargs)
 
 
 class TeamCopies:
-    """``n`` parallel envs stepped together; every agent of a copy ends at the same step.
+    """``n`` team copies stepped as one batch (:class:`~cable_envs.multi.batched.
+    TransportBatchEnv`, no loop over copies); every agent of a copy ends at the same step.
+    Keeps each copy's episode return and length for the episode statistics.
 
-    Keeps each copy's episode return and length for the episode statistics."""
+    ``envs``: the batch, or (as before the batch) a list of ``transport_v0`` parallel envs
+    whose options and number it takes."""
 
-    def __init__(self, envs: list) -> None:
-        if not envs:
-            raise ValueError("TeamCopies: needs at least one env")
-        self.envs = envs
-        self.agents = list(envs[0].possible_agents)
+    def __init__(self, envs: TransportBatchEnv | list) -> None:
+        from . import transport_v0
+
+        if isinstance(envs, list):
+            if not envs:
+                raise ValueError("TeamCopies: needs at least one env")
+            e = envs[0]
+            envs = transport_v0.vector_env(len(envs), obs_mode=e.obs_mode, max_cycles=e.max_cycles,
+                                           **e.config.options())
+        self.batch = envs
+        self.layout = envs._layout  # one parallel env: the per-agent spaces and names
+        self.n = envs.num_envs
+        self.agents = list(envs.possible_agents)
         self.m = len(self.agents)
         #: each agent's action size (a team action row holds the longest)
-        self.sizes = [int(envs[0].action_space(a).shape[0]) for a in self.agents]
+        self.sizes = [int(self.layout.action_space(a).shape[0]) for a in self.agents]
+        #: each agent's (group, row in the group)
+        self._where = {a: (g, j) for g, names in envs.groups.items() for j, a in enumerate(names)}
         self._seed: int | None = None
-        self.obs: list = [None] * len(envs)
-        self.ret = np.zeros(len(envs))
-        self.length = np.zeros(len(envs), dtype=np.int64)
+        self.obs: dict[str, np.ndarray] = {}
+        self.ret = np.zeros(self.n)
+        self.length = np.zeros(self.n, dtype=np.int64)
         self.t0 = time.perf_counter()
 
+    @property
+    def envs(self) -> list:
+        """The layout env, once per copy (what ``get_attr`` and ``env_method`` ask)."""
+        return [self.layout] * self.n
+
     def reset(self) -> None:
-        for c, e in enumerate(self.envs):
-            seed = None if self._seed is None else self._seed + c
-            self.obs[c], _ = e.reset(seed=seed)
+        self.obs, _ = self.batch.reset(seed=self._seed)
         self._seed = None
         self.ret[:] = 0.0
         self.length[:] = 0
@@ -78,30 +97,42 @@ class TeamCopies:
         """``actions (copies, m, k)`` (agent ``i`` takes its first ``sizes[i]``): per-copy
         rewards, done and truncated flags, the terminal observations and the finished
         episodes' statistics."""
-        n = len(self.envs)
-        rewards, dones, truncs = np.zeros(n, np.float32), np.zeros(n, bool), np.zeros(n, bool)
-        terminal: list[dict | None] = [None] * n
-        episodes: list[dict | None] = [None] * n
-        a0 = self.agents[0]
-        for c, e in enumerate(self.envs):
-            obs, r, term, trunc, _ = e.step({a: actions[c, i, : self.sizes[i]]
-                                             for i, a in enumerate(self.agents)})
-            rewards[c] = r[a0]
-            self.ret[c] += r[a0]
-            self.length[c] += 1
-            if not e.agents:  # episode over: SB3 resets within the step
-                dones[c] = True
-                truncs[c] = bool(trunc[a0]) and not bool(term[a0])
-                terminal[c] = obs
-                episodes[c] = {"r": float(self.ret[c]), "l": int(self.length[c]),
-                               "t": round(time.perf_counter() - self.t0, 6)}
-                self.ret[c], self.length[c] = 0.0, 0
-                obs, _ = e.reset()
-            self.obs[c] = obs
+        acts = {}
+        for g, names in self.batch.groups.items():
+            i0 = [self.agents.index(a) for a in names]
+            k = self.sizes[i0[0]]
+            acts[g] = actions[:, i0, :k]
+        obs, rew, term, trunc, info = self.batch.step(acts)
+        g0 = next(iter(self.batch.groups))
+        rewards = rew[g0][:, 0].astype(np.float32)
+        dones = term[g0][:, 0] | trunc[g0][:, 0]
+        truncs = trunc[g0][:, 0] & ~term[g0][:, 0]
+        self.ret += rew[g0][:, 0]
+        self.length += 1
+        terminal: list[dict | None] = [None] * self.n
+        episodes: list[dict | None] = [None] * self.n
+        if dones.any():
+            final = info["final_observation"]
+            now = round(time.perf_counter() - self.t0, 6)
+            for c in np.flatnonzero(dones):
+                terminal[c] = {a: final[g][c, j] for a, (g, j) in self._where.items()}
+                episodes[c] = {"r": float(self.ret[c]), "l": int(self.length[c]), "t": now}
+            self.ret[dones], self.length[dones] = 0.0, 0
+        self.obs = obs
         return rewards, dones, truncs, terminal, episodes
 
     def obs_of(self, agent: str) -> np.ndarray:
-        return np.stack([o[agent] for o in self.obs])
+        """Every copy's observation of ``agent`` ``(copies, d)``."""
+        g, j = self._where[agent]
+        return np.ascontiguousarray(self.obs[g][:, j])  # contiguous, as a policy's input was
+
+    def all_obs(self, width: int) -> np.ndarray:
+        """Every (copy, agent) observation, zero-padded to ``width``: ``(copies * m, width)``."""
+        out = np.zeros((self.n, self.m, width), np.float32)
+        for i, a in enumerate(self.agents):
+            o = self.obs_of(a)
+            out[:, i, : o.shape[1]] = o
+        return out.reshape(self.n * self.m, width)
 
 
 class SB3ParallelVecEnv(VecEnv):
@@ -109,28 +140,30 @@ class SB3ParallelVecEnv(VecEnv):
 
     Parameters
     ----------
-    envs : list of ParallelEnv
-        Copies of one env. Agents with other spaces share one policy through padding
-        (see the module docs).
+    envs : TransportBatchEnv or list of ParallelEnv
+        The batch of team copies (or copies of one parallel env, whose options and number
+        it takes). Agents with other spaces share one policy through padding (see the
+        module docs).
     """
 
-    def __init__(self, envs: list) -> None:
+    def __init__(self, envs: TransportBatchEnv | list) -> None:
         from gymnasium import spaces
 
         self.team = TeamCopies(envs)
-        e = envs[0]
+        e = self.team.layout
         obs = [e.observation_space(a) for a in self.team.agents]
         self.obs_dim, self.act_dim = e.padded_sizes
         low = np.min([pad(o.low, self.obs_dim) for o in obs], axis=0)
         high = np.max([pad(o.high, self.obs_dim) for o in obs], axis=0)
         obs_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, (self.act_dim,), np.float32)
-        super().__init__(len(envs) * self.team.m, obs_space, act_space)
+        super().__init__(self.team.n * self.team.m, obs_space, act_space)
         self._actions = None
 
     @classmethod
     def make(cls, num_copies: int = 8, obs_mode: str = "local", **env_kwargs: Any) -> SB3ParallelVecEnv:
-        """``num_copies`` copies of ``gantry_v0.parallel_env(obs_mode=..., **env_kwargs)``."""
+        """``num_copies`` copies of ``transport_v0`` (``obs_mode``, ``env_kwargs``) as one
+        batch."""
         if isinstance(num_copies, bool) or not isinstance(num_copies, int) or num_copies < 1:
             raise ValueError(f"num_copies must be a positive integer, got {num_copies!r}")
         return cls(make_parallel_envs(num_copies, env_kwargs, obs_mode))
@@ -141,7 +174,7 @@ class SB3ParallelVecEnv(VecEnv):
         return [None if seed is None else seed + c // self.team.m for c in range(self.num_envs)]
 
     def _flat_obs(self) -> np.ndarray:
-        return np.stack([pad(o[a], self.obs_dim) for o in self.team.obs for a in self.team.agents])
+        return self.team.all_obs(self.obs_dim)
 
     def reset(self) -> np.ndarray:
         self.team.reset()
@@ -149,8 +182,7 @@ class SB3ParallelVecEnv(VecEnv):
         return self._flat_obs()
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(len(self.team.envs),
-                                                                      self.team.m, -1)
+        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.team.n, self.team.m, -1)
 
     def step_wait(self):
         rewards, dones, truncs, terminal, episodes = self.team.step(self._actions)
@@ -164,18 +196,16 @@ class SB3ParallelVecEnv(VecEnv):
         return self._flat_obs(), np.repeat(rewards, m), np.repeat(dones, m), infos
 
     def close(self) -> None:
-        for e in self.team.envs:
-            e.close()
+        self.team.layout.close()
 
     def get_attr(self, attr_name, indices=None):
-        return [getattr(self.team.envs[0], attr_name) for _ in self._get_indices(indices)]
+        return [getattr(self.team.layout, attr_name) for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name, value, indices=None):
-        for e in self.team.envs:
-            setattr(e, attr_name, value)
+        setattr(self.team.layout, attr_name, value)
 
     def env_method(self, method_name, *args, indices=None, **kwargs):
-        return [getattr(self.team.envs[0], method_name)(*args, **kwargs)
+        return [getattr(self.team.layout, method_name)(*args, **kwargs)
                 for _ in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class, indices=None):

@@ -2,8 +2,8 @@
 
 - ``single``: the batched Gymnasium env (:class:`cable_envs.envs.sb3.SB3VecEnv`).
 - ``shared``: :class:`cable_envs.multi.sb3.SB3ParallelVecEnv` (here ``ParallelEnvVecEnv``)
-  turns ``n`` copies of a PettingZoo parallel env into ``n * agents`` SB3 sub-envs, one per
-  (copy, agent), so one policy (parameter sharing) acts for every gantry.
+  turns ``n`` team copies (one compiled batch) into ``n * agents`` SB3 sub-envs, one per
+  (copy, agent), so one policy (parameter sharing) acts for every robot.
 - ``independent``: :class:`AgentViewVecEnv` shows one agent's side of the same copies;
   the other agents act with their own (current) policies.
 """
@@ -29,12 +29,12 @@ class AgentViewVecEnv(VecEnv):
     """``agent``'s side of ``n`` team copies; ``others(agent_j, obs (n, d)) -> (n, 1)``
     gives the other agents' actions (their current policies)."""
 
-    def __init__(self, envs: list, agent: str,
+    def __init__(self, envs, agent: str,
                  others: Callable[[str, np.ndarray], np.ndarray]) -> None:
         self.team = TeamCopies(envs)
         self.agent, self.others = agent, others
-        e = envs[0]
-        super().__init__(len(envs), e.observation_space(agent), e.action_space(agent))
+        e = self.team.layout
+        super().__init__(self.team.n, e.observation_space(agent), e.action_space(agent))
         self._actions = None
 
     def seed(self, seed: int | None = None):
@@ -47,7 +47,7 @@ class AgentViewVecEnv(VecEnv):
         return self.team.obs_of(self.agent)
 
     def step_async(self, actions: np.ndarray) -> None:
-        n, m = len(self.team.envs), self.team.m
+        n, m = self.team.n, self.team.m
         full = np.zeros((n, m, max(self.team.sizes)))
         for i, a in enumerate(self.team.agents):
             k = self.team.sizes[i]
