@@ -206,11 +206,11 @@ class TransportCore:
             self.traj[i, :T] = tr
             self.t_len[i] = T
         self.k[idx] = 0
+        if self.wrench.shape[1] < self.traj.shape[1]:  # a longer path: room for its wrenches
+            grown = np.zeros((self.N, self.traj.shape[1], 3))
+            grown[:, : self.wrench.shape[1]] = self.wrench
+            self.wrench = grown
         if self.loaded:
-            if self.wrench.shape[1] < self.traj.shape[1]:
-                grown = np.zeros((self.N, self.traj.shape[1], 3))
-                grown[:, : self.wrench.shape[1]] = self.wrench
-                self.wrench = grown
             for i in np.asarray(idx).reshape(-1):
                 T = int(self.t_len[i])
                 self.wrench[i, :T] = self.scenario.loads.required_wrench(self.traj[i, :T],
