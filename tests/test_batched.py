@@ -137,3 +137,79 @@ def test_torchrl_rolls_out_1024_envs_with_partial_resets_and_matches_the_batch()
     env.reset(TensorDict({"_reset": mask}, batch_size=[1024]))
     assert env.batch.core.k[3] == 0 and np.array_equal(np.delete(env.batch.core.k, 3),
                                                         np.delete(k_before, 3))
+
+
+# ------------------------------------------------------------------ robot failure
+def test_a_failed_robot_locks_its_winch_and_the_others_go_on():
+    import gymnasium as gym
+
+    env = gym.make("cable_envs/CableTransport-v0", scenario="mixed", failure_prob=1.0,
+                   trajectory_length=30).unwrapped
+    env.reset(seed=3)
+    c = env.core
+    at, robot = int(c.fail_at[0]), int(c.failed_robot[0])
+    sl = c._movable_slices[robot]
+    assert 0 <= at < 29
+    rng = np.random.default_rng(0)
+    prev = c.q[0].copy()
+    for t in range(29):
+        *_, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        q = info["q"]
+        if t >= at:  # from its failure step on, its coordinates stay
+            np.testing.assert_array_equal(q[sl], prev[sl])
+            assert info["failed_robot"] == c.scenario.movable_robots[robot].name
+        else:
+            assert info["failed_robot"] is None
+        prev = q
+    others = [i for i in range(4) if i not in range(sl.start, sl.stop)]
+    assert np.abs(q[others] - c.q_start[0][others]).max() > 0  # the rest still moved
+    # the motion term counts no move of the locked robot
+    assert info["motion"] == pytest.approx(np.abs(c.dq[0]).sum())
+
+
+def test_failures_are_seeded_and_absent_by_default():
+    import gymnasium as gym
+
+    draws = []
+    for _ in range(2):
+        v = gym.make_vec("cable_envs/CableTransport-v0", num_envs=8, failure_prob=0.5,
+                         vectorization_mode="vector_entry_point", scenario="paper")
+        v.reset(seed=0)
+        draws.append((v.unwrapped.core.fail_at.copy(), v.unwrapped.core.failed_robot.copy()))
+    np.testing.assert_array_equal(draws[0][0], draws[1][0])
+    assert 0 < (draws[0][0] >= 0).sum() < 8  # about half the episodes lose a robot
+    plain = gym.make_vec("cable_envs/CableTransport-v0", num_envs=8, scenario="paper",
+                         vectorization_mode="vector_entry_point")
+    plain.reset(seed=0)
+    assert np.all(plain.unwrapped.core.fail_at == -1)
+    with pytest.raises(ValueError, match=r"CableTransport: failure_prob must be a number in \[0, 1\]"):
+        gym.make("cable_envs/CableTransport-v0", failure_prob=1.5)
+
+
+def test_the_batch_and_transport_v0_agree_with_failures():
+    vec = transport_v0.vector_env(2, scenario="mixed", failure_prob=1.0, trajectory_length=12)
+    pars = [transport_v0.parallel_env(scenario="mixed", failure_prob=1.0, trajectory_length=12)
+            for _ in range(2)]
+    obs, _ = vec.reset(seed=[4, 5])
+    for i, p in enumerate(pars):
+        p.reset(seed=4 + i)
+    rng = np.random.default_rng(1)
+    failed_any = False
+    for _ in range(20):
+        acts = {g: rng.uniform(-1, 1, (2, *sp.shape)).astype(np.float32)
+                for g, sp in vec.action_spaces.items()}
+        obs, rew, _, _, info = vec.step(acts)
+        for i, p in enumerate(pars):
+            pa = {a: acts[g][i, j] for g, names in vec.groups.items() for j, a in enumerate(names)}
+            po, pr, pt, _, pinfo = p.step(pa)
+            assert rew["gantry"][i, 0] == pr["gantry_0"]
+            seen = info["final_observation"] if pt["gantry_0"] else obs  # the batch reset it
+            for g, names in vec.groups.items():
+                for j, a in enumerate(names):
+                    np.testing.assert_array_equal(seen[g][i, j], po[a])
+            if pt["gantry_0"]:
+                p.reset()  # the batch reset env i already, from the same generator
+            else:
+                assert vec.core.fail_at[i] == p.core.fail_at[0]
+            failed_any = failed_any or any(v.get("failed", False) for v in pinfo.values())
+    assert failed_any  # a robot did fail (and the two agreed after it)

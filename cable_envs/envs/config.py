@@ -67,6 +67,9 @@ class EnvConfig:
     #: a step where the cables cannot produce the required wrench: "penalty" (the reward
     #: terms say so, the episode goes on) or "terminate" (it ends, as a real load drops)
     infeasible: str = "penalty"
+    #: the probability per episode that one robot (drawn at random) fails at a random
+    #: step: from then on its winch locks where it is (robustness to losing a teammate)
+    failure_prob: float = 0.0
     #: the env whose options these are: every error message starts with it
     who: str = field(default="CableTransport", repr=False, compare=False)
     problem: Problem = field(init=False, repr=False, compare=False)
@@ -129,6 +132,9 @@ class EnvConfig:
         if weights is None:
             weights = {"margin": 1.0} if problem.load_scenario().loads.is_loaded else {"tf": 1.0}
         object.__setattr__(self, "reward_weights", _check_weights(weights, bad))
+        p = self.failure_prob
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not 0.0 <= p <= 1.0:
+            raise bad("failure_prob", f"must be a number in [0, 1], got {p!r}")
         if self.infeasible not in INFEASIBLE_MODES:
             raise bad("infeasible", f"must be one of {INFEASIBLE_MODES}, got {self.infeasible!r}")
 

@@ -145,6 +145,14 @@ class TransportCore:
         self._four = self.m == 4 and bool(np.all(np.isfinite(self.fmax)))
         self._undecided = self.m > 4 and not np.all(np.isfinite(self.fmax))
         self._terminate_infeasible = config.infeasible == "terminate"
+        # robot failures: from step fail_at[i] (-1: none) env i's coordinates fail_mask[i]
+        # stay where they are
+        self.failure_prob = float(config.failure_prob)
+        self.fail_at = np.full(self.N, -1, dtype=np.int64)
+        self.fail_mask = np.zeros((self.N, self.d), dtype=bool)
+        self.failed_robot = np.full(self.N, -1, dtype=np.int64)  #: index in movable_robots
+        self._movable_slices = [sl for sl in s.robot_slices if sl.stop > sl.start]
+        self._any_failure = False
 
     @property
     def q_init(self) -> NDArray[np.float64]:
@@ -189,9 +197,10 @@ class TransportCore:
         return out
 
     def reset(self, idx: NDArray, trajectories: list[NDArray] | NDArray,
-              start: NDArray | None = None) -> None:
+              start: NDArray | None = None, rngs: list | None = None) -> None:
         """Start episodes in envs ``idx`` on the given (validated) trajectories, from
-        ``start`` (validated; default: the problem's start)."""
+        ``start`` (validated; default: the problem's start). ``rngs`` (one per env of
+        ``idx``) draw the robot failures of ``failure_prob`` (none without them)."""
         if isinstance(trajectories, np.ndarray) and trajectories.shape[1] <= self.traj.shape[1]:
             T = trajectories.shape[1]
             self.traj[idx, :T] = trajectories
@@ -216,6 +225,7 @@ class TransportCore:
                 self.wrench[i, :T] = self.scenario.loads.required_wrench(self.traj[i, :T],
                                                                          self.config.dt)
         self.q_start[idx] = self.q_default if start is None else start
+        self._draw_failures(np.asarray(idx).reshape(-1), rngs)
         self.q[idx] = self.q_start[idx]
         self.dq_prev[idx] = 0.0
         self.motion[idx] = 0.0
@@ -264,7 +274,40 @@ class TransportCore:
         traj, start = self.parse_options(options, strict)
         if traj is None:
             traj = self.named if self.named is not None else self.draw_trajectories([rng])[0]
-        self.reset(np.array([0]), [traj], start)
+        self.reset(np.array([0]), [traj], start, [rng])
+
+    def _draw_failures(self, idx: NDArray, rngs: list | None) -> None:
+        self.fail_at[idx] = -1
+        self.fail_mask[idx] = False
+        self.failed_robot[idx] = -1
+        if self.failure_prob <= 0.0 or rngs is None:
+            return  # no draw at all: the generators' streams are what they were
+        for i, rng in zip(idx, rngs):
+            if rng.random() < self.failure_prob:
+                r = int(rng.integers(len(self._movable_slices)))
+                self.fail_at[i] = int(rng.integers(0, max(int(self.t_len[i]) - 1, 1)))
+                self.fail_mask[i, self._movable_slices[r]] = True
+                self.failed_robot[i] = r
+        self._any_failure = bool((self.fail_at >= 0).any())
+
+    def failed(self) -> NDArray[np.bool_]:
+        """Whether each env's failed robot has stopped by now ``(N,)``."""
+        return (self.fail_at >= 0) & (self.k > self.fail_at)
+
+    def _lock_failed(self, q_before: NDArray, dq_prev_before: NDArray) -> None:
+        """Undo the move of every failed robot (its winch is locked) and its motion terms."""
+        locked = (self.fail_at >= 0) & (self.k >= self.fail_at)
+        if not locked.any():
+            return
+        rows = np.flatnonzero(locked)
+        m = self.fail_mask[rows]
+        q, dq = self.q[rows], self.dq[rows]
+        q[m] = q_before[rows][m]
+        dq[m] = 0.0
+        self.q[rows], self.dq[rows] = q, dq
+        self.motion[rows] = np.abs(dq).sum(axis=1)
+        self.accel[rows] = np.abs(dq - dq_prev_before[rows]).sum(axis=1)
+        self.dq_prev[rows] = dq
 
     def poses(self) -> NDArray[np.float64]:
         """Every env's current payload pose ``(N, 3)`` (what the step was scored at)."""
@@ -318,6 +361,9 @@ class TransportCore:
     def step(self, actions: NDArray) -> NDArray[np.bool_]:
         """Advance every env one step (move, advance, evaluate, observe, reward); returns
         ``terminated`` (the end of the trajectory)."""
+        failing = self.failure_prob > 0.0 and self._any_failure
+        if failing:
+            q_before, dq_prev_before = self.q.copy(), self.dq_prev.copy()
         if self.rails is not None:
             parts.team_move_gantries(actions, self._velocity, self.vstep, self.lo, self.hi,
                                      self.q, self._target, self.dq, self.dq_prev, self.motion,
@@ -326,6 +372,8 @@ class TransportCore:
             parts.team_move(actions, self._velocity, self.vstep, self.lo, self.hi, self.planar,
                             self.verts, self.nv, self.q, self._target, self.dq, self.dq_prev,
                             self.motion, self.accel)
+        if failing:
+            self._lock_failed(q_before, dq_prev_before)
         parts.advance(self.k, self.t_len, self.done)
         self._evaluate(self._all)
         self._observe()

@@ -70,7 +70,8 @@ class SB3VecEnv(VecEnv):
         self._ret[done] = 0.0
         self._len[done] = 0
         if len(done):
-            core.reset(done, self.venv.trajectories_for(done))
+            core.reset(done, self.venv.trajectories_for(done),
+                       rngs=[self.venv._rngs[i] for i in done])
             obs[done] = self.venv.observations()[done]
         return obs, rewards, terminated.copy(), infos
 

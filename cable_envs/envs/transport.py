@@ -257,6 +257,8 @@ class CableTransportEnv(gym.Env):
             **({"feasible": bool(c.feasible[0]), "margin": float(c.margin[0]),
                 "cable_tensions": c.cable_tensions[0].copy(),
                 "required_wrench": c.wrench[0, c.k[0]].copy()} if c.loaded else {}),
+            **({"failed_robot": (c.scenario.movable_robots[c.failed_robot[0]].name
+                                 if c.failed()[0] else None)} if c.failure_prob > 0 else {}),
         }
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

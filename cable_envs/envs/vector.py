@@ -109,7 +109,8 @@ class CableTransportVectorEnv(VectorEnv):
                 "step": c.k.copy(),
                 **({"feasible": c.feasible.copy(), "margin": c.margin.copy(),
                     "cable_tensions": c.cable_tensions.copy(),
-                    "required_wrench": c.wrench[np.arange(c.N), c.k]} if c.loaded else {})}
+                    "required_wrench": c.wrench[np.arange(c.N), c.k]} if c.loaded else {}),
+                **({"failed": c.failed()} if c.failure_prob > 0 else {})}
 
     def _q_aliases(self, q: np.ndarray) -> dict[str, np.ndarray]:
         return {}
@@ -145,7 +146,7 @@ class CableTransportVectorEnv(VectorEnv):
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         # options apply to this reset only: autoresets start from the defaults
         fixed, start = self.core.parse_options(options)
-        self.core.reset(idx, self.trajectories_for(idx, fixed), start)
+        self.core.reset(idx, self.trajectories_for(idx, fixed), start, [self._rngs[i] for i in idx])
         self._autoreset[idx] = False
         self._elapsed[idx] = 0
         return self.observations(), self._info()
@@ -185,7 +186,7 @@ class CableTransportVectorEnv(VectorEnv):
         return self.observations(), reward, terminated, truncated, {**self._info(), **infos}
 
     def _restart(self, idx: np.ndarray) -> None:
-        self.core.reset(idx, self.trajectories_for(idx))
+        self.core.reset(idx, self.trajectories_for(idx), rngs=[self._rngs[i] for i in idx])
         self._elapsed[idx] = 0
 
     def render(self) -> tuple[np.ndarray, ...] | None:

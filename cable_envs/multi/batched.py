@@ -145,7 +145,7 @@ class TransportBatchEnv:
             trajs = np.broadcast_to(core.named, (len(idx), *core.named.shape))
         else:
             trajs = core.draw_trajectories([self._rngs[i] for i in idx])
-        core.reset(idx, trajs, start)
+        core.reset(idx, trajs, start, [self._rngs[i] for i in idx])
         self._cycles[idx] = 0
 
     def _read_actions(self, actions: Any) -> np.ndarray:

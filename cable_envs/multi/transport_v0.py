@@ -223,6 +223,8 @@ class TransportParallelEnv(ParallelEnv):
             if c.loaded:
                 out[a].update(feasible=bool(c.feasible[0]), margin=float(c.margin[0]),
                               cable_tension=float(c.cable_tensions[0, j]))
+            if c.failure_prob > 0:  # this agent's robot has stopped (its winch locked)
+                out[a]["failed"] = bool(c.failed()[0] and self._robots[c.failed_robot[0]][0] == j)
             if sl.stop - sl.start == 1:
                 out[a]["gantry_position"] = float(c.q[0, sl.start])
         return out
