@@ -213,3 +213,27 @@ def test_the_batch_and_transport_v0_agree_with_failures():
                 assert vec.core.fail_at[i] == p.core.fail_at[0]
             failed_any = failed_any or any(v.get("failed", False) for v in pinfo.values())
     assert failed_any  # a robot did fail (and the two agreed after it)
+
+
+# ------------------------------------------------------------------ observation settings
+def test_neighbours_see_the_nearest_robots_cables_and_the_batch_agrees():
+    p = transport_v0.parallel_env(scenario="mobile", neighbours=2, trajectory_length=10)
+    obs, _ = p.reset(seed=1)
+    s = p.scenario
+    w = s.winch_positions(s.q_mid)
+    c = p.core
+    for i, a in enumerate(p.possible_agents):
+        names = p.observation_names[a]
+        near = np.argsort([np.hypot(*(w[o] - w[i])) if o != i else np.inf for o in range(4)])[:2]
+        for o in near:
+            r = s.robots[o].name
+            k = names.index(f"cable_length_{r}")
+            assert obs[a][k] == np.float32(c.lengths[0, o])
+        far = [o for o in range(4) if o != i and o not in near]
+        assert all(f"cable_length_{s.robots[o].name}" not in names for o in far)
+    vec = transport_v0.vector_env(1, scenario="mobile", neighbours=2, trajectory_length=10)
+    vobs, _ = vec.reset(seed=[1])
+    for j, a in enumerate(vec.groups["mobile"]):
+        np.testing.assert_array_equal(vobs["mobile"][0, j], obs[a])
+    with pytest.raises(ValueError, match="neighbours applies to obs_mode='local'"):
+        transport_v0.parallel_env(obs_mode="global", neighbours=1)

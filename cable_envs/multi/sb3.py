@@ -66,7 +66,7 @@ class TeamCopies:
                 raise ValueError("TeamCopies: needs at least one env")
             e = envs[0]
             envs = transport_v0.vector_env(len(envs), obs_mode=e.obs_mode, max_cycles=e.max_cycles,
-                                           **e.config.options())
+                                           neighbours=e.neighbours, **e.config.options())
         self.batch = envs
         self.layout = envs._layout  # one parallel env: the per-agent spaces and names
         self.n = envs.num_envs

@@ -34,7 +34,13 @@ Observation modes:
     cable angle and length, and a one-hot agent id (so one shared policy can tell the
     robots apart). The optional parts of ``obs_include`` add, where named: ``"probe"``,
     the team's TF at the next pose and its change when this robot alone moves;
-    ``"ahead"``, the team's TF at the poses ahead.
+    ``"ahead"``, the team's TF at the poses ahead. ``neighbours=k`` adds the cables
+    (world angle and length) of the ``k`` robots whose winches are nearest its own with
+    every robot mid-range (a fixed neighbourhood; two numbers per neighbour whatever its
+    kind, which with the pose say where its winch is).
+
+Robustness: ``failure_prob`` (an env option) makes one robot per episode, with that
+probability, lock its winch from a random step on (``info["failed"]`` says whose).
 
 ``max_cycles`` truncates an episode after that many steps (default: the trajectory).
 Use :func:`parallel_env` for the Parallel API, :func:`env` for AEC, and :func:`vector_env`
@@ -98,8 +104,14 @@ class TransportParallelEnv(ParallelEnv):
     _gantry_only = False
 
     def __init__(self, obs_mode: str = "local", max_cycles: int | None = None,
-                 render_mode: str | None = None, **config: Any) -> None:
+                 render_mode: str | None = None, neighbours: int = 0, **config: Any) -> None:
         self._name = self.metadata["name"]
+        if isinstance(neighbours, bool) or not isinstance(neighbours, (int, np.integer)) or neighbours < 0:
+            raise ValueError(f"{self._name}: neighbours must be an integer >= 0, got {neighbours!r}")
+        if neighbours and obs_mode != "local":
+            raise ValueError(f"{self._name}: neighbours applies to obs_mode='local' (a global "
+                             "observation sees every robot already)")
+        self.neighbours = int(neighbours)
         if obs_mode not in OBS_MODES:
             raise ValueError(f"{self._name}: obs_mode must be one of {OBS_MODES}, got {obs_mode!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -172,9 +184,13 @@ class TransportParallelEnv(ParallelEnv):
                              f"{dropped}")
         m, d, c = core.m, core.d, 3 + 3 * core.K
         out = []
-        for j, sl in self._robots:
+        near = self._nearest()
+        for r, (j, sl) in enumerate(self._robots):
             own = list(range(sl.start, sl.stop))
-            parts = [np.arange(c), [c + i for i in own] + [c + d + j, c + d + m + j]]
+            # its neighbours' cables (angle, length): two numbers each whatever their kind
+            cables = [j] + [self._robots[o][0] for o in near[r]]
+            parts = [np.arange(c), [c + i for i in own]
+                     + [c + d + jj for jj in cables] + [c + d + m + jj for jj in cables]]
             if core.probe_col >= 0:  # its base, then this robot's +r and -r per radius
                 parts.append([core.probe_col] + [core.probe_col + 1 + 2 * (r * d + i) + s
                                                  for r in range(len(PROBE_RADII)) for i in own
@@ -184,6 +200,19 @@ class TransportParallelEnv(ParallelEnv):
             for _, cols in core.user_parts:  # a registered part is the team's: seen whole
                 parts.append(np.arange(cols.start, cols.stop))
             out.append(np.concatenate([np.asarray(p, dtype=np.int64) for p in parts]))
+        return out
+
+    def _nearest(self) -> list[list[int]]:
+        """Each agent's ``neighbours`` nearest other agents (indices), by the distance
+        between their winches with every robot in the middle of its range: a fixed
+        neighbourhood, so each element of an observation keeps its meaning."""
+        s = self.core.scenario
+        w = s.winch_positions(s.q_mid)
+        movable = [j for j, _ in self._robots]
+        out = []
+        for j in movable:
+            d = [(float(np.hypot(*(w[o] - w[j]))), k) for k, o in enumerate(movable) if o != j]
+            out.append([k for _, k in sorted(d)[: self.neighbours]])
         return out
 
     def observation_space(self, agent: str) -> spaces.Box:
