@@ -41,14 +41,15 @@ class TransportBatchEnv:
 
     metadata = {"name": "transport_v0_batched"}
 
-    def __init__(self, num_envs: int = 16, obs_mode: str = "local", max_cycles: int | None = None,
-                 autoreset: bool = True, **config: Any) -> None:
-        from .transport_v0 import TransportParallelEnv
-
+    def __init__(self, layout: type, num_envs: int = 16, obs_mode: str = "local",
+                 max_cycles: int | None = None, autoreset: bool = True, **config: Any) -> None:
+        """``layout``: the parallel env class whose per-agent layout (observation indexes,
+        spaces, names) the batch shares, :class:`~cable_envs.multi.transport_v0.
+        TransportParallelEnv` (made through :func:`~cable_envs.multi.transport_v0.vector_env`)."""
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"vector_env: num_envs must be a positive integer, got {num_envs!r}")
         # the per-agent layout (indexes, spaces, names) is the parallel env's, by construction
-        self._layout = TransportParallelEnv(obs_mode=obs_mode, max_cycles=max_cycles, **config)
+        self._layout = layout(obs_mode=obs_mode, max_cycles=max_cycles, **config)
         lay = self._layout
         self.config, self.obs_mode, self.max_cycles = lay.config, obs_mode, max_cycles
         self.num_envs = int(num_envs)

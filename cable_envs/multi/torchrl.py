@@ -23,7 +23,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from .batched import TransportBatchEnv
+from .transport_v0 import vector_env
 
 __all__ = ["TorchTransportEnv"]
 
@@ -38,7 +38,7 @@ class TorchTransportEnv(EnvBase):
     """``num_envs`` cable-transport teams as one TorchRL env (see the module)."""
 
     def __init__(self, num_envs: int = 16, device: str | torch.device = "cpu", **env_kwargs: Any):
-        self.batch = TransportBatchEnv(num_envs, autoreset=False, **env_kwargs)
+        self.batch = vector_env(num_envs, autoreset=False, **env_kwargs)
         super().__init__(batch_size=torch.Size([self.batch.num_envs]), device=device)
         b, N = self.batch, self.batch.num_envs
         self.group_map = {g: list(names) for g, names in b.groups.items()}

@@ -69,6 +69,7 @@ from ..envs.core import (
 from ..envs.parts import copy_finite, observation
 from ..envs.transport import check_action
 from ..model.kernels import CLOSED
+from .batched import TransportBatchEnv
 
 __all__ = ["TransportParallelEnv", "agent_names", "env", "pad", "parallel_env", "raw_env", "vector_env"]
 
@@ -328,9 +329,7 @@ def vector_env(num_envs: int = 16, **kwargs: Any):
     """``num_envs`` teams as one compiled batch, agents grouped by robot kind
     (:class:`cable_envs.multi.batched.TransportBatchEnv`; keyword arguments as in
     :class:`TransportParallelEnv`, and ``autoreset``)."""
-    from .batched import TransportBatchEnv
-
-    return TransportBatchEnv(num_envs, **kwargs)
+    return TransportBatchEnv(TransportParallelEnv, num_envs, **kwargs)
 
 
 def parallel_env(**kwargs: Any) -> TransportParallelEnv:
