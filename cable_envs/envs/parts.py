@@ -296,6 +296,26 @@ def observations(features, select, lo, hi):
 
 
 @nb.njit(cache=True)
+def group_observations(features, index, ids, lo, hi):
+    """One agent group's observations of every env, ``(N, n, d)`` float32: agent ``a``
+    sees ``features[:, index[a]]``, then its one-hot id ``ids[a]`` (none if ``ids`` has no
+    columns), clipped to ``[lo[a], hi[a]]`` (the numbers of numpy's astype, concatenate,
+    clip: :mod:`cable_envs.multi.batched`)."""
+    N = features.shape[0]
+    n, k = index.shape
+    e = ids.shape[1]
+    out = np.empty((N, n, k + e), np.float32)
+    for i in range(N):
+        for a in range(n):
+            for j in range(k):
+                v = np.float32(features[i, index[a, j]])
+                out[i, a, j] = min(max(v, lo[a, j]), hi[a, j])
+            for j in range(e):
+                out[i, a, k + j] = min(max(ids[a, j], lo[a, k + j]), hi[a, k + j])
+    return out
+
+
+@nb.njit(cache=True)
 def observation(features, row, select, lo, hi):
     """Env ``row``'s observation ``(len(select),)``, as :func:`observations` makes it."""
     return observations(features[row:row + 1], select, lo, hi)[0]

@@ -31,6 +31,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from ..envs.core import TransportCore
+from ..envs.parts import group_observations
 from ..envs.parts import observations as gather_observations
 
 __all__ = ["TransportBatchEnv"]
@@ -71,7 +72,8 @@ class TransportBatchEnv:
             sp = [lay.observation_space(self.possible_agents[i]) for i in rows]
             self._lo[g] = np.stack([s.low for s in sp])
             self._hi[g] = np.stack([s.high for s in sp])
-            self._ids[g] = lay._onehot[rows] if obs_mode == "local" else None
+            self._ids[g] = (np.ascontiguousarray(lay._onehot[rows]) if obs_mode == "local"
+                            else np.zeros((len(rows), 0), np.float32))
             self._slices[g] = [lay.agent_slices[self.possible_agents[i]] for i in rows]
             a_dim = self._slices[g][0].stop - self._slices[g][0].start
             self.observation_spaces[g] = spaces.Box(self._lo[g], self._hi[g], dtype=np.float32)
@@ -87,14 +89,8 @@ class TransportBatchEnv:
     def observations(self) -> dict[str, np.ndarray]:
         """Every group's observations ``(num_envs, n, d)`` float32 (fresh arrays)."""
         f = self.core.features
-        out = {}
-        for g, idx in self._index.items():
-            o = f[:, idx].astype(np.float32)
-            if self._ids[g] is not None:
-                o = np.concatenate([o, np.broadcast_to(self._ids[g], (self.num_envs,
-                                                                      *self._ids[g].shape))], -1)
-            out[g] = np.clip(o, self._lo[g], self._hi[g])
-        return out
+        return {g: group_observations(f, idx, self._ids[g], self._lo[g], self._hi[g])
+                for g, idx in self._index.items()}
 
     def state(self) -> np.ndarray:
         """The global state ``(num_envs, state_dim)``: each env's single-agent observation."""
