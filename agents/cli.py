@@ -6,11 +6,14 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from cable_envs.io import atomic_write_text, write_csv
 from cable_envs.problem import DEFAULTS
 
 from . import PLANNERS, make_planner, make_task, rollout
 from .metrics import Metrics
+from .task import OBJECTIVES
 
 __all__ = ["add_parser", "format_table", "run"]
 
@@ -45,13 +48,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--v-max", type=float, default=DEFAULTS["v_max"], help="maximum robot (winch) speed, m/s")
     p.add_argument("--dp-points", type=int, default=41, help="DP and greedy grid points")
     p.add_argument("--horizon", type=int, default=5, help="receding-horizon steps")
+    p.add_argument("--objective", default="tf", choices=list(OBJECTIVES),
+                   help="what the planners maximise: TF, or the capacity margin (a loaded "
+                        "scenario: feasibility first, then margin)")
     p.add_argument("--out", default=None, help="folder for metrics.json and positions.csv")
     p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
-    task = make_task(args.trajectory, args.scenario, args.T, args.dt, args.v_max)
+    task = make_task(args.trajectory, args.scenario, args.T, args.dt, args.v_max,
+                     objective=args.objective)
     options = {"dp": {"points": args.dp_points}, "greedy": {"points": args.dp_points},
                "receding": {"horizon": args.horizon}}
     rows, results = [], []
@@ -61,13 +68,21 @@ def run(args: argparse.Namespace) -> int:
         rows.append((name, res.metrics))
         results.append(res)
     print(format_table(rows))
+    if task.objective == "margin":  # what the load asks: feasible poses and the margin
+        s = task.scenario
+        for r in results:
+            q = task.admissible(r.plan.q)
+            feas = s.feasible(task.trajectory, q, task.wrench)[1:].mean()
+            margin = s.capacity_margin(task.trajectory, q, task.wrench)[1:]
+            print(f"  {r.method}: feasible {feas:.0%} of the poses, mean margin "
+                  f"{np.mean(np.maximum(margin, -task.force_scale)):.2f} N")
     if args.out:
         out = Path(args.out)
         atomic_write_text(out / "metrics.json", json.dumps(
             {"trajectory": task.name, "scenario": task.scenario.name,
              "methods": {n: m.as_dict() for n, m in rows}}, indent=2))
-        names = task.scenario.robot_names
-        write_csv(out / "positions.csv", ["method", "step", *[f"l1_{n}" for n in names], "tf"],
+        coords = [f"{v}_{r.name}" for r in task.scenario.robots for v in r.variables]
+        write_csv(out / "positions.csv", ["method", "step", *coords, "tf"],
                   [(r.method, t, *map(float, r.plan.q[t]), float(r.tf[t]))
                    for r in results for t in range(task.T)])
         print(f"wrote {out / 'metrics.json'} and {out / 'positions.csv'}")

@@ -371,3 +371,16 @@ def test_the_loads_figure_is_drawn_for_a_loaded_scenario_and_refused_without_lim
     planned = np.mean([r["feasible_planned"] == "True" for r in rows])
     assert mid < planned == 1.0
     assert main(["figures", "--scenario", "paper", "--only", "loads", "--out", str(tmp_path)]) == 2
+
+
+def test_the_plan_command_plans_for_the_load(capsys, tmp_path):
+    from cable_cli.main import main
+
+    assert main(["plan", "--scenario", "tow3", "--trajectory", "line", "--T", "20", "--method",
+                 "static", "cascaded", "--objective", "margin", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    share = {m: int(out.split(f"  {m}: feasible ")[1].split("%")[0]) for m in ("static", "cascaded")}
+    assert share["cascaded"] > share["static"]
+    header = (tmp_path / "positions.csv").read_text().splitlines()[0]
+    assert header == "method,step,x_A,y_A,x_B,y_B,x_C,y_C,tf"  # q's names, any team
+    assert main(["plan", "--scenario", "paper", "--objective", "margin"]) == 2  # no limits
