@@ -178,6 +178,8 @@ class CableTransportEnv(gym.Env):
     ``closure_reward``         -1.0          the ``tf`` term outside wrench closure
     ``infeasible``             "penalty"     a step whose wrench the cables cannot produce:
                                              "penalty" or "terminate" (the load drops)
+    ``failure_prob``           0.0           probability per episode that one robot locks
+                                             its winch from a random step on
     ``render_mode``            None          "human" or "rgb_array"
     =========================  ============  ================================================
 
