@@ -53,6 +53,43 @@ def _autoreset_mode(mode: Any) -> AutoresetMode:
                      f"{[m.name for m in AutoresetMode]}, got {mode!r}")
 
 
+def reset_indices(options: dict, num_envs: int, who: str = "reset") -> np.ndarray:
+    """The envs a batched reset applies to: ``options["reset_mask"]`` (popped from
+    ``options``; a bool array of ``num_envs``), else every env."""
+    mask = options.pop("reset_mask", None)
+    if mask is None:
+        return np.arange(num_envs)
+    mask = np.asarray(mask)
+    if mask.shape != (num_envs,) or mask.dtype != bool:
+        raise ValueError(f"{who}: reset_mask must be a bool array of shape ({num_envs},), "
+                         f"got {mask.dtype} {mask.shape}")
+    return np.flatnonzero(mask)
+
+
+def seed_generators(rngs: list, seed: int | list[int] | None, idx: np.ndarray,
+                    who: str = "reset") -> None:
+    """Seed the generators ``rngs[i]`` of envs ``idx``: ``seed + i``, or ``seed[i]`` of a
+    list of ``len(rngs)`` seeds (None: they go on)."""
+    if seed is None:
+        return
+    n = len(rngs)
+    seeds = [seed + i for i in range(n)] if isinstance(seed, (int, np.integer)) else list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"{who}: {len(seeds)} seeds for {n} envs")
+    for i in idx:
+        rngs[i] = seeding.np_random(int(seeds[i]))[0]
+
+
+def trajectories_for(core, rngs: list, idx: np.ndarray, fixed: np.ndarray | None = None):
+    """Trajectories for envs ``idx`` of ``core``: ``fixed`` (a reset option), else the
+    configured named one, else one random draw per env from its own generator."""
+    if fixed is not None:
+        return np.broadcast_to(fixed, (len(idx), *fixed.shape))
+    if core.named is not None:
+        return np.broadcast_to(core.named, (len(idx), *core.named.shape))
+    return core.draw_trajectories([rngs[i] for i in idx])
+
+
 class CableTransportVectorEnv(VectorEnv):
     """``num_envs`` cable-transport environments (any team) stepped as arrays."""
 
@@ -116,34 +153,16 @@ class CableTransportVectorEnv(VectorEnv):
         return {}
 
     def trajectories_for(self, idx: np.ndarray, fixed: np.ndarray | None = None):
-        """Trajectories for sub-envs ``idx``: ``fixed`` (a reset option), else the configured
-        named one, else one random draw per sub-env from its own generator."""
-        if fixed is not None:
-            return np.broadcast_to(fixed, (len(idx), *fixed.shape))
-        if self.core.named is not None:
-            return np.broadcast_to(self.core.named, (len(idx), *self.core.named.shape))
-        return self.core.draw_trajectories([self._rngs[i] for i in idx])
+        """Trajectories for sub-envs ``idx`` (:func:`trajectories_for`)."""
+        return trajectories_for(self.core, self._rngs, idx, fixed)
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         """Reset every sub-env (seeds ``seed + i``, or a list of ``num_envs`` seeds), or
         with ``options={"reset_mask": mask}`` only those of ``mask``. The other options
         (:data:`cable_envs.envs.config.RESET_OPTIONS`) apply to this reset only."""
         options = dict(options or {})
-        mask = options.pop("reset_mask", None)
-        if mask is None:
-            idx = np.arange(self.num_envs)
-        else:
-            mask = np.asarray(mask)
-            if mask.shape != (self.num_envs,) or mask.dtype != bool:
-                raise ValueError(f"reset: reset_mask must be a bool array of shape "
-                                 f"({self.num_envs},), got {mask.dtype} {mask.shape}")
-            idx = np.flatnonzero(mask)
-        if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"reset: {len(seeds)} seeds for {self.num_envs} envs")
-            for i in idx:
-                self._rngs[i] = seeding.np_random(seeds[i])[0]
+        idx = reset_indices(options, self.num_envs)
+        seed_generators(self._rngs, seed, idx)
         # options apply to this reset only: autoresets start from the defaults
         fixed, start = self.core.parse_options(options)
         self.core.reset(idx, self.trajectories_for(idx, fixed), start, [self._rngs[i] for i in idx])

@@ -33,6 +33,7 @@ from gymnasium.utils import seeding
 from ..envs.core import TransportCore
 from ..envs.parts import group_observations
 from ..envs.parts import observations as gather_observations
+from ..envs.vector import reset_indices, seed_generators, trajectories_for
 
 __all__ = ["TransportBatchEnv"]
 
@@ -105,15 +106,7 @@ class TransportBatchEnv:
         """Reset every env (seeds ``seed + i``, or a list of ``num_envs``), or with
         ``options={"reset_mask": mask}`` the masked ones only."""
         options = dict(options or {})
-        mask = options.pop("reset_mask", None)
-        if mask is None:
-            idx = np.arange(self.num_envs)
-        else:
-            mask = np.asarray(mask)
-            if mask.shape != (self.num_envs,) or mask.dtype != bool:
-                raise ValueError(f"vector_env.reset: reset_mask must be a bool array of shape "
-                                 f"({self.num_envs},), got {mask.dtype} {mask.shape}")
-            idx = np.flatnonzero(mask)
+        idx = reset_indices(options, self.num_envs, "vector_env.reset")
         if "env_ids" in options:
             ids = np.asarray(options.pop("env_ids"))
             bad = ids[(ids < 0) | (ids >= self.num_envs)] if ids.dtype.kind in "iu" else ids
@@ -121,13 +114,7 @@ class TransportBatchEnv:
                 raise ValueError(f"vector_env.reset: env_ids must be integers in "
                                  f"0..{self.num_envs - 1}, got {bad.tolist()}")
             idx = np.unique(ids)
-        if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) \
-                else list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"vector_env.reset: {len(seeds)} seeds for {self.num_envs} envs")
-            for i in idx:
-                self._rngs[i] = seeding.np_random(int(seeds[i]))[0]
+        seed_generators(self._rngs, seed, idx, "vector_env.reset")
         opts = {k: v for k, v in options.items() if k != "options"}
         fixed, start = self.core.parse_options(opts)
         self._restart(idx, fixed, start)
@@ -135,14 +122,8 @@ class TransportBatchEnv:
         return self.observations(), {}
 
     def _restart(self, idx: np.ndarray, fixed=None, start=None) -> None:
-        core = self.core
-        if fixed is not None:
-            trajs = np.broadcast_to(fixed, (len(idx), *fixed.shape))
-        elif core.named is not None:
-            trajs = np.broadcast_to(core.named, (len(idx), *core.named.shape))
-        else:
-            trajs = core.draw_trajectories([self._rngs[i] for i in idx])
-        core.reset(idx, trajs, start, [self._rngs[i] for i in idx])
+        trajs = trajectories_for(self.core, self._rngs, idx, fixed)
+        self.core.reset(idx, trajs, start, [self._rngs[i] for i in idx])
         self._cycles[idx] = 0
 
     def _read_actions(self, actions: Any) -> np.ndarray:
