@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from numba.extending import overload
 
 OPEN = 0
 CLOSED = 1
@@ -496,26 +497,43 @@ def rail_map(pose, rail_s, origin, direction, attach, inv_lc, P, lengths, angles
     return short
 
 
+def _turning(j, q, wmap):  # pragma: no cover (compiled only: see its overload)
+    """The turning term of cable ``j``'s winch (zero without one)."""
+
+
+@overload(_turning, inline="always", fastmath=_FAST)
+def _turning_impl(j, q, wmap):
+    # chosen when the kernel compiles, by the winch map's form: a team without a turning
+    # term (gantries, mobile bases, fixed winches) passes four arrays and compiles no branch
+    if len(wmap) == 4:
+        return lambda j, q, wmap: (0.0, 0.0)
+
+    def impl(j, q, wmap):
+        t = wmap[4][j]
+        if t >= 0:
+            s, co = sincos(q[t])
+            return wmap[5][j] * co, wmap[5][j] * s
+        return 0.0, 0.0
+
+    return impl
+
+
 @nb.njit(inline="always", fastmath=_FAST, error_model="numpy")
 def winch_at(j, q, wmap):
     """World position of cable ``j``'s winch for the team configuration ``q``, by the
-    team's winch map ``wmap = (origin, cols, coef, ncol, turn, radius)``
+    team's winch map ``wmap = (origin, cols, coef, ncol[, turn, radius])``
     (:attr:`cable_envs.model.Scenario.winch_map`): ``origin[j] + sum_c coef[j, c] *
     q[cols[j, c]]`` over its ``ncol[j]`` variables (a gantry: its travel along the rail; a
     mobile base: x and y; a fixed winch: none), plus ``radius[j] (cos q[turn[j]], sin
     q[turn[j]])`` where ``turn[j] >= 0`` (a revolute arm's tip)."""
-    origin, cols, coef, ncol, turn, radius = wmap
+    origin, cols, coef, ncol = wmap[0], wmap[1], wmap[2], wmap[3]
     wx, wy = origin[j, 0], origin[j, 1]
     for c in range(ncol[j]):
         v = q[cols[j, c]]
         wx += coef[j, c, 0] * v
         wy += coef[j, c, 1] * v
-    t = turn[j]
-    if t >= 0:
-        s, co = sincos(q[t])
-        wx += radius[j] * co
-        wy += radius[j] * s
-    return wx, wy
+    tx, ty = _turning(j, q, wmap)
+    return wx + tx, wy + ty
 
 
 @nb.njit(cache=True)

@@ -160,9 +160,11 @@ class Scenario:
                 coef[j, c] = M[:, c]
             if form.turn >= 0:
                 turn[j], radius[j] = sl.start + form.turn, form.radius
-        self._wmap = (origin, cols, coef, ncol, turn, radius)
-        self._dense = dense
+        # a team without a turning term passes four arrays: its kernels compile no branch
         self._turning = bool(np.any(turn >= 0))
+        self._wmap = (origin, cols, coef, ncol, turn, radius) if self._turning else (
+            origin, cols, coef, ncol)
+        self._dense = dense
         # the move's layout: -1 a scalar coordinate, r >= 0 the x of planar robot r, -2 its y
         planar = np.full(d, -1, dtype=np.int64)
         planars = [(a, sl) for a, sl in zip(self.robots, self._slices) if a.planar]
@@ -225,10 +227,11 @@ class Scenario:
 
     @property
     def winch_map(self) -> tuple[NDArray, ...]:
-        """The winch map ``(origin (m, 2), cols (m, 2), coef (m, 2, 2), ncol (m,), turn
-        (m,), radius (m,))``: cable ``j``'s winch is ``origin[j] + sum(coef[j, c] *
+        """The winch map ``(origin (m, 2), cols (m, 2), coef (m, 2, 2), ncol (m,)[, turn
+        (m,), radius (m,)])``: cable ``j``'s winch is ``origin[j] + sum(coef[j, c] *
         q[cols[j, c]] for c < ncol[j]) + radius[j] * (cos q[turn[j]], sin q[turn[j]])``
-        (the last term only where ``turn[j] >= 0``), assembled from each robot kind's
+        (the last term only where ``turn[j] >= 0``; a team with no turning term, no arm,
+        has only the first four arrays), assembled from each robot kind's
         :class:`~cable_envs.model.robots.WinchForm`. What the compiled kernels take for
         any team (:func:`cable_envs.model.kernels.winch_at`)."""
         return self._wmap
