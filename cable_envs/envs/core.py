@@ -349,8 +349,9 @@ class TransportCore:
         if self.ahead_col >= 0:
             parts.ahead(self.traj, self.t_len, self.k, self.q, self.ahead_steps, self.wmap,
                         self.attach, self.inv_lc, self.ahead_col, self.features)
-        for compute, cols in self.user_parts:
-            self.features[:, cols.start:cols.stop] = compute(self)
+        if self.user_parts:
+            for compute, cols in self.user_parts:
+                self.features[:, cols.start:cols.stop] = compute(self)
 
     def _reward(self) -> None:
         (fn, w), *rest = self.reward_terms
@@ -361,7 +362,7 @@ class TransportCore:
     def step(self, actions: NDArray) -> NDArray[np.bool_]:
         """Advance every env one step (move, advance, evaluate, observe, reward); returns
         ``terminated`` (the end of the trajectory)."""
-        failing = self.failure_prob > 0.0 and self._any_failure
+        failing = self._any_failure  # False unless failure_prob > 0 drew a failure
         if failing:
             q_before, dq_prev_before = self.q.copy(), self.dq_prev.copy()
         if self.rails is not None:

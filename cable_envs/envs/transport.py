@@ -246,22 +246,20 @@ class CableTransportEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         c = self.core
-        return {
-            "tf": float(c.tf[0]),
-            "closed": bool(c.status[0] == CLOSED),
-            "tensions": c.tensions[0].copy(),
-            "cable_lengths": c.lengths[0].copy(),
-            "cable_angles": c.angles[0].copy(),
-            "q": c.q[0].copy(),
-            "pose": c.traj[0, c.k[0]].copy(),
-            "motion": float(c.motion[0]),
-            "step": int(c.k[0]),
-            **({"feasible": bool(c.feasible[0]), "margin": float(c.margin[0]),
-                "cable_tensions": c.cable_tensions[0].copy(),
-                "required_wrench": c.wrench[0, c.k[0]].copy()} if c.loaded else {}),
-            **({"failed_robot": (c.scenario.movable_robots[c.failed_robot[0]].name
-                                 if c.failed()[0] else None)} if c.failure_prob > 0 else {}),
-        }
+        k = c.k.item(0)  # .item: a Python number in one call (the step is timed)
+        info = {"tf": c.tf.item(0), "closed": c.status.item(0) == CLOSED,
+                "tensions": c.tensions[0].copy(), "cable_lengths": c.lengths[0].copy(),
+                "cable_angles": c.angles[0].copy(), "q": c.q[0].copy(),
+                "pose": c.traj[0, k].copy(), "motion": c.motion.item(0), "step": k}
+        # the optional keys: a plain team's step builds no dict for them (it is timed)
+        if c.loaded:
+            info.update(feasible=bool(c.feasible[0]), margin=float(c.margin[0]),
+                        cable_tensions=c.cable_tensions[0].copy(),
+                        required_wrench=c.wrench[0, k].copy())
+        if c.failure_prob > 0:
+            info["failed_robot"] = (c.scenario.movable_robots[c.failed_robot[0]].name
+                                    if c.failed()[0] else None)
+        return info
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -276,7 +274,7 @@ class CableTransportEnv(gym.Env):
         terminated = bool(self.core.step(self._action if a is self._row else a.reshape(1, -1))[0])
         if self.render_mode == "human":
             self.render()
-        return self._obs(), float(self.core.reward[0]), terminated, False, self._info()
+        return self._obs(), self.core.reward.item(0), terminated, False, self._info()
 
     def render(self):
         if self.render_mode is None:

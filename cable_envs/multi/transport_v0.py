@@ -244,19 +244,21 @@ class TransportParallelEnv(ParallelEnv):
 
     def _infos(self) -> dict[str, dict[str, Any]]:
         c = self.core
-        tf, closed = float(c.tf[0]), bool(c.status[0] == CLOSED)
+        tf, closed, k = c.tf.item(0), c.status.item(0) == CLOSED, c.k.item(0)
+        loaded, failing = c.loaded, c.failure_prob > 0
+        q, tensions, lengths, angles = c.q[0], c.tensions[0], c.lengths[0], c.angles[0]
         out = {}
         for a, (j, sl) in zip(self.possible_agents, self._robots):
-            out[a] = {"tf": tf, "closed": closed, "tension": float(c.tensions[0, j]),
-                      "cable_length": float(c.lengths[0, j]), "cable_angle": float(c.angles[0, j]),
-                      "q": c.q[0, sl].copy(), "step": int(c.k[0])}
-            if c.loaded:
-                out[a].update(feasible=bool(c.feasible[0]), margin=float(c.margin[0]),
-                              cable_tension=float(c.cable_tensions[0, j]))
-            if c.failure_prob > 0:  # this agent's robot has stopped (its winch locked)
-                out[a]["failed"] = bool(c.failed()[0] and self._robots[c.failed_robot[0]][0] == j)
+            info = out[a] = {"tf": tf, "closed": closed, "tension": tensions.item(j),
+                             "cable_length": lengths.item(j), "cable_angle": angles.item(j),
+                             "q": q[sl].copy(), "step": k}
+            if loaded:
+                info.update(feasible=bool(c.feasible[0]), margin=float(c.margin[0]),
+                            cable_tension=float(c.cable_tensions[0, j]))
+            if failing:  # this agent's robot has stopped (its winch locked)
+                info["failed"] = bool(c.failed()[0] and self._robots[c.failed_robot[0]][0] == j)
             if sl.stop - sl.start == 1:
-                out[a]["gantry_position"] = float(c.q[0, sl.start])
+                info["gantry_position"] = q.item(sl.start)
         return out
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -299,7 +301,7 @@ class TransportParallelEnv(ParallelEnv):
         self._cycles += 1
         truncated = (not terminated and self.max_cycles is not None
                      and self._cycles >= self.max_cycles)
-        r = float(self.core.reward[0])
+        r = self.core.reward.item(0)
         obs, infos = self._observations(), self._infos()
         rewards = {n: r for n in self.agents}
         terms = {n: terminated for n in self.agents}
