@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from cable_cli.speed_marl import bench_marl
 from cable_envs.model import load_scenario, tension_factor
 from cable_envs.model.reference import (
     numpy_pulling_maps,
@@ -303,7 +304,7 @@ def bench_soak(n: int) -> list[tuple[str, str, str]]:
 
 SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
     "model": bench_model, "envs": bench_envs, "planners": bench_planners,
-    "decisions": bench_decisions, "soak": bench_soak,
+    "decisions": bench_decisions, "soak": bench_soak, "marl": bench_marl,
 }
 
 
