@@ -384,3 +384,41 @@ def test_the_plan_command_plans_for_the_load(capsys, tmp_path):
     header = (tmp_path / "positions.csv").read_text().splitlines()[0]
     assert header == "method,step,x_A,y_A,x_B,y_B,x_C,y_C,tf"  # q's names, any team
     assert main(["plan", "--scenario", "paper", "--objective", "margin"]) == 2  # no limits
+
+
+def test_the_benchmark_reports_feasibility_and_margin_on_a_loaded_scenario(tmp_path):
+    """On ``paper_vertical`` the benchmark plans on the margin by default; its CSV's feasible
+    share equals an LP's verdict on the plan it ran, its mean margin the model's, and the
+    ratios are of the margin (the DP's and the ceiling's)."""
+    import csv
+
+    from agents import make_planner, rollout
+    from cable_envs.trajectories import make_trajectory
+    from training.evaluation.benchmark import make_cases, run_benchmark
+
+    np.save(tmp_path / "short.npy", make_trajectory("line", 8))
+    spec = str(tmp_path / "short.npy")
+    md = run_benchmark(tmp_path / "res", [spec], seeds=1, methods=["static", "cascaded"],
+                       policies={}, scenario="paper_vertical", dp_points=9, log=lambda *a: None)
+    rows = {r["method"]: r for r in csv.DictReader(open(tmp_path / "res" / "benchmark.csv"))}
+    assert set(rows) == {"static", "cascaded", "dp", "ceiling"}
+    text = md.read_text()
+    assert "| method | mean margin (± 95% CI) | feasible poses |" in text
+    s = load_scenario("paper_vertical")
+    task = make_cases([spec], 1, s, "margin")[0].task
+    plan = rollout(make_planner("cascaded"), task).plan.q
+    fmin, fmax = s.tension_limits
+    P = s.pulling_map(task.trajectory, plan)
+    lp = [lp_feasible(P[t], task.wrench[t], fmin, fmax) for t in range(1, task.T)]
+    assert float(rows["cascaded"]["feasible_fraction"]) == pytest.approx(np.mean(lp))
+    mg = s.capacity_margin(task.trajectory, plan, task.wrench)[1:] / task.force_scale
+    assert float(rows["cascaded"]["mean_margin"]) == pytest.approx(np.clip(mg, -1, 1).mean())
+    dp, ceil = float(rows["dp"]["mean_margin"]), float(rows["ceiling"]["mean_margin"])
+    for m in ("static", "cascaded", "dp"):
+        r = rows[m]
+        assert float(r["mean_margin"]) <= ceil + 1e-9
+        assert float(r["dp_fraction"]) == pytest.approx(float(r["mean_margin"]) / dp)
+        assert float(r["ceiling_fraction"]) == pytest.approx(float(r["mean_margin"]) / ceil)
+    with pytest.raises(ValueError, match="objective must be one of"):
+        run_benchmark(tmp_path / "bad", [spec], seeds=1, methods=["static"], policies={},
+                      scenario="paper_vertical", objective="mass")

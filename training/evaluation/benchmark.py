@@ -27,6 +27,7 @@ import numpy as np
 
 from agents import Planner, Result, Task, make_planner_on_grid, rollout
 from agents.ceiling import velocity_free_ceiling
+from agents.task import OBJECTIVES
 from cable_envs.envs.config import EnvConfig
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
@@ -44,6 +45,12 @@ HARD = ("fast_eight", "sprint_eight", "fast_waypoints")
 PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp")
 #: the benchmark's row of the velocity-free ceiling (not a method: an upper bound)
 CEILING = "ceiling"
+MARGIN_NOTE = ("Objective: the capacity margin (the signed distance from the required "
+               "wrench to the boundary of the wrench set the cables produce within their "
+               "limits, docs/loads.md) over the largest tension limit, clipped to [-1, 1]; "
+               "'mean margin' and the ratios are of it, 'feasible poses' is the share of "
+               "decided poses whose required wrench the cables can produce. TF columns are "
+               "for reference (-1 outside closure).")
 _ENV = {"trajectory_length": 60, "payload_max_speed": 0.3, "payload_max_turn_rate": 0.6}
 
 
@@ -54,8 +61,9 @@ class Case:
     task: Task
 
 
-def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
-    """Held-out cases: every trajectory from ``seeds`` starting configurations."""
+def make_cases(trajectories, seeds: int, scenario: Scenario, objective: str = "tf") -> list[Case]:
+    """Held-out cases: every trajectory from ``seeds`` starting configurations, each a task
+    on ``objective`` (:data:`agents.task.OBJECTIVES`)."""
     problem = EnvConfig.from_kwargs({**_ENV, "scenario": scenario}).problem
     base = make_eval_tasks(list(trajectories), problem)
     lo, hi = scenario.base_bounds
@@ -68,7 +76,7 @@ def make_cases(trajectories, seeds: int, scenario: Scenario) -> list[Case]:
                 # wherever its file lies
                 rng = np.random.default_rng([s, zlib.crc32(task.trajectory.tobytes())])
                 start = lo + (hi - lo) * rng.random(len(lo))
-            cases.append(Case(spec, s, Task.of(problem, task.trajectory, spec, start)))
+            cases.append(Case(spec, s, Task.of(problem, task.trajectory, spec, start, objective)))
     return cases
 
 
@@ -126,37 +134,49 @@ def ci95(values) -> float:
     return float(t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v)))
 
 
-def _summary(rows: list[dict], methods: list[str], key_rows) -> list[list]:
+def _summary(rows: list[dict], methods: list[str], key_rows, objective: str = "tf") -> list[list]:
+    """One row per method; on the margin objective the ratios are of the mean clipped
+    margin, and the feasible share comes second."""
     table = []
     for m in methods:
         r = [x for x in key_rows(rows) if x["method"] == m]
         if not r:
             continue
         tf = np.array([x["mean_tf"] for x in r])
+        extra = []
+        if objective == "margin":
+            mg = np.array([x["mean_margin"] for x in r])
+            extra = [f"{mg.mean():.4f} ± {ci95(mg):.4f}",
+                     f"{np.mean([x['feasible_fraction'] for x in r]):.1%}"]
         ratio = np.array([x["dp_fraction"] for x in r], dtype=float)
         cratio = np.array([x["ceiling_fraction"] for x in r], dtype=float)
         viol = [x["velocity_violations"] for x in r]
         ms = [x["ms_per_decision"] for x in r]
-        table.append([m, f"{tf.mean():.4f} ± {ci95(tf):.4f}",
+        # the margin's ceiling maximised the margin: it has no TF of its own to report
+        no_tf = bool(np.isnan(tf).all())
+        table.append([m, *extra, "-" if no_tf else f"{tf.mean():.4f} ± {ci95(tf):.4f}",
                       f"{np.nanmean(ratio):.1%}" if np.isfinite(ratio).any() else "n/a",
                       f"{np.nanmean(cratio):.1%}" if np.isfinite(cratio).any() else "n/a",
-                      f"{np.mean([x['closure_fraction'] for x in r]):.1%}",
-                      f"{np.mean([x['closure_fraction'] == 1.0 for x in r]):.0%}",
+                      "-" if no_tf else f"{np.mean([x['closure_fraction'] for x in r]):.1%}",
+                      "-" if no_tf else f"{np.mean([x['closure_fraction'] == 1.0 for x in r]):.0%}",
                       "-" if m == CEILING else str(int(np.sum(viol))),
                       "-" if m == CEILING else f"{np.mean(ms):.3f}"])
     return table
 
 
-def _md_table(rows: list[list]) -> str:
+def _md_table(rows: list[list], objective: str = "tf") -> str:
     head = ["method", "mean TF (± 95% CI)", "of DP", "of ceiling", "closure", "full closure",
             "velocity violations", "ms / decision"]
+    if objective == "margin":
+        head = ["method", "mean margin (± 95% CI)", "feasible poses", *head[1:]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
 
 
 def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list],
-           ceilings: dict | None = None, modes: dict[str, str] | None = None) -> list[Path]:
+           ceilings: dict | None = None, modes: dict[str, str] | None = None,
+           objective: str = "tf") -> list[Path]:
     """Per trajectory (seed 0): TF over time in panels of a handful of lines (planners;
     centralised policies; decentralised ones), each with the DP and the ceiling for
     reference, and the positions of the DP, the cascaded optimiser and the best policy;
@@ -225,14 +245,15 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         except ValueError:
             return np.nan
 
-    vals = [frac(r[2]) for r in summary]
+    col = 4 if objective == "margin" else 2  # the "of DP" column
+    vals = [frac(r[col]) for r in summary]
     ref = "the DP"
     if np.all(np.isnan(vals)):  # no DP on this team: the fraction of the ceiling
-        vals, ref = [frac(r[3]) for r in summary], "the ceiling"
+        vals, ref = [frac(r[col + 1]) for r in summary], "the ceiling"
     colours = ["0.25" if n == CEILING else "0.6" if n in PLANNER_METHODS else "tab:blue" for n in names]
     ax.bar(names, vals, color=colours)
     ax.axhline(1.0, color="k", lw=0.8)
-    ax.set_ylabel(f"mean TF / {ref}'s")
+    ax.set_ylabel(f"mean {'margin' if objective == 'margin' else 'TF'} / {ref}'s")
     ax.set_title(f"fraction of {ref}, over all cases (grey: planners, dark: ceiling, blue: "
                  "policies)", fontsize=10)
     ax.tick_params(axis="x", rotation=35)
@@ -242,6 +263,21 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
     paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_dp.png"))
     plt.close(fig)
     return paths
+
+
+def default_objective(scenario: Scenario) -> str:
+    """``"margin"`` for a loaded scenario with finite tension limits, else ``"tf"``."""
+    loaded = scenario.loads.is_loaded and np.all(np.isfinite(scenario.tension_limits[1]))
+    return "margin" if loaded else "tf"
+
+
+def _load_metrics(task: Task, q: np.ndarray) -> dict[str, float]:
+    """The margin objective's figures of a plan over its decided poses: the mean clipped
+    margin (what the planners maximised) and the share of wrench-feasible poses."""
+    q = task.admissible(np.asarray(q, dtype=float))
+    score = task.path_score(q)[1:]
+    feasible = task.scenario.feasible(task.trajectory, q, task.wrench)[1:]
+    return {"mean_margin": float(score.mean()), "feasible_fraction": float(feasible.mean())}
 
 
 def _style(method: str, methods: list[str]) -> dict:
@@ -286,11 +322,19 @@ def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -
 def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES, seeds: int = 3,
                   methods: list[str] | None = None, policies: str | Path | dict = POLICY_DIR,
                   scenario: str | Scenario = "paper", dp_points: int = 31, log=print,
-                  executor=None) -> Path:
+                  executor=None, objective: str | None = None) -> Path:
     """Run the benchmark; returns the path of ``benchmark.md``. With an ``executor``
-    (:mod:`training.base.parallel`) the cases run as its tasks; the numbers are the same."""
+    (:mod:`training.base.parallel`) the cases run as its tasks; the numbers are the same.
+
+    ``objective`` is what the planners maximise and the ratios compare: ``"tf"``, or
+    ``"margin"`` (the capacity margin over the largest tension limit, clipped to [-1, 1]:
+    a loaded scenario's default), which adds the mean margin and the share of
+    wrench-feasible poses to every table."""
     t_start = time.perf_counter()
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    objective = objective or default_objective(scen)
+    if objective not in OBJECTIVES:
+        raise ValueError(f"benchmark: objective must be one of {OBJECTIVES}, got {objective!r}")
     out = Path(out)
     pol = policies if isinstance(policies, dict) else load_policies(Path(policies), scen, log)
     methods = list(methods or [*PLANNER_METHODS, *pol])
@@ -298,7 +342,7 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     if unknown:
         raise ValueError(f"benchmark: unknown method(s) {unknown}; planners: "
                          f"{list(PLANNER_METHODS)}, policies found: {list(pol)}")
-    cases = make_cases(trajectories, seeds, scen)
+    cases = make_cases(trajectories, seeds, scen, objective)
     from agents.dp import dp_refusal
 
     why = dp_refusal(cases[0].task, dp_points) if cases else None
@@ -321,39 +365,48 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
             res = every[k - 1]
         else:
             res = _run_methods(planners, methods, case.task)
-        dp_tf = res["dp"].metrics.mean_tf if "dp" in res else float("nan")
         ceil = res.pop("ceiling")
+        margin = {m: _load_metrics(case.task, res[m].plan.q) for m in methods} \
+            if objective == "margin" else {}
+        # each method's figure on the objective (what the ratios compare)
+        score = {m: margin[m]["mean_margin"] if margin else res[m].metrics.mean_tf for m in methods}
+        dp_tf = score["dp"] if "dp" in res else float("nan")
         if not ceil.converged:
             log(f"  note: the ceiling's search on {case.trajectory} seed {case.seed} moved by more "
                 f"than its tolerance at the last level: {ceil.level_means}")
         for m in methods:
             d = res[m].metrics.as_dict()
             rows.append({"trajectory": case.trajectory, "seed": case.seed, "method": m,
-                         "hard": case.trajectory in HARD, **d,
-                         "dp_fraction": d["mean_tf"] / dp_tf if dp_tf > 0 else float("nan"),
-                         "ceiling_fraction": d["mean_tf"] / ceil.mean_tf if ceil.mean_tf > 0
+                         "hard": case.trajectory in HARD, **d, **margin.get(m, {}),
+                         "dp_fraction": score[m] / dp_tf if dp_tf > 0 else float("nan"),
+                         "ceiling_fraction": score[m] / ceil.mean_tf if ceil.mean_tf > 0
                          else float("nan")})
-        rows.append({**{k: float("nan") for k in rows[-1]}, "trajectory": case.trajectory,
-                     "seed": case.seed, "method": CEILING, "hard": case.trajectory in HARD,
-                     "mean_tf": ceil.mean_tf, "min_tf": float(ceil.tf[1:].min()),
-                     "final_tf": float(ceil.tf[-1]),
-                     "closure_fraction": float((ceil.tf[1:] > 0).mean()),
-                     "velocity_violations": float("nan"), "ms_per_decision": float("nan"),
-                     "dp_fraction": ceil.mean_tf / dp_tf if dp_tf > 0 else float("nan"),
-                     "ceiling_fraction": 1.0})
+        row = {**{k: float("nan") for k in rows[-1]}, "trajectory": case.trajectory,
+               "seed": case.seed, "method": CEILING, "hard": case.trajectory in HARD,
+               "velocity_violations": float("nan"), "ms_per_decision": float("nan"),
+               "dp_fraction": ceil.mean_tf / dp_tf if dp_tf > 0 else float("nan"),
+               "ceiling_fraction": 1.0}
+        if margin:  # the ceiling of the margin: its TF is not what it maximised
+            row.update(mean_margin=ceil.mean_tf,
+                       feasible_fraction=float((ceil.tf[1:] >= 0).mean()))
+        else:
+            row.update(mean_tf=ceil.mean_tf, min_tf=float(ceil.tf[1:].min()),
+                       final_tf=float(ceil.tf[-1]),
+                       closure_fraction=float((ceil.tf[1:] > 0).mean()))
+        rows.append(row)
         if case.seed == 0:
             seed0[case.trajectory] = {m: res[m] for m in methods}
             ceilings[case.trajectory] = ceil
-        best = max((m for m in methods if m != "dp"), key=lambda m: res[m].metrics.mean_tf)
+        best = max((m for m in methods if m != "dp"), key=score.get)
         dp_part = f"DP {dp_tf:.3f}, best other" if why is None else "best"
         log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed}: {dp_part} "
-            f"{best} {res[best].metrics.mean_tf:.3f}, ceiling {ceil.mean_tf:.3f} "
+            f"{best} {score[best]:.3f}, ceiling {ceil.mean_tf:.3f} "
             f"({time.perf_counter() - t0:.1f} s)")
     cols = list(rows[0])
     write_csv(out / "benchmark.csv", cols, [[r[c] for c in cols] for r in rows])
     methods = [*methods, CEILING]
-    overall = _summary(rows, methods, lambda rs: rs)
-    hard = _summary(rows, methods, lambda rs: [r for r in rs if r["hard"]])
+    overall = _summary(rows, methods, lambda rs: rs, objective)
+    hard = _summary(rows, methods, lambda rs: [r for r in rs if r["hard"]], objective)
     parts = ["# cable-envs benchmark", "",
              f"Scenario `{scen.name}`; {len(trajectories)} trajectories x {seeds} starts "
              f"(seed 0: mid-stroke). DP: the lattice DP on a grid of (at least) {dp_points} "
@@ -368,17 +421,20 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
              "their planning time spread over the steps; policies: the forward pass of "
              "their compiled actor, every robot together). Per-trajectory tables: std over "
              "the starts.", "",
-             "## Overall", "", _md_table(overall), "",
+             *([MARGIN_NOTE, ""] if objective == "margin" else []),
+             "## Overall", "", _md_table(overall, objective), "",
              f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",
-             _md_table(hard) if hard else "(none in this run)", ""]
+             _md_table(hard, objective) if hard else "(none in this run)", ""]
     for traj in dict.fromkeys(c.trajectory for c in cases):
-        tab = _summary(rows, methods, lambda rs, tr=traj: [r for r in rs if r["trajectory"] == tr])
-        parts += [f"## `{traj}`" + (" (hard)" if traj in HARD else ""), "", _md_table(tab), ""]
+        tab = _summary(rows, methods, lambda rs, tr=traj: [r for r in rs if r["trajectory"] == tr],
+                       objective)
+        parts += [f"## `{traj}`" + (" (hard)" if traj in HARD else ""), "",
+                  _md_table(tab, objective), ""]
     parts += [f"Wall time of the whole benchmark: {time.perf_counter() - t_start:.0f} s.", ""]
     md = atomic_write_text(out / "benchmark.md", "\n".join(parts))
     modes = {m: load_bundle(p).meta.get("mode", "single") for m, p in pol.items() if m in methods}
-    plots = _plots(out, seed0, overall, ceilings, modes)
-    log(_md_table(overall))
+    plots = _plots(out, seed0, overall, ceilings, modes, objective)
+    log(_md_table(overall, objective))
     log(f"wrote {md}, {out / 'benchmark.csv'} and {len(plots)} plots in {out / 'plots'} "
         f"({time.perf_counter() - t_start:.0f} s)")
     return md
@@ -397,6 +453,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="with --ray: an existing Ray cluster ('auto' or host:port)")
     p.add_argument("--scenario", default="paper", help="built-in name or scenario TOML path")
     p.add_argument("--dp-points", type=int, default=31, help="DP / greedy grid points per stroke")
+    p.add_argument("--objective", choices=OBJECTIVES, default=None,
+                   help="what the planners maximise and the ratios compare (default: 'margin' "
+                        "for a loaded scenario, else 'tf')")
     p.set_defaults(func=_run)
     return p
 
@@ -411,7 +470,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
 
         run_benchmark(args.out, args.trajectories, args.seeds, args.methods, policies,
-                      args.scenario, args.dp_points, executor=make_executor(args.ray, args.address))
+                      args.scenario, args.dp_points, executor=make_executor(args.ray, args.address),
+                      objective=args.objective)
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     except KeyboardInterrupt:
