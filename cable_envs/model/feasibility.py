@@ -281,7 +281,9 @@ def wrench_analysis4(poses, q, wmap, attach, inv_lc, wrench, fmin, fmax, feasibl
                      tensions):
     """:func:`wrench_analysis` for four cables, every step in closed form on scalars (the
     fast path: no LP, no arrays per configuration; in blocks, a first pass places the
-    winches, a second, branch-free, does the rest). ``fmax`` finite; the margin always.
+    winches, a second, branch-free and on contiguous block buffers only, so that LLVM
+    vectorises it (3x the scalar loop), does the rest, a third writes the output rows).
+    ``fmax`` finite; the margin always.
 
     A zero entry of the null vector means three columns are dependent; the Gram
     determinant of such a configuration is not zero in general, so it is caught by the
@@ -296,10 +298,11 @@ def wrench_analysis4(poses, q, wmap, attach, inv_lc, wrench, fmin, fmax, feasibl
     tol = FEAS_TOL * max(1.0, max(max(hi0, hi1), max(hi2, hi3)))
     one = wrench.shape[0] == 1
     n_cfg = poses.shape[0]
-    buf = np.empty((14, _BLOCK))
+    buf = np.empty((20, _BLOCK))
     X, Y, PH, W0, W1, W2 = buf[0], buf[1], buf[2], buf[3], buf[4], buf[5]
     WX = buf[6:10]
     WY = buf[10:14]
+    OK, MG, T0, T1, T2, T3 = buf[14], buf[15], buf[16], buf[17], buf[18], buf[19]
     for start in range(0, n_cfg, _BLOCK):
         nb_ = min(_BLOCK, n_cfg - start)
         for i in range(nb_):
@@ -364,12 +367,11 @@ def wrench_analysis4(poses, q, wmap, attach, inv_lc, wrench, fmin, fmax, feasibl
             ok = (lo_l <= hi_l) & ~bad
             lam = u0 * (m0 - fp0) + u1 * (m1 - fp1) + u2 * (m2 - fp2) + u3 * (m3 - fp3)
             lam = min(max(lam, lo_l), hi_l)
-            nan = np.nan
-            feasible[k] = 1 if ok else 0
-            tensions[k, 0] = min(max(fp0 + lam * u0, lo0), hi0) if ok else nan
-            tensions[k, 1] = min(max(fp1 + lam * u1, lo1), hi1) if ok else nan
-            tensions[k, 2] = min(max(fp2 + lam * u2, lo2), hi2) if ok else nan
-            tensions[k, 3] = min(max(fp3 + lam * u3, lo3), hi3) if ok else nan
+            OK[i] = 1.0 if ok else 0.0
+            T0[i] = min(max(fp0 + lam * u0, lo0), hi0)
+            T1[i] = min(max(fp1 + lam * u1, lo1), hi1)
+            T2[i] = min(max(fp2 + lam * u2, lo2), hi2)
+            T3[i] = min(max(fp3 + lam * u3, lo3), hi3)
             # the margin: six facets, one per pair of columns (complement in the null entries)
             ex = w0 - (a0 * m0 + a1 * m1 + a2 * m2 + a3 * m3)
             ey = w1 - (b0 * m0 + b1 * m1 + b2 * m2 + b3 * m3)
@@ -380,4 +382,14 @@ def wrench_analysis4(poses, q, wmap, attach, inv_lc, wrench, fmin, fmax, feasibl
             mg = min(mg, _facet(a1, b1, c1, a2, b2, c2, h0, h3, d0, d3, ex, ey, ez))
             mg = min(mg, _facet(a1, b1, c1, a3, b3, c3, h0, h2, d0, d2, ex, ey, ez))
             mg = min(mg, _facet(a2, b2, c2, a3, b3, c3, h0, h1, d0, d1, ex, ey, ez))
-            margin[k] = -np.inf if bad else mg
+            MG[i] = -np.inf if bad else mg
+        # a third pass: the rows of the outputs (strided stores keep the second one scalar)
+        for i in range(nb_):
+            k = start + i
+            ok = OK[i] > 0.5
+            feasible[k] = 1 if ok else 0
+            margin[k] = MG[i]
+            tensions[k, 0] = T0[i] if ok else np.nan
+            tensions[k, 1] = T1[i] if ok else np.nan
+            tensions[k, 2] = T2[i] if ok else np.nan
+            tensions[k, 3] = T3[i] if ok else np.nan

@@ -60,6 +60,18 @@ def project_rows(q, j, lo_x, hi_x, lo_y, hi_y, verts, nv):
 
 
 @nb.njit(cache=True)
+def first_outside_box(q, lo, hi, tol):
+    """The first ``(row, column)`` of ``q (N, d)`` outside ``[lo - tol, hi + tol]``, or
+    ``(-1, -1)``: one pass, no temporaries (a batch of 10^6 rows is checked on every call)."""
+    for i in range(q.shape[0]):
+        for j in range(q.shape[1]):
+            v = q[i, j]
+            if v < lo[j] - tol or v > hi[j] + tol:
+                return i, j
+    return -1, -1
+
+
+@nb.njit(cache=True)
 def first_outside(q, j, verts, nv, tol):
     """The first row whose ``(q[:, j], q[:, j + 1])`` lies outside the polygon (by more
     than ``tol``), or -1."""

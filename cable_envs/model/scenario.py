@@ -16,7 +16,7 @@ from . import feasibility, kernels
 from .closure import Closure
 from .loads import Loads, check_wrench
 from .payload import Payload
-from .regions import first_outside, project_rows
+from .regions import first_outside, first_outside_box, project_rows
 from .robots import Robot
 from .validation import as_finite_array
 
@@ -352,11 +352,12 @@ class Scenario:
                 f"{what} must have shape (..., {self.base_dim}) for scenario {self.name!r}, "
                 f"got {b.shape}"
             )
-        tol = 1e-9
-        bad = (b < self._lo - tol) | (b > self._hi + tol)
-        if np.any(bad):
-            idx = np.argwhere(bad)[0]
-            j = int(idx[-1])
+        if self.base_dim == 0 or b.size == 0:  # a team of fixed winches: nothing to check
+            return b
+        flat = np.ascontiguousarray(b.reshape(-1, self.base_dim))
+        row, j = first_outside_box(flat, self._lo, self._hi, 1e-9)
+        if row >= 0:
+            idx = (*np.unravel_index(row, b.shape[:-1]), j)
             raise ValueError(
                 f"{what}[{', '.join(str(int(i)) for i in idx)}] = {b[tuple(idx)]:.6g} is outside "
                 f"the range [{self._lo[j]:.6g}, {self._hi[j]:.6g}] of "
@@ -365,7 +366,6 @@ class Scenario:
         if not self._polygons:
             return b
         _, verts, nv = self._motion
-        flat = np.ascontiguousarray(b.reshape(-1, self.dof))
         for j, r in self._polygons:
             i = first_outside(flat, j, verts[r], nv[r], 1e-9)
             if i >= 0:
