@@ -29,10 +29,19 @@ from cable_envs.model.moves import team_toward
 from cable_envs.problem import DEFAULTS, Problem
 from cable_envs.trajectories import is_trajectory_file, make_trajectory, resolve_trajectory
 
-__all__ = ["OBJECTIVES", "VELOCITY_TOL", "Task", "make_task"]
+__all__ = ["OBJECTIVES", "VELOCITY_TOL", "Task", "default_objective", "make_task"]
 
 #: what a planner may maximise (:attr:`Task.objective`)
 OBJECTIVES = ("tf", "margin")
+
+
+
+def default_objective(scenario: Scenario) -> str:
+    """What a scenario's planners and evaluations maximise by default: ``"margin"`` for a
+    loaded scenario with finite tension limits (what it must hold), else ``"tf"``."""
+    loaded = scenario.loads.is_loaded and bool(np.all(np.isfinite(scenario.tension_limits[1])))
+    return "margin" if loaded else "tf"
+
 
 #: slack on the velocity bound when checking a plan (float rounding, not a real move)
 VELOCITY_TOL = 1e-9

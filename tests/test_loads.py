@@ -422,3 +422,29 @@ def test_the_benchmark_reports_feasibility_and_margin_on_a_loaded_scenario(tmp_p
     with pytest.raises(ValueError, match="objective must be one of"):
         run_benchmark(tmp_path / "bad", [spec], seeds=1, methods=["static"], policies={},
                       scenario="paper_vertical", objective="mass")
+
+
+def test_validation_scores_a_loaded_scenario_by_its_margin():
+    """Runs pick their best policy by ``evaluate``'s ``score``: on ``tow3`` (TF -1
+    everywhere) the mean clipped margin of the plan, its feasible share by an LP; on
+    ``paper`` the mean TF itself."""
+    from agents import make_planner, rollout
+    from training.protocol.eval_sets import evaluate, make_eval_tasks
+
+    tasks = make_eval_tasks(["validation:0", "line"], {"scenario": "tow3", "trajectory_length": 12})
+    assert {t.objective for t in tasks} == {"margin"}
+    res = evaluate(make_planner("cascaded"), tasks)
+    assert res["mean_tf"] == -1.0
+    s = load_scenario("tow3")
+    fmin, fmax = s.tension_limits
+    scores, lp = [], []
+    for t in tasks:
+        q = t.admissible(rollout(make_planner("cascaded"), t).plan.q)
+        mg = s.capacity_margin(t.trajectory, q, t.wrench)[1:] / t.force_scale
+        scores.append(np.clip(mg, -1, 1).mean())
+        P = s.pulling_map(t.trajectory, q)
+        lp.append(np.mean([lp_feasible(P[k], t.wrench[k], fmin, fmax) for k in range(1, t.T)]))
+    assert res["score"] == pytest.approx(np.mean(scores))
+    assert res["feasible_fraction"] == pytest.approx(np.mean(lp))
+    paper = evaluate(make_planner("static"), make_eval_tasks(["line"], {"trajectory_length": 12}))
+    assert paper["score"] == paper["mean_tf"] and "feasible_fraction" not in paper

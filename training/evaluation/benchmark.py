@@ -27,7 +27,7 @@ import numpy as np
 
 from agents import Planner, Result, Task, make_planner_on_grid, rollout
 from agents.ceiling import velocity_free_ceiling
-from agents.task import OBJECTIVES
+from agents.task import OBJECTIVES, default_objective
 from cable_envs.envs.config import EnvConfig
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
@@ -263,12 +263,6 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
     paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_dp.png"))
     plt.close(fig)
     return paths
-
-
-def default_objective(scenario: Scenario) -> str:
-    """``"margin"`` for a loaded scenario with finite tension limits, else ``"tf"``."""
-    loaded = scenario.loads.is_loaded and np.all(np.isfinite(scenario.tension_limits[1]))
-    return "margin" if loaded else "tf"
 
 
 def _load_metrics(task: Task, q: np.ndarray) -> dict[str, float]:

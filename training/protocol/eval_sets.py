@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from agents import Planner, Task, rollout
+from agents.task import default_objective
 from cable_envs.envs.config import EnvConfig
 from cable_envs.problem import Problem
 from cable_envs.trajectories import (
@@ -42,15 +43,17 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
                      ".npy/.csv file")
 
 
-def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict) -> list[Task]:
+def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict,
+                    objective: str | None = None) -> list[Task]:
     """Tasks for trajectory specs, each a case of ``problem`` (its scenario, limits and
     pace; env options are resolved into their problem first, the defaults where they name
-    none)."""
+    none), on ``objective`` (default: the scenario's, :func:`agents.task.default_objective`)."""
     if isinstance(problem, dict):
         problem = EnvConfig.from_kwargs(dict(problem))
     if isinstance(problem, EnvConfig):
         problem = problem.problem
     scen = problem.load_scenario()
+    objective = objective or default_objective(scen)
     dt, T = problem.dt, problem.trajectory_length
     tasks = []
     for spec in specs:
@@ -70,13 +73,25 @@ def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict) -> li
                                  tempo=pace[2])
         else:
             traj = resolve_trajectory(spec, scen.arena)
-        tasks.append(Task.of(problem, traj, spec))
+        tasks.append(Task.of(problem, traj, spec, objective=objective))
     return tasks
 
 
 def evaluate(planner: Planner, tasks: list[Task]) -> dict[str, float]:
-    """Mean TF and closure fraction of ``planner`` over ``tasks`` (averaged per task)."""
-    ms = [rollout(planner, t).metrics for t in tasks]
-    return {"mean_tf": float(np.mean([m.mean_tf for m in ms])),
-            "closure_fraction": float(np.mean([m.closure_fraction for m in ms])),
-            "min_tf": float(np.min([m.min_tf for m in ms]))}
+    """Mean TF and closure fraction of ``planner`` over ``tasks`` (averaged per task), and
+    ``score``, the mean of the tasks' objective over their decided poses (what runs pick
+    their best policy by: the mean TF on TF tasks, the mean clipped capacity margin on a
+    loaded scenario's, with ``feasible_fraction`` then)."""
+    results = [rollout(planner, t) for t in tasks]
+    ms = [r.metrics for r in results]
+    out = {"mean_tf": float(np.mean([m.mean_tf for m in ms])),
+           "closure_fraction": float(np.mean([m.closure_fraction for m in ms])),
+           "min_tf": float(np.min([m.min_tf for m in ms]))}
+    if any(t.objective != "tf" for t in tasks):
+        q = [t.admissible(r.plan.q) for t, r in zip(tasks, results)]
+        out["score"] = float(np.mean([t.path_score(x)[1:].mean() for t, x in zip(tasks, q)]))
+        out["feasible_fraction"] = float(np.mean([
+            t.scenario.feasible(t.trajectory, x, t.wrench)[1:].mean() for t, x in zip(tasks, q)]))
+    else:
+        out["score"] = out["mean_tf"]
+    return out

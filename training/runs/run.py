@@ -109,7 +109,8 @@ class Run:
         self.progress_enabled, self.log = progress, log
         self.models: dict[str, Any] = {}
         self.vecnorms: dict[str, Any] = {}
-        self.state: dict[str, Any] = {"round": 0, "turn": 0, "best_mean_tf": -math.inf}
+        #: best_score: the best validation score so far (mean TF, or a loaded scenario's margin)
+        self.state: dict[str, Any] = {"round": 0, "turn": 0, "best_score": -math.inf}
         self.eval_rows: list[list] = []
         self.t_offset = 0  #: timesteps done before the current models (a soup's fine-tunes)
         self.save_best = True  #: write policy.zip at each new best (a soup writes its average)
@@ -191,6 +192,8 @@ class Run:
                 if key in rbs:
                     self.models[key].replay_buffer = rbs[key]
         self.state.update(state)
+        if "best_mean_tf" in self.state:  # a checkpoint written before the objective could be the margin
+            self.state["best_score"] = self.state.pop("best_mean_tf")
         self.load_eval_rows()
         self.log(f"resumed {self.cfg.name} at {self.timesteps():,} timesteps from {ckpt}")
 
@@ -212,7 +215,7 @@ class Run:
         if self.checkpoints and t >= self.state.get("next_ckpt", c.checkpoint.every):
             self.checkpoint()
             self.state["next_ckpt"] = (t // c.checkpoint.every + 1) * c.checkpoint.every
-        self.bar.set(min(t, self.bar.total), best=f"{self.state['best_mean_tf']:.3f}")
+        self.bar.set(min(t, self.bar.total), best=f"{self.state['best_score']:.3f}")
 
     def evaluate(self) -> dict[str, float]:
         """The current policy on the validation tasks: a row of ``eval.csv``, the loggers,
@@ -226,14 +229,17 @@ class Run:
         for model in self.models.values():
             model.logger.record("eval/mean_tf", res["mean_tf"])
             model.logger.record("eval/closure_fraction", res["closure_fraction"])
-        if res["mean_tf"] > self.state["best_mean_tf"]:
-            self.state["best_mean_tf"] = res["mean_tf"]
+        if res["score"] > self.state["best_score"]:
+            self.state["best_score"] = res["score"]
             if self.save_best:
                 save_bundle(self.run / "policy.zip", self.cfg, self.models, self.vecnorms, t,
                             {"validation": res})
         if self.on_evaluate is not None:  # last: a sweep's scheduler may stop the run here
             self.on_evaluate(t, res)
         return res
+
+    def _score_name(self) -> str:
+        return "mean TF" if self.tasks[0].objective == "tf" else "mean margin"
 
     def wall_seconds(self) -> float:
         """Wall time of the run so far, the earlier segments of a resumed run included."""
@@ -269,6 +275,7 @@ class Run:
         save_bundle(self.run / "final.zip", c, self.models, self.vecnorms, t, {"validation": final})
         self.checkpoint()
         self.log(f"{c.name}: {t:,} timesteps in {self.wall_seconds():.0f} s; "
-                 f"validation mean TF {final['mean_tf']:.4f} (best {self.state['best_mean_tf']:.4f}); "
+                 f"validation {self._score_name()} {final['score']:.4f} "
+                 f"(best {self.state['best_score']:.4f}); "
                  f"wrote {self.run / 'policy.zip'}")
         return self.run / "policy.zip"
