@@ -56,13 +56,17 @@ class CableTransportClass(TaskClass):
     """A BenchMARL task on the batched cable-transport env (continuous actions only: a
     robot's action is its velocity command, or its target, in ``[-1, 1]``)."""
 
+    def env_options(self) -> dict[str, Any]:
+        """The task's options for the env (all but the task's own, ``normalize_obs``)."""
+        return {k: copy.deepcopy(v) for k, v in self.config.items() if k != "normalize_obs"}
+
     def get_env_fun(self, num_envs: int, continuous_actions: bool, seed: int | None,
                     device: Any) -> Callable[[], EnvBase]:
         if not continuous_actions:
             raise ValueError(f"{ENV_NAME}/{self.name.lower()}: the robots' actions are "
                              "continuous; set prefer_continuous_actions=True or use an "
                              "algorithm with continuous actions")
-        config = copy.deepcopy(self.config)
+        config = self.env_options()
 
         def make() -> EnvBase:
             env = TorchTransportEnv(num_envs=num_envs, device=device, **config)
@@ -106,6 +110,53 @@ class CableTransportClass(TaskClass):
 
     def action_mask_spec(self, env: EnvBase) -> Composite | None:
         return None
+
+    def get_env_transforms(self, env: EnvBase) -> list:
+        """With ``normalize_obs: true``, every group's observation and the state are
+        standardised by fixed statistics (:meth:`observation_stats`), as SB3's
+        ``VecNormalize`` does for the shipped SB3 policies (the path's offsets are
+        centimetres in features bounded by metres)."""
+        if not self.config.get("normalize_obs", False):
+            return []
+        from torchrl.envs import ObservationNorm
+
+        out = []
+        for key, (loc, scale) in self.observation_stats().items():
+            out.append(ObservationNorm(loc=torch.as_tensor(loc, dtype=torch.float32),
+                                       scale=torch.as_tensor(scale, dtype=torch.float32),
+                                       in_keys=[key], standard_normal=True))
+        return out
+
+    def observation_stats(self, envs: int = 64, seed: int = 0
+                          ) -> dict[Any, tuple[np.ndarray, np.ndarray]]:
+        """``{key: (mean, std)}`` of each group's observation (over its agents) and of the
+        state, from ``envs`` teams under uniformly random actions for one episode
+        (seeded; computed once per task)."""
+        cached = self.__dict__.get("_obs_stats")
+        if cached is not None:
+            return cached
+        from .transport_v0 import vector_env
+
+        batch = vector_env(envs, autoreset=False, **self.env_options())
+        rng = np.random.default_rng(seed)
+        obs, _ = batch.reset(seed=seed)
+        rows: dict[Any, list] = {(g, "observation"): [o] for g, o in obs.items()}
+        rows["state"] = [batch.state()]
+        for _ in range(batch.config.trajectory_length - 1):
+            acts = {g: rng.uniform(-1, 1, (envs, *sp.shape)).astype(np.float32)
+                    for g, sp in batch.action_spaces.items()}
+            obs, _, term, trunc, _ = batch.step(acts)
+            for g, o in obs.items():
+                rows[g, "observation"].append(o)
+            rows["state"].append(batch.state())
+            if any(t.all() for t in term.values()) or any(t.all() for t in trunc.values()):
+                break
+        stats = {}
+        for key, xs in rows.items():
+            x = np.concatenate([a.reshape(-1, a.shape[-1]) for a in xs])
+            stats[key] = (x.mean(axis=0), np.maximum(x.std(axis=0), 1e-6))
+        self.__dict__["_obs_stats"] = stats
+        return stats
 
     @staticmethod
     def env_name() -> str:

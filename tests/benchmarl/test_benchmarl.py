@@ -13,6 +13,7 @@ import pytest
 pytest.importorskip("benchmarl")
 
 import torch  # noqa: E402
+from torchrl.envs import Compose  # noqa: E402
 from torchrl.envs.utils import ExplorationType, set_exploration_type  # noqa: E402
 
 from agents.learned import NumpyPolicy  # noqa: E402
@@ -44,20 +45,27 @@ def test_benchmarl_trains_a_few_iterations_and_exports_the_same_actor(algorithm,
     after = _params(exp)
     for g in exp.group_map:  # the optimiser moved every group's actor
         assert after[g].shape == before[g].shape and not torch.equal(after[g], before[g])
-    # the numpy actor is the torch policy's deterministic action
-    env = TorchTransportEnv(num_envs=8, **exp.task.config)
+    # the exported numpy actor, on raw observations, is the torch policy's deterministic
+    # action on the task's normalised ones
+    env = TorchTransportEnv(num_envs=8, **exp.task.env_options())
     env.set_seed(3)
     td = env.reset()
+    transforms = exp.task.get_env_transforms(env)
+    assert len(transforms) == (2 if task == "paper" else 3)  # normalize_obs: every group + state
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        out = exp.policy(td.clone())
-    for g in exp.group_map:
+        out = exp.policy(Compose(*transforms)(td.clone()))
+    bundle = export_bundle(exp, f"{task}_{algorithm}_test", algorithm, 1.0, tmp_path / "p.zip")
+    actors = {g: bundle.actors["shared" if task == "paper" else names[0]]
+              for g, names in exp.group_map.items()}
+    for g, actor in actors.items():
         n_act = exp.action_spec[g, "action"].shape[-1]
-        actor = NumpyPolicy(actor_layers(exp.algorithm.get_policy_for_loss(g), g, n_act), True)
         obs = td[g, "observation"].numpy().reshape(-1, td[g, "observation"].shape[-1])
         want = out[g, "action"].numpy().reshape(-1, n_act)
         np.testing.assert_allclose(actor.reference(obs), want, atol=1e-5)
         np.testing.assert_allclose(actor(obs), want, atol=1e-4)  # the float32 kernel
-    bundle = export_bundle(exp, f"{task}_{algorithm}_test", algorithm, 1.0, tmp_path / "p.zip")
+        plain = NumpyPolicy(actor_layers(exp.algorithm.get_policy_for_loss(g), g, n_act), True)
+        z = Compose(*transforms)(td.clone())[g, "observation"].numpy().reshape(obs.shape)
+        np.testing.assert_allclose(plain.reference(z), want, atol=1e-5)
     assert bundle.mode == ("shared" if task == "paper" else "independent")
     v = bundle.meta["validation"]
     assert -1.0 <= v["mean_tf"] <= 1.0 and 0.0 <= v["closure_fraction"] <= 1.0
@@ -77,6 +85,11 @@ def test_task_specs_split_the_global_state_from_the_agents_observations():
     assert "state" not in obs.keys() and set(obs.keys()) == {"gantry", "mobile"}
     assert task.state_spec(env)["state"].shape == env.batch.state_space.shape
     assert task.max_steps(env) == task.config["trajectory_length"] - 1
+    stats = task.observation_stats()
+    assert set(stats) == {("gantry", "observation"), ("mobile", "observation"), "state"}
+    mean, std = stats["mobile", "observation"]
+    assert mean.shape == std.shape == env.batch.observation_spaces["mobile"].shape[-1:]
+    assert np.all(std > 0) and task.observation_stats() is stats  # computed once
     assert task.action_spec(env)["mobile", "action"].shape == (1, 2)
 
 

@@ -103,17 +103,23 @@ def _actors(experiment) -> tuple[str, dict[str, NumpyPolicy]]:
     from cable_envs.multi.benchmarl_task import actor_layers
 
     groups = experiment.group_map
+    task = experiment.task
+    # the task's fixed observation statistics become the actor's normalisation
+    stats = task.observation_stats() if task.config.get("normalize_obs", False) else {}
     per_group = {}
     for g in groups:
         n_act = experiment.action_spec[g, "action"].shape[-1]
-        per_group[g] = NumpyPolicy(actor_layers(experiment.algorithm.get_policy_for_loss(g), g,
-                                                n_act), squash=True)
+        layers = actor_layers(experiment.algorithm.get_policy_for_loss(g), g, n_act)
+        mean, std = stats.get((g, "observation"), (None, None))
+        per_group[g] = NumpyPolicy(layers, squash=True, obs_mean=mean,
+                                   obs_var=None if std is None else std ** 2 - 1e-8,
+                                   clip_obs=1e9, epsilon=1e-8)
     if len(groups) == 1:
         return "shared", {"shared": per_group[next(iter(groups))]}
     # one actor per robot, in the team's agent order (transport_v0's possible_agents)
     from cable_envs.multi import transport_v0
 
-    agents = transport_v0.parallel_env(**experiment.task.config).possible_agents
+    agents = transport_v0.parallel_env(**task.env_options()).possible_agents
     group_of = {a: g for g, names in groups.items() for a in names}
     return "independent", {a: per_group[group_of[a]] for a in agents}
 
@@ -122,7 +128,7 @@ def export_bundle(experiment, name: str, algorithm: str, wall_s: float,
                   path: str | Path | None = None) -> PolicyBundle:
     """The trained experiment as a policy bundle (written atomically to ``path``, if given),
     with its validation scores in ``meta["validation"]``."""
-    env = dict(experiment.task.config)
+    env = experiment.task.env_options()
     # a policy file's robots see their local observation (LearnedPlanner's): refuse others
     if env.pop("obs_mode", "local") != "local" or env.pop("neighbours", 0):
         raise ValueError("export_bundle: a policy file holds actors of local observations; "
@@ -172,10 +178,25 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--minibatch-size", type=int, default=400)
     p.add_argument("--minibatch-iters", type=int, default=45)
     p.add_argument("--lr", type=float, default=None, help="BenchMARL's default if unset")
+    p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                   help="task options over the task's YAML (values in YAML: normalize_obs=true)")
     p.add_argument("--name", default=None)
     p.add_argument("--out", default=None, help="policy file to write")
     a = p.parse_args(argv)
+    task_config = None
+    if a.set:
+        import yaml
+
+        from cable_envs.multi.benchmarl_task import CableTransportTask
+
+        task_config = dict(CableTransportTask[a.task.upper()].get_from_yaml().config)
+        for item in a.set:
+            key, sep, value = item.partition("=")
+            if not sep:
+                p.error(f"--set takes KEY=VALUE, got {item!r}")
+            task_config[key] = yaml.safe_load(value)
     bundle = train(a.algorithm, a.task, a.frames, name=a.name, out=a.out, seed=a.seed,
+                   task_config=task_config,
                    frames_per_batch=a.frames_per_batch, n_envs=a.n_envs,
                    minibatch_size=a.minibatch_size, minibatch_iters=a.minibatch_iters, lr=a.lr)
     v = bundle.meta["validation"]

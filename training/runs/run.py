@@ -38,7 +38,9 @@ from training.stop import STOP
 
 __all__ = ["EVAL_COLUMNS", "Run"]
 
-EVAL_COLUMNS = ["timesteps", "wall_s", "mean_tf", "closure_fraction", "min_tf"]
+#: ``score``: what the run picks its best policy by (the mean TF, or a loaded scenario's
+#: mean clipped margin: :func:`training.protocol.eval_sets.evaluate`)
+EVAL_COLUMNS = ["timesteps", "wall_s", "mean_tf", "closure_fraction", "min_tf", "score"]
 
 
 class _Progress:
@@ -224,7 +226,7 @@ class Run:
         bundle = in_memory_bundle(self.cfg, self.models, self.vecnorms, t)
         res = evaluate(planner_from_file(bundle, self.cfg.name), self.tasks)
         self.eval_rows.append([t, round(self.wall_seconds(), 2), res["mean_tf"],
-                               res["closure_fraction"], res["min_tf"]])
+                               res["closure_fraction"], res["min_tf"], res["score"]])
         write_csv(self.run / self.eval_file, EVAL_COLUMNS, self.eval_rows)
         for model in self.models.values():
             model.logger.record("eval/mean_tf", res["mean_tf"])
