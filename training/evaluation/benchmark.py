@@ -75,7 +75,8 @@ def make_cases(trajectories, seeds: int, scenario: Scenario, objective: str = "t
                 # seeded by the poses themselves: the same path gives the same starts
                 # wherever its file lies
                 rng = np.random.default_rng([s, zlib.crc32(task.trajectory.tobytes())])
-                start = lo + (hi - lo) * rng.random(len(lo))
+                # drawn in the bounding box, then into a polygon region where a robot has one
+                start = scenario.project(lo + (hi - lo) * rng.random(len(lo)))
             cases.append(Case(spec, s, Task.of(problem, task.trajectory, spec, start, objective)))
     return cases
 
