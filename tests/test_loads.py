@@ -448,3 +448,18 @@ def test_validation_scores_a_loaded_scenario_by_its_margin():
     assert res["feasible_fraction"] == pytest.approx(np.mean(lp))
     paper = evaluate(make_planner("static"), make_eval_tasks(["line"], {"trajectory_length": 12}))
     assert paper["score"] == paper["mean_tf"] and "feasible_fraction" not in paper
+
+
+def test_the_benchmarks_random_starts_lie_in_polygon_regions(tmp_path):
+    """tow3's top base drives in a polygon: a start drawn in its bounding box is projected
+    into it (it was refused as outside its region)."""
+    from cable_envs.trajectories import make_trajectory
+    from training.evaluation.benchmark import make_cases
+
+    s = load_scenario("tow3")
+    np.save(tmp_path / "short.npy", make_trajectory("line", 6))
+    cases = make_cases([str(tmp_path / "short.npy")], 4, s, "margin")
+    for c in cases[1:]:
+        q = c.task.q_start
+        np.testing.assert_allclose(s.project(q), q)  # admissible as it is
+    assert len({tuple(c.task.q_start) for c in cases}) == 4
