@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
 from cable_cli.speed_marl import bench_marl
+from cable_cli.timing import best_of
 from cable_envs.model import load_scenario, tension_factor
 from cable_envs.model.reference import (
     numpy_pulling_maps,
@@ -31,13 +31,7 @@ from cable_envs.model.reference import (
 __all__ = ["SECTIONS", "main"]
 
 
-def _best(fn: Callable[[], object], repeats: int = 5) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+_best = best_of
 
 
 def _bench_loads(n: int) -> list[tuple[str, str, str]]:

@@ -17,18 +17,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cable_cli.timing import best_of
+
 __all__ = ["bench_marl"]
 
 N_ENVS = 1024
 
 
-def _best(fn: Callable[[], object], repeats: int = 3) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+def _best(fn: Callable[[], object]) -> float:
+    return best_of(fn, 3)
 
 
 def _team_rates(k: int, pz_steps: int) -> tuple[float, float, float]:
