@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from cable_envs.model import BUILTIN_SCENARIOS, Scenario, load_scenario
+from cable_envs.model import PLANAR_SCENARIOS, Scenario, load_scenario
 from cable_envs.model.loads import FLOOR_GRAVITY, Loads
 from cable_envs.model.scenario_file import BUILTIN_DIR, ScenarioError, scenario_from_dict, tomllib
 
@@ -48,7 +48,7 @@ def random_configs(s: Scenario, n: int, seed: int):
     return poses, q, w
 
 
-@pytest.mark.parametrize("name", [*BUILTIN_SCENARIOS, "paper_unlimited"])
+@pytest.mark.parametrize("name", [*PLANAR_SCENARIOS, "paper_unlimited"])
 def test_feasibility_and_margin_agree_with_an_lp_on_random_configurations(name):
     """10^4 random configurations per built-in: ``feasible`` equals the LP's answer, the
     margin's sign agrees with it, and the closed-form tensions (where found) produce the

@@ -9,9 +9,29 @@ from .closure import (
     wrench_closure,
 )
 from .payload import Attachment, Payload
-from .robots import ROBOT_KINDS, FixedWinch, Gantry, MobileBase, RevoluteArm, Robot, register_robot_kind
+from .robots import (
+    ROBOT_KINDS,
+    FixedWinch,
+    FixedWinch3D,
+    Gantry,
+    Gantry3D,
+    Mast,
+    MobileBase,
+    RevoluteArm,
+    Robot,
+    register_robot_kind,
+)
 from .scenario import Evaluation, Scenario
-from .scenario_file import BUILTIN_SCENARIOS, ScenarioError, load_scenario, scenario_from_dict
+from .scenario_file import (
+    BUILTIN_SCENARIOS,
+    PLANAR_SCENARIOS,
+    SPATIAL_SCENARIOS,
+    ScenarioError,
+    load_scenario,
+    scenario_from_dict,
+)
+from .spatial_payload import SpatialPayload
+from .spatial_scenario import SpatialScenario
 from .statics import (
     cable_end_frame,
     payload_body_twist,
@@ -22,6 +42,13 @@ from .statics import (
 
 __all__ = [
     "BUILTIN_SCENARIOS",
+    "PLANAR_SCENARIOS",
+    "SPATIAL_SCENARIOS",
+    "SpatialPayload",
+    "SpatialScenario",
+    "FixedWinch3D",
+    "Gantry3D",
+    "Mast",
     "ROBOT_KINDS",
     "RevoluteArm",
     "register_robot_kind",

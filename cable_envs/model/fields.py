@@ -66,6 +66,19 @@ class Fields:
             raise self.fail(key, f"must be increasing [lo, hi], got {v!r}")
         return float(v[0]), float(v[1])
 
+    def triple(self, key: str, default: Any = ..., what: str = "[x, y, z]"
+               ) -> tuple[float, float, float]:
+        """Three finite numbers (a point or vector in space, metres)."""
+        v = self.get(key, default)
+        ok = isinstance(v, (list, tuple)) and len(v) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in v
+        )
+        if not ok:
+            raise self.fail(key, f"must be three finite numbers {what}, got {v!r}")
+        if max(abs(c) for c in v) > MAX_COORD:
+            raise self.fail(key, f"must be within +-{MAX_COORD:g} m, got {v!r}")
+        return float(v[0]), float(v[1]), float(v[2])
+
     def string(self, key: str, default: Any = ...) -> str:
         v = self.get(key, default)
         if not isinstance(v, str) or not v:

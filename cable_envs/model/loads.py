@@ -165,14 +165,18 @@ class Loads:
     __hash__ = None  # type: ignore[assignment]
 
 
-def check_wrench(wrench: ArrayLike, n: int, what: str = "wrench") -> NDArray[np.float64]:
-    """A wrench batch ``(n, 3)`` (or one row ``(3,)`` for every configuration), finite."""
+def check_wrench(wrench: ArrayLike, n: int, what: str = "wrench", dim: int = 3
+                 ) -> NDArray[np.float64]:
+    """A wrench batch ``(n, dim)`` (or one row ``(dim,)`` for every configuration), finite
+    (``dim`` 3 for a planar payload, 6 for a spatial one)."""
     w = np.asarray(wrench, dtype=float)
     if w.ndim == 1:
         w = w[None]
-    if w.ndim != 2 or w.shape[1] != 3 or len(w) not in (1, n):
-        raise ValueError(f"{what} must have shape ({n}, 3) or (3,) (fx, fy, tau in the payload "
-                         f"frame), got {np.shape(wrench)}")
+    if w.ndim != 2 or w.shape[1] != dim or len(w) not in (1, n):
+        parts = ("fx, fy, tau in the payload frame" if dim == 3
+                 else "fx, fy, fz, tx, ty, tz in the world frame")
+        raise ValueError(f"{what} must have shape ({n}, {dim}) or ({dim},) ({parts}), got "
+                         f"{np.shape(wrench)}")
     if not np.all(np.isfinite(w)):
         i = int(np.argwhere(~np.isfinite(w))[0, 0])
         raise ValueError(f"{what} row {i} is not finite: {w[i].tolist()}")

@@ -8,6 +8,7 @@ carriage travel ``l1`` per robot, so ``base`` has shape ``(m,)`` and batches ``(
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -86,6 +87,14 @@ class Scenario:
         massless payload, tensions in ``[0, inf)``).
     """
 
+    #: the pose's length ``(x, y, phi)`` and the wrench's ``(f_x, f_y, tau)``: a planar
+    #: payload's (a spatial one, :class:`~cable_envs.model.spatial_scenario.SpatialScenario`,
+    #: has 6 and 6)
+    pose_dim: ClassVar[int] = 3
+    wrench_dim: ClassVar[int] = 3
+    #: the winches' dimension (2: the plane)
+    space: ClassVar[int] = 2
+
     robots: list[Robot]
     payload: Payload
     arena: tuple[float, float, float, float] = (-1.0, 1.0, -1.0, 1.0)
@@ -107,10 +116,7 @@ class Scenario:
             )
         if m < 1:
             raise ValueError(f"scenario {self.name!r}: needs at least one robot")
-        xmin, xmax, ymin, ymax = (float(v) for v in self.arena)
-        if not (xmin < xmax and ymin < ymax):
-            raise ValueError(f"scenario {self.name!r}: arena must have xmin < xmax, ymin < ymax")
-        self.arena = (xmin, xmax, ymin, ymax)
+        self._check_arena()
         if self.loads is None:
             self.loads = Loads()
         try:
@@ -119,13 +125,16 @@ class Scenario:
             raise ValueError(f"scenario {self.name!r}: {exc}") from None
         self._refresh()
 
+    def _check_arena(self) -> None:
+        xmin, xmax, ymin, ymax = (float(v) for v in self.arena)
+        if not (xmin < xmax and ymin < ymax):
+            raise ValueError(f"scenario {self.name!r}: arena must have xmin < xmax, ymin < ymax")
+        self.arena = (xmin, xmax, ymin, ymax)
+
     def _refresh(self) -> None:
+        self._refresh_slices()
+        start = int(self._lo.size)
         rails = [a.rail() for a in self.robots]
-        self._slices = []
-        start = 0
-        for a in self.robots:
-            self._slices.append(slice(start, start + a.dof))
-            start += a.dof
         att = self.payload.attachments
         lc = float(max(np.abs(att).max(), 1e-3))
         if all(r is not None for r in rails):  # every robot on a rail: the rail kernels
@@ -136,9 +145,6 @@ class Scenario:
             self._rails = None
         self._attach = np.ascontiguousarray(att)
         self._inv_lc = 1.0 / lc
-        lo, hi = zip(*(a.base_bounds() for a in self.robots))
-        self._lo = np.concatenate(lo)
-        self._hi = np.concatenate(hi)
         # the winch map (kernels.winch_at): w_j = origin_j + sum_c coef[j, c] q[cols[j, c]]
         # + radius_j (cos q[turn_j], sin q[turn_j]), from each kind's WinchForm
         m, d = len(self.robots), start
@@ -165,6 +171,22 @@ class Scenario:
         self._wmap = (origin, cols, coef, ncol, turn, radius) if self._turning else (
             origin, cols, coef, ncol)
         self._dense = dense
+        self._refresh_motion()
+
+    def _refresh_slices(self) -> None:
+        """Each robot's slice of ``q`` and the bounds of ``q``."""
+        self._slices = []
+        start = 0
+        for a in self.robots:
+            self._slices.append(slice(start, start + a.dof))
+            start += a.dof
+        lo, hi = zip(*(a.base_bounds() for a in self.robots))
+        self._lo = np.concatenate(lo)
+        self._hi = np.concatenate(hi)
+
+    def _refresh_motion(self) -> None:
+        """The move's layout (:attr:`motion_layout`) and the polygon regions."""
+        d = self.dof
         # the move's layout: -1 a scalar coordinate, r >= 0 the x of planar robot r, -2 its y
         planar = np.full(d, -1, dtype=np.int64)
         planars = [(a, sl) for a, sl in zip(self.robots, self._slices) if a.planar]
@@ -341,7 +363,7 @@ class Scenario:
 
     def with_payload(self, payload: Payload) -> Scenario:
         """A copy with another payload (e.g. other attachment points)."""
-        return Scenario(self.robots, payload, self.arena, self.name, self.loads)
+        return type(self)(self.robots, payload, self.arena, self.name, self.loads)
 
     # ------------------------------------------------------------- validation
     def check_base(self, base: ArrayLike, what: str = "base coordinates") -> NDArray[np.float64]:
@@ -438,12 +460,12 @@ class Scenario:
         broadcast). This is the fast batched path: configurations go straight to TF in
         compiled code without building the pulling maps in Python.
         """
-        p = self.check_poses(poses).reshape(-1, 3)
+        p = self.check_poses(poses).reshape(-1, self.pose_dim)
         b = self.check_base(base)
         b = b.reshape(int(np.prod(b.shape[:-1])), self.base_dim)
         if len(p) != len(b):
             if len(p) == 1:
-                p = np.broadcast_to(p, (len(b), 3))
+                p = np.broadcast_to(p, (len(b), self.pose_dim))
             elif len(b) == 1:
                 b = np.broadcast_to(b, (len(p), self.base_dim))
             else:
@@ -553,24 +575,24 @@ class Scenario:
         the accelerations and friction are computed)."""
         p = self.check_poses(poses)
         if p.ndim != 2 or len(p) < 1:
-            raise ValueError(f"poses must be a path (T, 3), got shape {p.shape}")
+            raise ValueError(f"poses must be a path (T, {self.pose_dim}), got shape {p.shape}")
         if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number, got {dt!r}")
         return self.loads.required_wrench(p, float(dt))
 
     def _wrench_batch(self, poses, q, wrench, margin: bool):
-        p = self.check_poses(poses).reshape(-1, 3)
+        p = self.check_poses(poses).reshape(-1, self.pose_dim)
         b = self.check_base(q, "q")
         b = b.reshape(int(np.prod(b.shape[:-1])), self.dof)
         n = max(len(p), len(b))
         if len(p) != len(b):
             if len(p) == 1:
-                p = np.broadcast_to(p, (n, 3))
+                p = np.broadcast_to(p, (n, self.pose_dim))
             elif len(b) == 1:
                 b = np.broadcast_to(b, (n, self.dof))
             else:
                 raise ValueError(f"poses ({len(p)} rows) and q ({len(b)} rows) must match")
-        w = check_wrench(wrench, n)
+        w = check_wrench(wrench, n, dim=self.wrench_dim)
         if margin and not np.all(np.isfinite(self._fmax)):
             raise ValueError(f"scenario {self.name!r}: the capacity margin needs finite tension "
                              "limits (give tension = [f_min, f_max] in the scenario file)")
@@ -622,10 +644,10 @@ class Scenario:
         feas, _, f = self._wrench_batch(poses, q, wrench, False)
         if method == "closed_form":
             return f
-        p = self.check_poses(poses).reshape(-1, 3)
+        p = self.check_poses(poses).reshape(-1, self.pose_dim)
         b = self.check_base(q, "q").reshape(-1, self.dof)
         n = len(f)
-        w = check_wrench(wrench, n)
+        w = check_wrench(wrench, n, dim=self.wrench_dim)
         out = np.full_like(f, np.nan)
         for i in np.flatnonzero(feas):
             sol = self._lp_tensions(p[0 if len(p) == 1 else i], b[0 if len(b) == 1 else i],
@@ -644,7 +666,7 @@ class Scenario:
         ref = np.where(np.isfinite(fmax), 0.5 * (fmin + np.where(np.isfinite(fmax), fmax, 0)), fmin)
         c = np.zeros(m + 1)
         c[-1] = 1.0
-        A_eq = np.hstack([P, np.zeros((3, 1))])
+        A_eq = np.hstack([P, np.zeros((self.wrench_dim, 1))])
         A_ub = np.vstack([np.hstack([np.eye(m), -np.ones((m, 1))]),
                           np.hstack([-np.eye(m), -np.ones((m, 1))])])
         b_ub = np.concatenate([ref, -ref])

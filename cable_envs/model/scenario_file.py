@@ -3,6 +3,7 @@
 Schema (every length in metres, angles in degrees)::
 
     name = "my-robot"                      # optional
+    space = "planar"                       # optional; "spatial": see model/spatial_file.py
     [arena]                                # optional, default the 2 m x 2 m frame
     x = [xmin, xmax]
     y = [ymin, ymax]
@@ -49,11 +50,16 @@ from .payload import Attachment, Payload
 from .robots import ROBOT_KINDS, Robot
 from .scenario import Scenario
 
-__all__ = ["BUILTIN_SCENARIOS", "ScenarioError", "ScenarioWarning", "load_scenario",
+__all__ = ["BUILTIN_SCENARIOS", "PLANAR_SCENARIOS", "SPATIAL_SCENARIOS", "ScenarioError",
+           "ScenarioWarning", "load_scenario",
            "scenario_from_dict"]
 
 BUILTIN_DIR = Path(__file__).parent / "scenarios"
 BUILTIN_SCENARIOS = tuple(sorted(p.stem for p in BUILTIN_DIR.glob("*.toml")))
+#: the built-ins whose payload moves in space (``space = "spatial"``); the rest are planar
+SPATIAL_SCENARIOS = tuple(n for n in BUILTIN_SCENARIOS if tomllib.loads(
+    (BUILTIN_DIR / f"{n}.toml").read_text(encoding="utf-8")).get("space") == "spatial")
+PLANAR_SCENARIOS = tuple(n for n in BUILTIN_SCENARIOS if n not in SPATIAL_SCENARIOS)
 
 
 def _attachment(spec: Any, where: str, source: str, n_vertices: int) -> Attachment:
@@ -95,15 +101,30 @@ def _tension(f: Fields, key: str) -> tuple[float, float]:
     return lo, hi
 
 
+def robot_class(f: Fields, space: int) -> type[Robot]:
+    """The registered kind a ``[[robots]]`` table names, which must be of the scenario's
+    space (2: planar, 3: spatial)."""
+    kind = f.string("kind", default="gantry" if space == 2 else "gantry3d")
+    cls = ROBOT_KINDS.get(kind)
+    if cls is None:
+        raise f.fail("kind", f"unknown robot kind {kind!r} ({', '.join(ROBOT_KINDS)})")
+    if cls.space != space:
+        same = [k for k, c in ROBOT_KINDS.items() if c.space == space]
+        if space == 2:
+            raise f.fail("kind", f"{kind!r} is a spatial kind, and this scenario is planar "
+                         f"(planar kinds: {', '.join(same)}; a spatial scenario says "
+                         'space = "spatial")')
+        raise f.fail("kind", f"{kind!r} is a planar kind, and this scenario is spatial "
+                     f"(spatial kinds: {', '.join(same)})")
+    return cls
+
+
 def _agent(table: Any, i: int, source: str, n_vertices: int,
            key: str = "robots") -> tuple[Robot, Attachment, tuple[float, float] | None]:
     where = f"{key}[{i}]"
     f = Fields(table, where, source)
     name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
-    kind = f.string("kind", default="gantry")
-    cls = ROBOT_KINDS.get(kind)
-    if cls is None:
-        raise f.fail("kind", f"unknown robot kind {kind!r} ({', '.join(ROBOT_KINDS)})")
+    cls = robot_class(f, 2)
     moves = len(cls.variables) > 0  # a robot that does not move has no speed limit
     v_max = f.number("v_max", positive=True) if "v_max" in f.table and moves else None
     try:
@@ -119,8 +140,20 @@ def _agent(table: Any, i: int, source: str, n_vertices: int,
 
 
 def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
-    """Build a :class:`Scenario` from a parsed TOML table; ``source`` names it in errors."""
+    """Build a :class:`Scenario` from a parsed TOML table; ``source`` names it in errors
+    (``space = "spatial"``: a :class:`~cable_envs.model.spatial_scenario.SpatialScenario`,
+    :mod:`cable_envs.model.spatial_file`)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a scenario file is a table, got {type(data).__name__}")
+    space = data.get("space", "planar")
+    if space == "spatial":
+        from .spatial_file import spatial_scenario_from_dict
+
+        return spatial_scenario_from_dict(data, source)
+    if space != "planar":
+        raise ScenarioError(f'{source}: space: must be "planar" or "spatial", got {space!r}')
     top = Fields(data, "", source)
+    top.get("space", "planar")
     name = top.string("name", default=Path(source).stem or "scenario")
     arena = Fields(top.get("arena", {}), "arena", source)
     ax = arena.pair("x", default=[-1.0, 1.0], increasing=True)

@@ -7,8 +7,13 @@ Importing this package registers the built-in kinds; a user's kind registers its
 from .arm import RevoluteArm
 from .base import ROBOT_KINDS, Robot, WinchForm, register_robot_kind
 from .fixed import FixedWinch
+from .fixed3d import FixedWinch3D
 from .gantry import Gantry
+from .gantry3d import Gantry3D
+from .mast import Mast
 from .mobile import MobileBase, convex_ccw
+from .spatial import SpatialRobot
 
-__all__ = ["ROBOT_KINDS", "FixedWinch", "Gantry", "MobileBase", "RevoluteArm", "Robot",
-           "WinchForm", "convex_ccw", "register_robot_kind"]
+__all__ = ["ROBOT_KINDS", "FixedWinch", "FixedWinch3D", "Gantry", "Gantry3D", "Mast",
+           "MobileBase", "RevoluteArm", "Robot", "SpatialRobot", "WinchForm", "convex_ccw",
+           "register_robot_kind"]

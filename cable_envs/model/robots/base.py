@@ -70,6 +70,9 @@ class Robot(ABC):
     place: ClassVar[str] = "winch"
     #: the fields of its ``[[robots]]`` table, for the scenario file's documentation
     file_fields: ClassVar[str] = ""
+    #: the dimension of the winch's position: 2 for a planar kind, 3 for a spatial one
+    #: (``robots/spatial.py``); a scenario's robots all share it
+    space: ClassVar[int] = 2
     #: this robot's own speed limit (m/s of its winch); None: the problem's ``v_max``
     v_max: float | None = None
 
