@@ -9,7 +9,7 @@ from .model import Scenario
 from .model.closure import tension_factor
 from .model.scenario import pulling_map_from
 
-__all__ = ["draw_configuration", "pyplot"]
+__all__ = ["draw_configuration", "draw_spatial_configuration", "pyplot"]
 
 
 def pyplot():
@@ -68,4 +68,60 @@ def draw_configuration(ax, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
     label = f"TF = {tf:.3f}" if tf > 0 else "TF = -1 (no wrench closure)"
     if title or show_tf:
         ax.set_title(f"{title}\n{label}" if title else label, fontsize=9)
+    return tf
+
+
+#: the box's twelve edges, as pairs of corner indices (corner i: bit 0 +x, 1 +y, 2 +z)
+_BOX_EDGES = [(a, b) for a in range(8) for b in range(8) if a < b and bin(a ^ b).count("1") == 1]
+
+
+def draw_spatial_configuration(axes, scenario: Scenario, pose: ArrayLike, base: ArrayLike,
+                               title: str | None = None) -> float:
+    """Draw a spatial configuration as a top view (x, y) on ``axes[0]`` and a side view
+    (x, z) on ``axes[1]``: the arena, what each robot stands on (its kind's
+    ``draw_views``: a rail, a mast and its floor region), the winches in their kind's mark,
+    the cables coloured by tension (grey dashed without wrench closure) and the payload's
+    box. Returns the TF."""
+    import matplotlib.pyplot as plt
+
+    pose = scenario.check_poses(pose)
+    base = scenario.check_base(base)
+    tf, _, f = scenario.closure(pose[None], base[None])
+    tf, f = float(tf[0]), f[0]
+    winches = scenario.winch_positions(base)
+    att = scenario.attachment_world(pose)
+    corners = scenario.payload.world_outline(pose)
+    a = scenario.arena
+    cmap = plt.get_cmap("viridis")
+    for ax, (i, j), names in zip(axes, ((0, 1), (0, 2)), (("x", "y"), ("x", "z"))):
+        lo_i, hi_i, lo_j, hi_j = a[2 * i], a[2 * i + 1], a[2 * j], a[2 * j + 1]
+        ax.add_patch(plt.Rectangle((lo_i, lo_j), hi_i - lo_i, hi_j - lo_j, fill=False, ec="0.7",
+                                   lw=0.8, ls=":"))
+        for e0, e1 in _BOX_EDGES:
+            ax.plot(corners[[e0, e1], i], corners[[e0, e1], j], color="tab:brown", lw=1)
+        ax.plot(pose[i], pose[j], marker="+", color="k", ms=8)
+        for k, robot in enumerate(scenario.robots):
+            w, p = winches[k], att[k]
+            if tf > 0:
+                ax.plot([w[i], p[i]], [w[j], p[j]], color=cmap(f[k]), lw=1.6)
+            else:
+                ax.plot([w[i], p[i]], [w[j], p[j]], color="0.5", lw=1.0, ls="--")
+            marker, colour, size = robot.marker
+            ax.plot(w[i], w[j], marker=marker, color=colour, ms=size * 0.8)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{names[0]} (m)", fontsize=8)
+        ax.set_ylabel(f"{names[1]} (m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for robot, sl in zip(scenario.robots, scenario.robot_slices):
+        robot.draw_views(tuple(axes), base[sl])
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2))):
+        pts = np.vstack([winches[:, [i, j]], [[a[2 * i], a[2 * j]], [a[2 * i + 1], a[2 * j + 1]]],
+                         *[r.reach()[:, [i, j]] for r in scenario.robots if len(r.reach())]])
+        pad = 0.05 * np.ptp(pts, axis=0).max()
+        ax.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
+        ax.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
+    label = f"TF = {tf:.3f}" if tf > 0 else "TF = -1 (no wrench closure)"
+    axes[0].set_title("top", fontsize=8)
+    axes[1].set_title("side", fontsize=8)
+    axes[0].figure.suptitle(f"{title}: {label}" if title else label, fontsize=9)
     return tf

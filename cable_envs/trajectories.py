@@ -286,32 +286,61 @@ INFEASIBLE_SOMEWHERE = ("fast_circle",)
 
 
 def make_trajectory(name: str, T: int | None = None) -> NDArray[np.float64]:
-    """A named trajectory (see :data:`NAMED`), with ``T`` poses if given."""
-    if name not in NAMED:
-        raise ValueError(f"unknown trajectory {name!r}; named ones: {sorted(NAMED)}")
-    return NAMED[name]() if T is None else NAMED[name](T)
+    """A named trajectory (see :data:`NAMED`, and the spatial ones of
+    :data:`cable_envs.spatial_trajectories.SPATIAL_NAMED`), with ``T`` poses if given."""
+    from .spatial_trajectories import SPATIAL_NAMED
+
+    table = NAMED if name in NAMED else SPATIAL_NAMED
+    if name not in table:
+        raise ValueError(f"unknown trajectory {name!r}; named ones: {sorted(NAMED)}, spatial: "
+                         f"{sorted(SPATIAL_NAMED)}")
+    return table[name]() if T is None else table[name](T)
 
 
-def validate_trajectory(poses: ArrayLike, arena: tuple[float, float, float, float] | None = None,
+def validate_trajectory(poses: ArrayLike, arena: tuple[float, ...] | None = None,
                         what: str = "trajectory") -> NDArray[np.float64]:
-    """Check a user trajectory: shape ``(T >= 2, 3)``, finite, COM inside the arena."""
+    """Check a user trajectory: shape ``(T >= 2, 3)`` (a planar arena's ``(xmin, xmax,
+    ymin, ymax)``, or none) or ``(T >= 2, 6)`` (a spatial arena's six numbers; seven
+    columns are a position and a unit quaternion ``(x, y, z, w)``, turned into rotation
+    vectors), finite, COM inside the arena."""
     try:
         p = np.array(poses, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{what} must be a numeric (T, 3) array of poses: {exc}") from None
-    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
-        raise ValueError(f"{what} must have shape (T >= 2, 3) = poses (x, y, phi), got {p.shape}")
+    spatial = arena is not None and len(arena) == 6
+    if spatial:
+        if p.ndim == 2 and p.shape[1] == 7 and len(p) >= 2:
+            from .model.rotations import rotvecs_from_quaternions
+
+            bad = ~np.isfinite(p[:, :3])
+            if bad.any():
+                t, j = np.argwhere(bad)[0]
+                raise ValueError(f"{what} has a non-finite value at pose {t}, column {'xyz'[j]}")
+            p = np.column_stack([p[:, :3], rotvecs_from_quaternions(
+                p[:, 3:], f"{what}: the quaternion of pose")])
+        if p.ndim != 2 or p.shape[1] != 6 or len(p) < 2:
+            raise ValueError(f"{what} must have shape (T >= 2, 6) = poses (x, y, z, r_x, r_y, "
+                             f"r_z) for a spatial scenario (or (T, 7) with unit quaternions), "
+                             f"got {p.shape}")
+    elif p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
+        hint = " (a spatial path for a planar scenario?)" if p.ndim == 2 and p.shape[1] in (6, 7) \
+            else ""
+        raise ValueError(f"{what} must have shape (T >= 2, 3) = poses (x, y, phi), got "
+                         f"{p.shape}{hint}")
     bad = ~np.isfinite(p)
     if bad.any():
         t, j = np.argwhere(bad)[0]
-        raise ValueError(f"{what} has a non-finite value at pose {t}, column {'xyz'[j]}")
+        names = ("x", "y", "z", "r_x", "r_y", "r_z") if spatial else ("x", "y", "phi")
+        raise ValueError(f"{what} has a non-finite value at pose {t}, column {names[j]}")
     if arena is not None:
-        xmin, xmax, ymin, ymax = arena
-        out = (p[:, 0] < xmin) | (p[:, 0] > xmax) | (p[:, 1] < ymin) | (p[:, 1] > ymax)
+        lo, hi = np.asarray(arena, dtype=float)[0::2], np.asarray(arena, dtype=float)[1::2]
+        k = len(lo)
+        out = np.any((p[:, :k] < lo) | (p[:, :k] > hi), axis=1)
         if out.any():
             t = int(np.argmax(out))
-            raise ValueError(f"{what} leaves the arena x in [{xmin}, {xmax}], y in [{ymin}, {ymax}] "
-                             f"at pose {t}: ({p[t, 0]:.4g}, {p[t, 1]:.4g})")
+            box = ", ".join(f"{'xyz'[c]} in [{lo[c]:g}, {hi[c]:g}]" for c in range(k))
+            at = ", ".join(f"{v:.4g}" for v in p[t, :k])
+            raise ValueError(f"{what} leaves the arena {box} at pose {t}: ({at})")
     return p
 
 

@@ -3,12 +3,15 @@
 import numpy as np
 import pytest
 
-from cable_envs.model import BUILTIN_SCENARIOS
+from cable_envs.model import BUILTIN_SCENARIOS, load_scenario
+
+#: the teams with a robot that moves (the envs refuse ipanema8 and suspended8)
+TEAMS = [n for n in BUILTIN_SCENARIOS if load_scenario(n).dof > 0]
 from cable_envs.multi import transport_v0
 
 
 @pytest.mark.parametrize("obs_mode", ["local", "global"])
-@pytest.mark.parametrize("name", list(BUILTIN_SCENARIOS))
+@pytest.mark.parametrize("name", TEAMS)
 def test_the_batch_equals_transport_v0_step_for_step(name, obs_mode):
     n = 3
     vec = transport_v0.vector_env(n, scenario=name, obs_mode=obs_mode, trajectory_length=15)
@@ -95,7 +98,7 @@ def test_nan_in_one_envs_row_names_it_and_moves_no_env():
 
 
 # ------------------------------------------------------------------ TorchRL
-@pytest.mark.parametrize("name", list(BUILTIN_SCENARIOS))
+@pytest.mark.parametrize("name", TEAMS)
 def test_torchrl_env_passes_check_env_specs_on_every_team(name):
     pytest.importorskip("torchrl")
     from torchrl.envs.utils import check_env_specs

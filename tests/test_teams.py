@@ -4,11 +4,14 @@ every env (with the conformance suites), the planners and the physics checks."""
 import numpy as np
 import pytest
 
-from cable_envs.model import BUILTIN_SCENARIOS, MobileBase, load_scenario
+from cable_envs.model import BUILTIN_SCENARIOS, PLANAR_SCENARIOS, MobileBase, load_scenario
 from cable_envs.model.regions import inside_polygon, project_planar
 from cable_envs.model.scenario_file import ScenarioError, scenario_from_dict
 
-TEAMS = list(BUILTIN_SCENARIOS)  # paper, mixed, mobile, paper6, arms, tow3, paper_vertical
+#: every built-in team with a robot that moves (planar and spatial: ipanema8 and suspended8,
+#: fixed winches only, have nothing to decide and the envs refuse them)
+TEAMS = [n for n in BUILTIN_SCENARIOS if load_scenario(n).dof > 0]
+PLANAR = list(PLANAR_SCENARIOS)
 
 
 # ------------------------------------------------------------------ the model
@@ -26,7 +29,7 @@ def test_q_is_every_robots_variables_in_order_and_the_winches_follow_it():
     np.testing.assert_allclose(s.q_mid, [0.5, 0.9, 0.0, 0.5])
 
 
-@pytest.mark.parametrize("name", TEAMS)
+@pytest.mark.parametrize("name", PLANAR)
 def test_the_compiled_tf_equals_the_pulling_map_route_for_every_team(name):
     from cable_envs.model import tension_factor
 
@@ -130,7 +133,7 @@ def test_agents_are_the_movable_robots_with_their_own_action_sizes():
         env.step({"gantry_0": [0.0], "mobile_0": [0.0], "gantry_1": [0.0]})
 
 
-@pytest.mark.parametrize("name", ["mixed", "mobile"])
+@pytest.mark.parametrize("name", ["mixed", "mobile", "masts8"])
 def test_single_vector_and_parallel_envs_agree_and_the_reward_is_the_models_tf(name):
     import gymnasium as gym
 
@@ -153,7 +156,7 @@ def test_single_vector_and_parallel_envs_agree_and_the_reward_is_the_models_tf(n
         ov, rv, *_ = vec.step(a)
         op, rp, *_ = par.step({ag: a[0, sl[ag]] for ag in par.possible_agents})
         np.testing.assert_array_equal(o1, ov[0])
-        assert r1 == rv[0] == rp["gantry_0" if name == "mixed" else "mobile_0"]
+        assert r1 == rv[0] == rp[par.possible_agents[0]]
         tf = s.tension_factor(info["pose"][None], info["q"][None])[0]
         assert r1 == pytest.approx(tf, abs=1e-12)
 

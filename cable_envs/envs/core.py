@@ -37,7 +37,8 @@ from ..trajectories import (
     resolve_trajectory,
     validate_trajectory,
 )
-from . import parts
+from ..spatial_trajectories import SPATIAL_N_PARAMS, draw_hard_spatial, random_batch_spatial
+from . import parts, parts_spatial
 from .config import AHEAD_STEPS, RESET_OPTIONS, EnvConfig
 from .observations import OBS_PARTS, OBSERVATION_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII
 from .rewards import REWARD_TERMS
@@ -74,6 +75,9 @@ class TransportCore:
                              "winches): there is nothing to decide")
         self.N, self.m, self.K = int(num_envs), s.num_agents, config.horizon
         self.d = s.dof
+        #: a spatial payload (poses and wrenches of 6): the spatial kernels
+        self.spatial = s.pose_dim == 6
+        self.pose_dim, self.wrench_dim = s.pose_dim, s.wrench_dim
         self.lo, self.hi = s.q_bounds
         self.wmap = s.winch_map
         self.rails = s.rail_frames  # a gantry team: the evaluation takes the rail kernel
@@ -86,7 +90,7 @@ class TransportCore:
             self.named = validate_trajectory(
                 make_trajectory(config.trajectory, config.trajectory_length), s.arena)
         self.t_max = config.trajectory_length
-        self.traj = np.zeros((self.N, self.t_max, 3))
+        self.traj = np.zeros((self.N, self.t_max, self.pose_dim))
         self.t_len = np.full(self.N, self.t_max, dtype=np.int64)
         self.k = np.zeros(self.N, dtype=np.int64)
         self.done = np.zeros(self.N, dtype=bool)
@@ -101,6 +105,8 @@ class TransportCore:
         self.tensions = np.zeros((self.N, self.m))
         self.lengths = np.zeros((self.N, self.m))
         self.angles = np.zeros((self.N, self.m))
+        #: a spatial team's cable directions, winch to payload (N, m, 3)
+        self.directions = np.zeros((self.N, self.m, 3))
         self.motion = np.zeros(self.N)
         self.accel = np.zeros(self.N)
         self.reward = np.zeros(self.N)
@@ -134,16 +140,17 @@ class TransportCore:
         finite = self.fmax[np.isfinite(self.fmax)]
         #: the force scale of the margin reward and the wrench observation (N)
         self.force_scale = float(finite.max()) if finite.size else 1.0
-        self.wrench = np.zeros((self.N, self.t_max, 3))
+        self.wrench = np.zeros((self.N, self.t_max, self.wrench_dim))
         self.feasible = np.ones(self.N, dtype=bool)
         self.margin = np.full(self.N, np.inf)
         self.cable_tensions = np.zeros((self.N, self.m))
         self.margin_reward = np.ones(self.N)
         self._feas = np.ones(self.N, dtype=np.int8)
-        self._poses, self._w = np.zeros((self.N, 3)), np.zeros((self.N, 3))
+        self._poses = np.zeros((self.N, self.pose_dim))
+        self._w = np.zeros((self.N, self.wrench_dim))
         self._q_loads = self.q if self.d else np.zeros((self.N, 1))  # the kernels read q[k]
         self._four = self.m == 4 and bool(np.all(np.isfinite(self.fmax)))
-        self._undecided = self.m > 4 and not np.all(np.isfinite(self.fmax))
+        self._undecided = (self.m > 4 or self.spatial) and not np.all(np.isfinite(self.fmax))
         self._terminate_infeasible = config.infeasible == "terminate"
         # robot failures: from step fail_at[i] (-1: none) env i's coordinates fail_mask[i]
         # stay where they are
@@ -182,18 +189,23 @@ class TransportCore:
         """One random trajectory per generator (seeded per environment): a ``(n, T, 3)``
         array, or with ``hard_paths`` a list (the hard paths have their own lengths)."""
         c = self.config
-        params = np.array([random_smooth_params(r) for r in rngs]).reshape(len(rngs), N_PARAMS)
+        if self.spatial:
+            params = np.array([r.random(SPATIAL_N_PARAMS) for r in rngs]).reshape(
+                len(rngs), SPATIAL_N_PARAMS)
+        else:
+            params = np.array([random_smooth_params(r) for r in rngs]).reshape(len(rngs), N_PARAMS)
         pace = np.array([draw_pace(r, c.payload_max_speed, c.payload_max_turn_rate,
                                    c.payload_tempo) for r in rngs]).reshape(len(rngs), 3)
-        smooth = random_batch(params, self.t_max, c.dt, self.scenario.arena, pace[:, 0],
-                              pace[:, 1], tempo=pace[:, 2])
+        batch = random_batch_spatial if self.spatial else random_batch
+        smooth = batch(params, self.t_max, c.dt, self.scenario.arena, pace[:, 0], pace[:, 1],
+                       tempo=pace[:, 2])
         if c.hard_paths == 0.0:
             return smooth
         out = list(smooth)
+        hard = draw_hard_spatial if self.spatial else draw_hard
         for i, r in enumerate(rngs):
             if r.random() < c.hard_paths:
-                out[i] = validate_trajectory(draw_hard(r), self.scenario.arena,
-                                             "a hard_paths path")
+                out[i] = validate_trajectory(hard(r), self.scenario.arena, "a hard_paths path")
         return out
 
     def reset(self, idx: NDArray, trajectories: list[NDArray] | NDArray,
@@ -209,14 +221,14 @@ class TransportCore:
         for i, tr in zip(idx, trajectories):
             T = len(tr)
             if T > self.traj.shape[1]:
-                grown = np.zeros((self.N, T, 3))
+                grown = np.zeros((self.N, T, self.pose_dim))
                 grown[:, : self.traj.shape[1]] = self.traj
                 self.traj = grown
             self.traj[i, :T] = tr
             self.t_len[i] = T
         self.k[idx] = 0
         if self.wrench.shape[1] < self.traj.shape[1]:  # a longer path: room for its wrenches
-            grown = np.zeros((self.N, self.traj.shape[1], 3))
+            grown = np.zeros((self.N, self.traj.shape[1], self.wrench_dim))
             grown[:, : self.wrench.shape[1]] = self.wrench
             self.wrench = grown
         if self.loaded:
@@ -315,7 +327,12 @@ class TransportCore:
 
     # ------------------------------------------------------------- the step
     def _evaluate(self, idx: NDArray) -> None:
-        if self.rails is not None:
+        if self.spatial:
+            parts_spatial.evaluate(idx, self.traj, self.k, self.q, self.wmap, self.attach,
+                                   self.inv_lc, self.tf, self.status, self.tensions,
+                                   self.lengths, self.angles, self.directions,
+                                   self.closure_reward, self.tf_reward)
+        elif self.rails is not None:
             parts.evaluate_rails(idx, self.traj, self.k, self.q, *self.rails, self.attach,
                                  self.inv_lc, self.tf, self.status, self.tensions, self.lengths,
                                  self.angles, self.closure_reward, self.tf_reward)
@@ -330,6 +347,20 @@ class TransportCore:
         """Feasibility, capacity margin and the tensions in N of every env's configuration
         for the wrench its current pose requires (:func:`parts.evaluate_loads`); an
         undecided row (more than four cables, an unbounded limit) by an LP."""
+        if self.spatial:
+            if self._undecided:  # an unbounded limit: no zonotope, an LP per env
+                for i in range(self.N):
+                    self._poses[i], self._w[i] = self.traj[i, self.k[i]], self.wrench[i, self.k[i]]
+                    sol = self.scenario._lp_tensions(self._poses[i], self.q[i], self._w[i])
+                    self.feasible[i] = sol is not None
+                    self.cable_tensions[i] = 0.0 if sol is None else sol
+                self.margin[:], self.margin_reward[:] = np.inf, 1.0
+                return
+            parts_spatial.evaluate_loads(self.traj, self.k, self.wrench, self._q_loads,
+                                         self.wmap, self.attach, self.inv_lc, self.fmin,
+                                         self.fmax, self.force_scale, self._feas, self.margin,
+                                         self.cable_tensions, self.feasible, self.margin_reward)
+            return
         parts.evaluate_loads(self.traj, self.k, self.wrench, self._q_loads, self.wmap,
                              self.attach, self.inv_lc, self.fmin, self.fmax, self._four,
                              self.force_scale, self._poses, self._w, self._feas, self.margin,
@@ -340,6 +371,9 @@ class TransportCore:
                 self._feas[i], self.feasible[i] = ok, ok
 
     def _observe(self) -> None:
+        if self.spatial:
+            self._observe_spatial()
+            return
         parts.features(self.traj, self.t_len, self.k, self.q, self.lo, self.hi, self.lengths,
                        self.angles, self.tf, self.K, self.features)
         if self.probe_col >= 0:
@@ -352,6 +386,20 @@ class TransportCore:
         if self.user_parts:
             for compute, cols in self.user_parts:
                 self.features[:, cols.start:cols.stop] = compute(self)
+
+    def _observe_spatial(self) -> None:
+        parts_spatial.features(self.traj, self.t_len, self.k, self.q, self.lo, self.hi,
+                               self.lengths, self.directions, self.tf, self.K, self.features)
+        if self.probe_col >= 0:
+            parts_spatial.probe(self.traj, self.t_len, self.k, self.q, self.lo, self.hi,
+                                self.vstep, self.radii, self.wmap, self.attach, self.inv_lc,
+                                self.probe_col, self.features)
+        if self.ahead_col >= 0:
+            parts_spatial.ahead(self.traj, self.t_len, self.k, self.q, self.ahead_steps,
+                                self.wmap, self.attach, self.inv_lc, self.ahead_col,
+                                self.features)
+        for compute, cols in self.user_parts:
+            self.features[:, cols.start:cols.stop] = compute(self)
 
     def _reward(self) -> None:
         (fn, w), *rest = self.reward_terms

@@ -76,7 +76,7 @@ def _add(part: ObservationPart) -> None:
 
 # ------------------------------------------------------------ the built-in parts
 def _arena(core):
-    xmin, xmax, ymin, ymax = core.scenario.arena
+    xmin, xmax, ymin, ymax = core.scenario.arena[:4]
     return xmin, xmax, ymin, ymax
 
 
@@ -85,22 +85,55 @@ def _max_cable(core) -> float:
     (each kind's reach, and the ends of its bounds) and the arena, plus the payload."""
     s = core.scenario
     xmin, xmax, ymin, ymax = _arena(core)
+    a = np.asarray(s.arena, dtype=float)
     pts = [s.winch_positions_unchecked(core.lo), s.winch_positions_unchecked(core.hi),
-           [[xmin, ymin], [xmax, ymax]]]
+           [a[0::2], a[1::2]]]
     pts += [r.reach() for r in s.robots]
     span = np.ptp(np.vstack(pts), axis=0)
-    return float(np.hypot(*span) + np.abs(core.attach).max() * 2)
+    return float(np.linalg.norm(span) + np.abs(core.attach).max() * 2)
+
+
+#: a spatial pose's names: the COM and the rotation vector
+SPATIAL_POSE = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def _pose_bounds(core):
+    if core.spatial:  # rotation vectors have norm <= pi (scipy's, and the paths')
+        a = core.scenario.arena
+        return [a[0], a[2], a[4], -np.pi, -np.pi, -np.pi], [a[1], a[3], a[5], np.pi, np.pi, np.pi]
     xmin, xmax, ymin, ymax = _arena(core)
     return [xmin, ymin, -np.pi], [xmax, ymax, np.pi]
 
 
 def _path_bounds(core):
+    if core.spatial:
+        a = core.scenario.arena
+        w, h, z = a[1] - a[0], a[3] - a[2], a[5] - a[4]
+        return [-w, -h, -z, -2 * np.pi, -2 * np.pi, -2 * np.pi] * core.K, [
+            w, h, z, 2 * np.pi, 2 * np.pi, 2 * np.pi] * core.K
     xmin, xmax, ymin, ymax = _arena(core)
     w, h = xmax - xmin, ymax - ymin
     return [-w, -h, -np.pi] * core.K, [w, h, np.pi] * core.K
+
+
+def _path_names(core) -> list[str]:
+    elems = [f"d{e}" for e in SPATIAL_POSE] if core.spatial else ["dx", "dy", "dphi"]
+    return [f"path{h}_{e}" for h in range(1, core.K + 1) for e in elems]
+
+
+def _cable_names(core) -> list[str]:
+    names = core.scenario.robot_names
+    if core.spatial:  # a unit direction has no wrap-around (an azimuth has)
+        return ([f"cable_u{e}_{a}" for a in names for e in "xyz"]
+                + [f"cable_length_{a}" for a in names])
+    return [f"cable_angle_{a}" for a in names] + [f"cable_length_{a}" for a in names]
+
+
+def _cable_bounds(core):
+    m, top = core.m, _max_cable(core)
+    if core.spatial:
+        return [-1.0] * 3 * m + [0.0] * m, [1.0] * 3 * m + [top] * m
+    return [-np.pi] * m + [0.0] * m, [np.pi] * m + [top] * m
 
 
 def _coordinate_names(core) -> list[str]:
@@ -115,21 +148,18 @@ def _probe_names(core) -> list[str]:
     return names
 
 
-_add(ObservationPart("pose", lambda c: 3, lambda c: ["x", "y", "phi"], _pose_bounds,
-                     default=True, doc="the payload's pose (x, y, phi)"))
-_add(ObservationPart(
-    "path", lambda c: 3 * c.K,
-    lambda c: [f"path{h}_{e}" for h in range(1, c.K + 1) for e in ("dx", "dy", "dphi")],
-    _path_bounds, default=True, doc="the next horizon poses relative to the current one"))
+_add(ObservationPart("pose", lambda c: c.pose_dim,
+                     lambda c: list(SPATIAL_POSE) if c.spatial else ["x", "y", "phi"],
+                     _pose_bounds, default=True,
+                     doc="the payload's pose (x, y, phi; in space x, y, z and the rotation vector)"))
+_add(ObservationPart("path", lambda c: c.pose_dim * c.K, _path_names, _path_bounds, default=True,
+                     doc="the next horizon poses relative to the current one"))
 _add(ObservationPart("q", lambda c: c.d, _coordinate_names,
                      lambda c: ([-1.0] * c.d, [1.0] * c.d), default=True,
                      doc="the team's configuration scaled to [-1, 1]"))
-_add(ObservationPart(
-    "cables", lambda c: 2 * c.m,
-    lambda c: ([f"cable_angle_{a}" for a in c.scenario.robot_names]
-               + [f"cable_length_{a}" for a in c.scenario.robot_names]),
-    lambda c: ([-np.pi] * c.m + [0.0] * c.m, [np.pi] * c.m + [_max_cable(c)] * c.m),
-    default=True, doc="every cable's world angle, then its length"))
+_add(ObservationPart("cables", lambda c: (4 if c.spatial else 2) * c.m, _cable_names,
+                     _cable_bounds, default=True,
+                     doc="every cable's world angle (in space: unit direction), then its length"))
 _add(ObservationPart("tf", lambda c: 1, lambda c: ["tf"], lambda c: ([-1.0], [1.0]),
                      default=True, doc="the TF of the current configuration"))
 # the probe costs 1 + 4 d TF evaluations a step: computed only when observed
@@ -145,21 +175,26 @@ def _wrench_ahead(core) -> NDArray[np.float64]:
     """The required wrench at the next ``horizon`` poses (the last past the end), forces
     over the force scale, the moment also over ``l_c``: what the path will ask of the
     cables (zero for a scenario without loads)."""
-    K = max(core.K, 1)
-    out = np.empty((core.N, 3 * K))
+    K, n = max(core.K, 1), core.wrench_dim
+    out = np.empty((core.N, n * K))
     i = np.arange(core.N)
-    scale = np.array([1.0, 1.0, core.inv_lc]) / core.force_scale
+    moment = np.full(n // 2, core.inv_lc) if core.spatial else [core.inv_lc]
+    scale = np.r_[np.ones(n - len(moment)), moment] / core.force_scale
     for h in range(1, K + 1):
         kk = np.minimum(core.k + h, core.t_len - 1)
-        out[:, 3 * (h - 1): 3 * h] = core.wrench[i, kk] * scale
+        out[:, n * (h - 1): n * h] = core.wrench[i, kk] * scale
     return out
 
 
+def _wrench_names(core) -> list[str]:
+    elems = ("fx", "fy", "fz", "tx", "ty", "tz") if core.spatial else ("fx", "fy", "tau")
+    return [f"wrench{h}_{e}" for h in range(1, max(core.K, 1) + 1) for e in elems]
+
+
 _add(ObservationPart(
-    "wrench_ahead", lambda c: 3 * max(c.K, 1),
-    lambda c: [f"wrench{h}_{e}" for h in range(1, max(c.K, 1) + 1) for e in ("fx", "fy", "tau")],
-    lambda c: ([-10.0] * 3 * max(c.K, 1), [10.0] * 3 * max(c.K, 1)), _wrench_ahead,
-    doc="the required wrench at the next horizon poses, over the force scale"))
+    "wrench_ahead", lambda c: c.wrench_dim * max(c.K, 1), _wrench_names,
+    lambda c: ([-10.0] * c.wrench_dim * max(c.K, 1), [10.0] * c.wrench_dim * max(c.K, 1)),
+    _wrench_ahead, doc="the required wrench at the next horizon poses, over the force scale"))
 _BUILT_IN = frozenset(OBSERVATION_PARTS)
 #: the default observation's parts, in order
 OBS_PARTS = tuple(n for n, p in OBSERVATION_PARTS.items() if p.default)

@@ -323,10 +323,10 @@ def observation(features, row, select, lo, hi):
 
 @nb.njit(cache=True)
 def current_poses(traj, k):
-    """Each env's current pose, a fresh ``(N, 3)`` array (``traj[i, k[i]]``)."""
-    N = k.shape[0]
-    out = np.empty((N, 3))
+    """Each env's current pose, a fresh ``(N, pose_dim)`` array (``traj[i, k[i]]``)."""
+    N, D = k.shape[0], traj.shape[2]
+    out = np.empty((N, D))
     for i in range(N):
-        for c in range(3):
+        for c in range(D):
             out[i, c] = traj[i, k[i], c]
     return out

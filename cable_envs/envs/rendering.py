@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plotting import draw_configuration
+from ..plotting import draw_configuration, draw_spatial_configuration
 
 
 class Renderer:
@@ -21,15 +21,31 @@ class Renderer:
             import matplotlib.pyplot as plt
 
             self.fig = plt.figure(figsize=(size_px / 100, size_px / 100), dpi=100)
-        self.ax = self.fig.add_subplot(111)
+        self.spatial = scenario.pose_dim == 6
+        if self.spatial:  # a top and a side view, side by side
+            self.fig.set_size_inches(2 * size_px / 100, size_px / 100)
+            self.axes = (self.fig.add_subplot(121), self.fig.add_subplot(122))
+            self.ax = self.axes[0]
+        else:
+            self.ax = self.fig.add_subplot(111)
         self.scenario, self.mode = scenario, render_mode
 
     def draw(self, pose, l1, path, step: int, tf: float):
+        if self.spatial:
+            for ax in self.axes:
+                ax.clear()
+            for ax, (i, j) in zip(self.axes, ((0, 1), (0, 2))):
+                ax.plot(path[:, i], path[:, j], color="tab:blue", lw=1, alpha=0.6)
+            draw_spatial_configuration(self.axes, self.scenario, pose, l1, title=f"step {step}")
+            return self._show()
         self.ax.clear()
         self.ax.plot(path[:, 0], path[:, 1], color="tab:blue", lw=1, alpha=0.6)
         draw_configuration(self.ax, self.scenario, pose, l1, show_tf=False)
         label = f"TF = {tf:.3f}" if tf > 0 else "TF = -1 (no wrench closure)"
         self.ax.set_title(f"step {step}: {label}", fontsize=9)
+        return self._show()
+
+    def _show(self):
         self.fig.canvas.draw()
         if self.mode == "rgb_array":
             buf = np.asarray(self.fig.canvas.buffer_rgba())

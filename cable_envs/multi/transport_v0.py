@@ -183,15 +183,18 @@ class TransportParallelEnv(ParallelEnv):
                              f"and the agent's own gantry and cable, so obs_include can only add "
                              f"{list(OPTIONAL_OBS_PARTS)} to {list(OBS_PARTS)}; it leaves out "
                              f"{dropped}")
-        m, d, c = core.m, core.d, 3 + 3 * core.K
+        m, d, c = core.m, core.d, core.pose_dim * (1 + core.K)
+        # a cable's columns: its angle (in space its unit direction, 3 numbers), its length
+        per = 3 if core.spatial else 1
         out = []
         near = self._nearest()
         for r, (j, sl) in enumerate(self._robots):
             own = list(range(sl.start, sl.stop))
-            # its neighbours' cables (angle, length): two numbers each whatever their kind
+            # its neighbours' cables (angle or direction, length) whatever their kind
             cables = [j] + [self._robots[o][0] for o in near[r]]
             parts = [np.arange(c), [c + i for i in own]
-                     + [c + d + jj for jj in cables] + [c + d + m + jj for jj in cables]]
+                     + [c + d + per * jj + e for jj in cables for e in range(per)]
+                     + [c + d + per * m + jj for jj in cables]]
             if core.probe_col >= 0:  # its base, then this robot's +r and -r per radius
                 parts.append([core.probe_col] + [core.probe_col + 1 + 2 * (r * d + i) + s
                                                  for r in range(len(PROBE_RADII)) for i in own
@@ -212,7 +215,7 @@ class TransportParallelEnv(ParallelEnv):
         movable = [j for j, _ in self._robots]
         out = []
         for j in movable:
-            d = [(float(np.hypot(*(w[o] - w[j]))), k) for k, o in enumerate(movable) if o != j]
+            d = [(float(np.linalg.norm(w[o] - w[j])), k) for k, o in enumerate(movable) if o != j]
             out.append([k for _, k in sorted(d)[: self.neighbours]])
         return out
 

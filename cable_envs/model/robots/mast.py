@@ -45,6 +45,11 @@ class Mast(SpatialRobot, MobileBase):
         return WinchForm(np.array([0.0, 0.0, self.height]),
                          np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]))
 
+    def reach(self) -> NDArray[np.float64]:
+        """The region's corners at the winch's height."""
+        v = self.vertices()
+        return np.column_stack([v, np.full(len(v), self.height)])
+
     def draw_views(self, axes: tuple, base: ArrayLike) -> None:
         import matplotlib.pyplot as plt
 

@@ -93,5 +93,9 @@ class SpatialRobot(Robot):
         cols.append(np.concatenate([R[:, 0], np.zeros(3)]))
         return np.column_stack(cols)
 
+    def reach(self) -> NDArray[np.float64]:
+        """Points ``(k, 3)`` that outline where the winch can be."""
+        return np.zeros((0, 3))
+
     def draw_views(self, axes: tuple, base: ArrayLike) -> None:  # noqa: B027 (optional)
         """Draw what the robot stands on in a top view (x, y) and a side view (x, z)."""
