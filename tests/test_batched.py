@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from cable_envs.model import BUILTIN_SCENARIOS, load_scenario
+from cable_envs.multi import transport_v0
 
 #: the teams with a robot that moves (the envs refuse ipanema8 and suspended8)
 TEAMS = [n for n in BUILTIN_SCENARIOS if load_scenario(n).dof > 0]
-from cable_envs.multi import transport_v0
 
 
 @pytest.mark.parametrize("obs_mode", ["local", "global"])

@@ -27,6 +27,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from ..model import feasibility
+from ..spatial_trajectories import SPATIAL_N_PARAMS, draw_hard_spatial, random_batch_spatial
 from ..trajectories import (
     N_PARAMS,
     draw_hard,
@@ -37,7 +38,6 @@ from ..trajectories import (
     resolve_trajectory,
     validate_trajectory,
 )
-from ..spatial_trajectories import SPATIAL_N_PARAMS, draw_hard_spatial, random_batch_spatial
 from . import parts, parts_spatial
 from .config import AHEAD_STEPS, RESET_OPTIONS, EnvConfig
 from .observations import OBS_PARTS, OBSERVATION_PARTS, OPTIONAL_OBS_PARTS, PROBE_RADII
