@@ -60,6 +60,8 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     levels = tuple(dict.fromkeys(min(n, cap) for n in levels))
     if len(levels) < 2:  # many variables: two lattices still, so convergence can show
         levels = tuple(range(max(2, cap - 2), cap + 1))
+    if len(levels) < 2:  # 16 variables and up: the 2-point lattice, swept twice
+        levels = (levels[0], levels[0])
     best = np.full(T, -1.0)
     best[0] = float(task.score(0, task.q_start[None])[0])
     arg = np.tile(task.q_start, (T, 1))

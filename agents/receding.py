@@ -5,8 +5,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from cable_envs.model.moves import team_toward
+
 from .base import Planner
 from .lattice import refine_repeatedly, solve_lattice_dp
+from .search import SOBOL_POINTS, sobol_points
 from .task import Task
 
 __all__ = ["MAX_CONFIGS", "RecedingHorizonPlanner"]
@@ -34,6 +37,11 @@ class RecedingHorizonPlanner(Planner):
     A team with more decision variables (``(2 H substeps + 1)^m`` grows fast: 21^8 for
     four mobile bases) plans on what fits in :data:`MAX_CONFIGS` configurations per
     decision: ``substeps`` then ``horizon`` shrink (to 1 and 2 for eight variables).
+
+    Where not even one stage fits (``3^m > MAX_CONFIGS``: 16 variables, eight masts), the
+    plan is a straight drive: each of a seeded Sobol sample of targets in the box reachable
+    in ``H`` steps (and staying put) is driven toward at the velocity limit for ``H``
+    steps, the best sum of TF wins and its first move is applied.
     """
 
     name = "receding"
@@ -54,6 +62,8 @@ class RecedingHorizonPlanner(Planner):
     def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         task = self.task
         H, sub = self.horizon, self.substeps
+        if _cost(1, 1, task.m) > MAX_CONFIGS:
+            return self._drive(t, q, min(H, task.T - 1 - t))
         while _cost(H, sub, task.m) > MAX_CONFIGS and (sub > 1 or H > 1):
             sub, H = (sub - 1, H) if sub > 1 else (sub, H - 1)
         H = min(H, task.T - 1 - t)
@@ -74,3 +84,22 @@ class RecedingHorizonPlanner(Planner):
                                            half_cells=2)
         self.info["evaluations"] += sol.evaluations + evals
         return path[1]
+
+    def _drive(self, t: int, q: NDArray[np.float64], H: int) -> NDArray[np.float64]:
+        """The straight-drive plan for a team too large for a lattice (see the class)."""
+        task = self.task
+        lo, hi = task.reachable_box(q, H)
+        targets = task.admissible(np.vstack([q, sobol_points(lo, hi, SOBOL_POINTS, seed=t)]))
+        targets = np.ascontiguousarray(targets)
+        pos = np.tile(q, (len(targets), 1))
+        dq = np.empty_like(pos)
+        motion = task.problem.motion()
+        total = np.zeros(len(targets))
+        first = None
+        for h in range(1, H + 1):
+            team_toward(pos, targets, *motion, dq)  # every row one step, in place
+            total += task.score(t + h, pos)
+            if first is None:
+                first = pos.copy()
+        self.info["evaluations"] += H * len(targets)
+        return first[int(np.argmax(total))]

@@ -15,7 +15,12 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["lattice_points", "maximise_in_box"]
+__all__ = ["MAX_LATTICE", "SOBOL_POINTS", "lattice_points", "maximise_in_box", "sobol_points"]
+
+#: the largest lattice a search evaluates (5 per axis on 8 variables, ``mobile``'s)
+MAX_LATTICE = 5 ** 8
+#: the candidates of a box too large for a lattice: a scrambled Sobol sequence, fixed seed
+SOBOL_POINTS = 4096
 
 
 def lattice_points(lo: NDArray, hi: NDArray, per_axis: int) -> NDArray[np.float64]:
@@ -23,6 +28,16 @@ def lattice_points(lo: NDArray, hi: NDArray, per_axis: int) -> NDArray[np.float6
     axes = [np.linspace(a, b, per_axis) for a, b in zip(lo, hi)]
     grids = np.meshgrid(*axes, indexing="ij")
     return np.ascontiguousarray(np.stack([g.ravel() for g in grids], axis=1))
+
+
+def sobol_points(lo: NDArray, hi: NDArray, n: int, seed: int = 0) -> NDArray[np.float64]:
+    """``n`` points of the box ``[lo, hi]`` from a scrambled Sobol sequence (seeded, so a
+    search is deterministic), the box's centre in place of the first."""
+    from scipy.stats import qmc
+
+    u = qmc.Sobol(len(lo), scramble=True, seed=seed).random(n)  # n a power of 2: balanced
+    u[0] = 0.5
+    return lo + u * (hi - lo)
 
 
 def maximise_in_box(f: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray,
@@ -35,7 +50,10 @@ def maximise_in_box(f: Callable[[NDArray], NDArray], lo: NDArray, hi: NDArray,
     """
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     m = len(lo)
-    cand = lattice_points(lo, hi, per_axis)
+    if per_axis ** m <= MAX_LATTICE:
+        cand = lattice_points(lo, hi, per_axis)
+    else:  # a full lattice would not fit (16 variables: 5^16 points): a Sobol sample
+        cand = sobol_points(lo, hi, SOBOL_POINTS)
     if x0 is not None:
         cand = np.vstack([np.clip(x0, lo, hi)[None], cand])  # first: ties keep x0
     vals = f(cand)

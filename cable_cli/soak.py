@@ -19,6 +19,7 @@ from cable_envs.envs import CableTransportEnv, CableTransportVectorEnv
 from cable_envs.envs.config import OBS_PARTS, OPTIONAL_OBS_PARTS
 from cable_envs.model.scenario_file import BUILTIN_SCENARIOS, load_scenario
 from cable_envs.multi import transport_v0
+from cable_envs.spatial_trajectories import SPATIAL_NAMED
 from cable_envs.trajectories import NAMED
 
 __all__ = ["SoakReport", "soak"]
@@ -72,8 +73,9 @@ def _reset_options(rng: np.random.Generator, scenario) -> dict | None:
     u = rng.random()
     if u < 0.6:
         return None
-    if u < 0.8:
-        return {"trajectory": str(rng.choice(sorted(NAMED)))}
+    if u < 0.8:  # a named path of the scenario's kind (planar or spatial)
+        return {"trajectory": str(rng.choice(sorted(SPATIAL_NAMED if scenario.pose_dim == 6
+                                                    else NAMED)))}
     lo, hi = scenario.q_bounds
     if u < 0.95:
         return {"initial_positions": rng.uniform(lo, hi).tolist()}
@@ -97,8 +99,10 @@ def soak(steps: int = 1_000_000, seed: int = 0, log=None) -> SoakReport:
     scenarios = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for name in BUILTIN_SCENARIOS:
-            scenarios.append(load_scenario(name))
+        for name in BUILTIN_SCENARIOS:  # every team with a robot that moves
+            s = load_scenario(name)
+            if s.dof > 0:
+                scenarios.append(s)
     t0 = time.perf_counter()
     next_log = 0.1
     while report.steps < steps:

@@ -100,7 +100,7 @@ def base_sweep(
     bases = np.tile(_base_or_mid(scenario, base), (A.size, 1))
     bases[:, coords[0]] = A.ravel()
     bases[:, coords[1]] = B.ravel()
-    poses = np.broadcast_to(scenario.check_poses(pose), (A.size, 3))
+    poses = np.broadcast_to(scenario.check_poses(pose), (A.size, scenario.pose_dim))
     return scenario.tension_factor(poses, bases).reshape(A.shape)
 
 
@@ -137,7 +137,7 @@ def optimise_design(
     if n_samples < 1 or n_starts < 1:
         raise ValueError("optimise_design: n_samples and n_starts must be >= 1")
     rng = np.random.default_rng(seed)
-    poses = scenario.check_poses(pose).reshape(-1, 3)
+    poses = scenario.check_poses(pose).reshape(-1, scenario.pose_dim)
     n_p = len(poses)
     fixed_base = _base_or_mid(scenario, base)
     if over == "base":

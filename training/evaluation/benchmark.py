@@ -34,14 +34,14 @@ from cable_envs.model import Scenario, load_scenario
 from training.base.parallel import make_executor
 from training.base.policy_file import POLICY_DIR, PolicyFileError, load_bundle, planner_from_file
 from training.protocol.eval_sets import make_eval_tasks
-from training.protocol.seeds import DEFAULT_TRAJECTORIES
+from training.protocol.seeds import DEFAULT_SPATIAL_TRAJECTORIES, DEFAULT_TRAJECTORIES
 from training.stop import STOP
 
-__all__ = ["DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR",
+__all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR",
            "run_benchmark"]
 
 #: fast payload relative to v_max: a myopic method loses TF or closure there
-HARD = ("fast_eight", "sprint_eight", "fast_waypoints")
+HARD = ("fast_eight", "sprint_eight", "fast_waypoints", "fast_helix", "fast_zigzag")
 PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp")
 #: the benchmark's row of the velocity-free ceiling (not a method: an upper bound)
 CEILING = "ceiling"
@@ -314,7 +314,7 @@ def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -
     return out
 
 
-def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES, seeds: int = 3,
+def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3,
                   methods: list[str] | None = None, policies: str | Path | dict = POLICY_DIR,
                   scenario: str | Scenario = "paper", dp_points: int = 31, log=print,
                   executor=None, objective: str | None = None) -> Path:
@@ -324,9 +324,12 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
     ``objective`` is what the planners maximise and the ratios compare: ``"tf"``, or
     ``"margin"`` (the capacity margin over the largest tension limit, clipped to [-1, 1]:
     a loaded scenario's default), which adds the mean margin and the share of
-    wrench-feasible poses to every table."""
+    wrench-feasible poses to every table. ``trajectories`` None: the defaults of the
+    scenario's kind (:data:`DEFAULT_TRAJECTORIES`, :data:`DEFAULT_SPATIAL_TRAJECTORIES`)."""
     t_start = time.perf_counter()
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if trajectories is None:
+        trajectories = DEFAULT_SPATIAL_TRAJECTORIES if scen.pose_dim == 6 else DEFAULT_TRAJECTORIES
     objective = objective or default_objective(scen)
     if objective not in OBJECTIVES:
         raise ValueError(f"benchmark: objective must be one of {OBJECTIVES}, got {objective!r}")
@@ -438,8 +441,10 @@ def run_benchmark(out: str | Path = "results", trajectories=DEFAULT_TRAJECTORIES
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("benchmark", help="planners and trained policies vs the DP optimum")
     p.add_argument("--out", default="results", help="output folder")
-    p.add_argument("--trajectories", nargs="+", default=list(DEFAULT_TRAJECTORIES),
-                   help="named trajectories, test:<k> random ones, or .npy/.csv files")
+    p.add_argument("--trajectories", nargs="+", default=None,
+                   help="named trajectories, test:<k> random ones, or .npy/.csv files (default: "
+                        f"{' '.join(DEFAULT_TRAJECTORIES)}; on a spatial scenario "
+                        f"{' '.join(DEFAULT_SPATIAL_TRAJECTORIES)})")
     p.add_argument("--seeds", type=int, default=3, help="starts per trajectory (seed 0: mid-stroke)")
     p.add_argument("--methods", nargs="+", default=None, help="default: every planner and policy")
     p.add_argument("--policies", default=str(POLICY_DIR), help="folder of policy .zip files")

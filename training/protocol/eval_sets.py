@@ -4,11 +4,13 @@ scoring a planner or policy on them."""
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from agents import Planner, Task, rollout
 from agents.task import default_objective
 from cable_envs.envs.config import EnvConfig
 from cable_envs.problem import Problem
+from cable_envs.spatial_trajectories import SPATIAL_NAMED, draw_hard_spatial, random_smooth_spatial
 from cable_envs.trajectories import (
     NAMED,
     is_trajectory_file,
@@ -18,6 +20,7 @@ from cable_envs.trajectories import (
     validate_trajectory,
 )
 from training.protocol.heldout import family_path
+from training.protocol.spatial_family import spatial_family_path
 from training.protocol.seeds import SEED_BASES, SLOW_LENGTH, SLOW_PACE
 
 __all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory"]
@@ -36,10 +39,10 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
         if not k.isdigit():
             raise ValueError(f"{spec!r}: use '{kind}:<non-negative integer>'")
         return kind, int(k)
-    if spec in NAMED or is_trajectory_file(spec):
+    if spec in NAMED or spec in SPATIAL_NAMED or is_trajectory_file(spec):
         return spec, None
     raise ValueError(f"unknown evaluation trajectory {spec!r}: use a named one "
-                     f"{sorted(NAMED)}, {', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "
+                     f"{sorted(NAMED)} (spatial: {sorted(SPATIAL_NAMED)}), {', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "
                      ".npy/.csv file")
 
 
@@ -58,6 +61,10 @@ def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict,
     tasks = []
     for spec in specs:
         kind, k = parse_eval_trajectory(spec)
+        if scen.pose_dim == 6:  # a spatial payload: the spatial families
+            tasks.append(Task.of(problem, _spatial_path(spec, kind, k, problem), spec,
+                                 objective=objective))
+            continue
         if kind in ("heldout", "validation_family"):
             traj = validate_trajectory(family_path(k, SEED_BASES[kind], kind), scen.arena, spec)
         elif kind == "validation_hard":
@@ -75,6 +82,30 @@ def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict,
             traj = resolve_trajectory(spec, scen.arena)
         tasks.append(Task.of(problem, traj, spec, objective=objective))
     return tasks
+
+
+def _spatial_path(spec: str, kind: str, k: int | None, problem: Problem) -> NDArray:
+    """A spatial scenario's path for ``spec``: its family (:mod:`training.protocol.
+    spatial_family`), hard paths (:func:`cable_envs.spatial_trajectories.draw_hard_spatial`)
+    or random smooth ones from the same seed ranges as the planar ones."""
+    arena = problem.load_scenario().arena
+    if k is None:
+        return resolve_trajectory(spec, arena)
+    if kind in ("heldout", "validation_family"):
+        return validate_trajectory(spatial_family_path(k, SEED_BASES[kind], arena, kind), arena,
+                                   spec)
+    if kind == "validation_hard":
+        rng = np.random.default_rng(SEED_BASES[kind] + k)
+        return validate_trajectory(draw_hard_spatial(rng, (SEED_BASES[kind] + k) % 2 == 0),
+                                   arena, spec)
+    if kind == "validation_slow":
+        return random_smooth_spatial(SEED_BASES[kind] + k, SLOW_LENGTH, problem.dt, arena,
+                                     SLOW_PACE[0], SLOW_PACE[1], tempo=SLOW_PACE[2])
+    pace = [problem.payload_max_speed, problem.payload_max_turn_rate, problem.payload_tempo]
+    if kind == "validation_fast":
+        pace = [_fastest(p) for p in pace]
+    return random_smooth_spatial(SEED_BASES[kind] + k, problem.trajectory_length, problem.dt,
+                                 arena, pace[0], pace[1], tempo=pace[2])
 
 
 def evaluate(planner: Planner, tasks: list[Task]) -> dict[str, float]:

@@ -5,7 +5,7 @@ validates or is tested on comes from a seed range named here, and the ranges nev
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_TRAJECTORIES", "DEMO_SEED_BASE", "FAMILY_VALIDATION_SEED_BASE",
+__all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "DEMO_SEED_BASE", "FAMILY_VALIDATION_SEED_BASE",
            "HARD_DEMO_SEED_BASE", "HELDOUT_SEED_BASE", "MAX_DEMOS", "REPORT_ONLY", "SEED_BASES",
            "SLOW_LENGTH", "SLOW_PACE"]
 
@@ -45,3 +45,6 @@ MAX_DEMOS = 5_000
 #: demonstrations keep their distance from them
 DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", "test:0",
                         "test:1", "fast_eight", "sprint_eight", "fast_waypoints")
+#: the defaults of a spatial scenario (:mod:`cable_envs.spatial_trajectories`)
+DEFAULT_SPATIAL_TRAJECTORIES = ("lift", "turn", "helix", "test:0", "test:1", "fast_helix",
+                                "fast_zigzag")
