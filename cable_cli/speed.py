@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cable_cli.speed_marl import bench_marl
+from cable_cli.speed_spatial import bench_spatial
 from cable_cli.timing import best_of
 from cable_envs.model import load_scenario, tension_factor
 from cable_envs.model.reference import (
@@ -299,6 +300,7 @@ def bench_soak(n: int) -> list[tuple[str, str, str]]:
 SECTIONS: dict[str, Callable[[int], list[tuple[str, str, str]]]] = {
     "model": bench_model, "envs": bench_envs, "planners": bench_planners,
     "decisions": bench_decisions, "soak": bench_soak, "marl": bench_marl,
+    "spatial": bench_spatial,
 }
 
 

@@ -135,7 +135,7 @@ def draw_hard_spatial(rng: np.random.Generator, eight: bool | None = None) -> ND
     if eight is None:
         eight = bool(rng.random() < 0.5)
     if eight:
-        return helix(rng.uniform(-0.3, 0.3, 2), rng.uniform(1.2, 1.6),
+        return helix(rng.uniform(-0.2, 0.2, 2), rng.uniform(1.1, 1.5),
                      tuple(np.sort(rng.uniform(1.1, 2.9, 2))), int(rng.integers(40, 56)),
                      turns=rng.uniform(1.5, 2.5), yaw=rng.uniform(0.2, 0.45) * rng.choice([-1, 1]),
                      tilt=rng.uniform(0.05, 0.15))

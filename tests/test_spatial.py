@@ -253,3 +253,186 @@ def test_bad_spatial_input_is_named():
         _file('gravity = [0, -9.81]\n' + SPATIAL_FILE)
     with pytest.raises(ValueError, match="wrench must have shape"):
         load_scenario("suspended8").feasible(np.zeros(6) + [0, 0, 2, 0, 0, 0], [], [0, 0, 1])
+
+
+# ----------------------------------------------------------------- trajectories
+def test_spatial_paths_stay_in_the_arena_within_their_pace_and_repeat_by_seed():
+    from cable_envs.spatial_trajectories import (
+        SPATIAL_NAMED,
+        draw_hard_spatial,
+        random_smooth_spatial,
+    )
+    from cable_envs.trajectories import make_trajectory, validate_trajectory
+    from training.protocol.spatial_family import spatial_family_path
+
+    arena = load_scenario("masts8").arena
+    for name in SPATIAL_NAMED:
+        validate_trajectory(make_trajectory(name), arena)
+    for seed in range(300):  # the hard stream and the families stay inside too
+        validate_trajectory(draw_hard_spatial(np.random.default_rng(seed)), arena)
+        validate_trajectory(spatial_family_path(seed, 7_000_000, arena), arena)
+    for seed in range(20):
+        p = random_smooth_spatial(seed, 80, 0.1, arena, max_speed=0.5, max_turn_rate=0.4)
+        assert p.shape == (80, 6)
+        validate_trajectory(p, arena)
+        speed = np.linalg.norm(np.diff(p[:, :3], axis=0), axis=1) / 0.1
+        assert speed.max() <= 0.5 * 1.02  # by construction (finite differences, 2% slack)
+        assert np.abs(np.diff(p[:, 3:], axis=0)).max() / 0.1 <= 0.4 * 1.02
+        assert np.abs(p[:, 3:5]).max() <= 0.2 + 1e-12
+        np.testing.assert_array_equal(p, random_smooth_spatial(seed, 80, 0.1, arena, 0.5, 0.4))
+
+
+def test_a_path_of_the_wrong_width_or_a_bad_quaternion_is_named(tmp_path):
+    from cable_envs.trajectories import load_trajectory, validate_trajectory
+
+    arena = load_scenario("masts8").arena
+    with pytest.raises(ValueError, match=r"shape \(T >= 2, 6\).*spatial.*got \(5, 3\)"):
+        validate_trajectory(np.zeros((5, 3)), arena)
+    with pytest.raises(ValueError, match=r"\(T >= 2, 3\).*got \(5, 6\) \(a spatial path for a "
+                       "planar scenario\\?\\)"):
+        validate_trajectory(np.zeros((5, 6)), load_scenario("paper").arena)
+    quat = np.column_stack([np.zeros((4, 2)), np.full(4, 2.0), np.tile([0, 0, 0, 1.0], (4, 1))])
+    np.testing.assert_allclose(validate_trajectory(quat, arena)[:, 3:], 0.0)
+    quat[2, 3:] = [0, 0, 0.5, 0.5]
+    path = tmp_path / "q.csv"
+    np.savetxt(path, quat, delimiter=",")
+    with pytest.raises(ValueError, match=r"q.csv: the quaternion of pose\[2\] has norm 0.707107, "
+                       "not 1: not a rotation"):
+        load_trajectory(path, arena)
+    quat[2, 3:] = [0, 0, np.nan, 1]
+    with pytest.raises(ValueError, match=r"quaternion of pose\[2\] is not finite"):
+        validate_trajectory(quat, arena)
+    with pytest.raises(ValueError, match=r"leaves the arena x in \[-2.5, 2.5\], y in \[-1.8, "
+                       r"1.8\], z in \[0.8, 3.2\] at pose 0"):
+        validate_trajectory(np.zeros((3, 6)), arena)
+
+
+# ------------------------------------------------------------------------ envs
+def test_the_envs_refuse_a_team_with_nothing_to_decide():
+    from cable_envs.envs import CableTransportEnv
+
+    with pytest.raises(ValueError, match="'ipanema8' has no robot that moves"):
+        CableTransportEnv(scenario="ipanema8")
+
+
+def test_the_spatial_env_reports_its_observation_by_name_and_renders_two_views():
+    from cable_envs.envs import CableTransportEnv
+
+    env = CableTransportEnv(scenario="gantry8", render_mode="rgb_array", horizon=2)
+    obs, info = env.reset(seed=3)
+    names = env.core.observation_names()
+    assert len(names) == obs.shape[0] == 6 + 12 + 8 + 32 + 1
+    assert names[:6] == ["x", "y", "z", "rx", "ry", "rz"]
+    assert names[6:8] == ["path1_dx", "path1_dy"] and "cable_uz_G3" in names
+    np.testing.assert_allclose(obs[:6], env.trajectory[0], atol=1e-6)
+    # the cable directions are unit vectors from the winch to the payload
+    e = env.core.scenario.evaluate(info["pose"], info["q"])
+    d = (e.attachments_world - e.winches) / e.cable_lengths[:, None]
+    np.testing.assert_allclose(env.core.directions[0], d, atol=1e-12)
+    np.testing.assert_allclose(info["cable_lengths"], e.cable_lengths, atol=1e-12)
+    frame = env.render()
+    assert frame.shape == (480, 960, 3)
+    left, right = frame[:, :480], frame[:, 480:]
+    assert left.std() > 5 and right.std() > 5 and not np.array_equal(left, right)
+
+
+def _loaded_gantry8(tmp_path):
+    import tomllib
+
+    from cable_envs.model.scenario_file import BUILTIN_DIR
+
+    data = tomllib.loads((BUILTIN_DIR / "gantry8.toml").read_text())
+    data.update(name="gantry8_loaded", gravity=[0.0, 0.0, -9.81], tension=[5.0, 900.0])
+    data["payload"].update(mass=20.0, inertia=0.5)
+    return scenario_from_dict(data, "gantry8_loaded.toml")
+
+
+def _svd_margin(P, w, fmin, fmax):
+    """The zonotope margin by SVD normals (the env's kernel uses cofactors)."""
+    from itertools import combinations
+
+    best = np.inf
+    for cols in combinations(range(P.shape[1]), P.shape[0] - 1):
+        _, s, vt = np.linalg.svd(P[:, cols].T)
+        if s[-1] < 1e-10 * s[0]:
+            continue
+        c = vt[-1]
+        proj = c @ P
+        lo = np.minimum(proj * fmin, proj * fmax).sum()
+        hi = np.maximum(proj * fmin, proj * fmax).sum()
+        best = min(best, c @ w - lo, hi - c @ w)
+    return best
+
+
+def test_loads_in_the_spatial_env_agree_with_an_lp_and_a_second_margin(tmp_path):
+    from cable_envs.envs import CableTransportEnv
+
+    sc = _loaded_gantry8(tmp_path)
+    env = CableTransportEnv(scenario=sc, trajectory="helix", trajectory_length=30)
+    obs, info = env.reset(seed=0)
+    rng = np.random.default_rng(9)
+    fmin, fmax = sc.tension_limits
+    lc = 1.0 / sc.inverse_length_scale
+    seen = set()
+    for t in range(25):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 8).astype(np.float32))
+        k = env.core.k[0]
+        w = env.core.wrench[0, k]
+        np.testing.assert_allclose(w, sc.required_wrench(env.trajectory, 0.1)[k])
+        lp = sc.feasible(info["pose"], info["q"], w)[0]
+        assert info["feasible"] == lp, t
+        P = sc.pulling_map(info["pose"], info["q"])
+        scale = np.r_[np.ones(3), np.full(3, 1 / lc)]
+        ref = _svd_margin(P * scale[:, None], w * scale, fmin, fmax)
+        assert info["margin"] == pytest.approx(ref, abs=1e-6 * fmax.max())
+        f = info["cable_tensions"]
+        if f.any():  # the closed form's tensions hold the load within the limits
+            np.testing.assert_allclose(P @ f, w, atol=1e-6 * fmax.max())
+            assert np.all(f >= fmin - 1e-6) and np.all(f <= fmax + 1e-6)
+        seen.add(bool(lp))
+    assert seen == {True, False}  # both answers met
+
+
+# -------------------------------------------------------------------- planners
+@pytest.fixture(scope="module")
+def masts_task():
+    from agents import make_task
+
+    return make_task("fast_helix", "masts8", T=12)
+
+
+@pytest.mark.parametrize("name", ["static", "best_static", "greedy", "cascaded", "receding"])
+def test_every_planner_runs_on_sixteen_variables_within_the_limits(name, masts_task):
+    from agents import make_planner, rollout
+    from agents.ceiling import velocity_free_ceiling
+
+    res = rollout(make_planner(name), masts_task)
+    q = res.plan.q
+    assert q.shape == (12, 16)
+    lo, hi = masts_task.bounds
+    assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+    step = np.diff(q, axis=0).reshape(11, 8, 2)  # each mast's (x, y) move
+    assert np.linalg.norm(step, axis=2).max() <= 0.5 * 0.1 + 1e-9  # its planar speed
+    tf = masts_task.scenario.tension_factor(masts_task.trajectory, q)
+    np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
+    ceiling = velocity_free_ceiling(masts_task)
+    assert np.all(tf[1:] <= ceiling.tf[1:] + 1e-9)  # the ceiling bounds every method
+
+
+def test_the_benchmark_on_a_spatial_team(tmp_path):
+    import csv
+
+    from agents import make_task
+    from training.evaluation.benchmark import run_benchmark
+
+    path = tmp_path / "short.npy"
+    np.save(path, make_task("helix", "gantry8", T=10).trajectory)
+    notes = []
+    md = run_benchmark(tmp_path / "out", [str(path)], 1, ["static", "greedy", "cascaded", "dp"],
+                       {}, "gantry8", log=notes.append)
+    rows = list(csv.DictReader(open(md.parent / "benchmark.csv")))
+    by = {r["method"]: float(r["mean_tf"]) for r in rows}
+    assert set(by) == {"static", "greedy", "cascaded", "ceiling"}  # the DP refused 8 rails
+    assert any("no DP on 'gantry8'" in n for n in notes)
+    assert all(by["ceiling"] >= v - 1e-9 for v in by.values())
+    assert "Scenario `gantry8`" in md.read_text()

@@ -23,6 +23,7 @@ import numpy as np
 from agents import make_planner, make_planner_on_grid
 from agents.drive import action_for, task_of_core
 from cable_envs.multi.transport_v0 import pad
+from cable_envs.spatial_trajectories import SPATIAL_NAMED, draw_hard_spatial, random_smooth_spatial
 from cable_envs.trajectories import (
     NAMED,
     make_trajectory,
@@ -32,7 +33,13 @@ from cable_envs.trajectories import (
 )
 from training.base.algos import actor_of, mean_action
 from training.base.policy_file import obs_norm_stats
-from training.protocol.seeds import DEFAULT_TRAJECTORIES, DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, MAX_DEMOS
+from training.protocol.seeds import (
+    DEFAULT_SPATIAL_TRAJECTORIES,
+    DEFAULT_TRAJECTORIES,
+    DEMO_SEED_BASE,
+    HARD_DEMO_SEED_BASE,
+    MAX_DEMOS,
+)
 from training.runs.plan_cache import PlanCache
 
 __all__ = ["HARD_DEMO_MIN_RMS",
@@ -41,6 +48,8 @@ __all__ = ["HARD_DEMO_MIN_RMS",
 
 #: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
 HARD_DEMO_MIN_RMS = 0.1
+#: a spatial arena's size over the planar one's (5 m against 0.8 m): the distance scales
+SPATIAL_SCALE = 6.0
 
 
 def _planner(cfg):
@@ -58,16 +67,25 @@ def _demo_paths(cfg, core) -> list[tuple[str, int, np.ndarray]]:
     p = cfg.pretrain
     T = core.config.trajectory_length
     out = []
+    smooth = random_smooth_spatial if core.spatial else random_smooth
     for k in range(p.demos):
         seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
-        out.append(("", seed, random_smooth(seed, T, core.config.dt, core.scenario.arena,
-                                            core.config.payload_max_speed,
-                                            core.config.payload_max_turn_rate,
-                                            tempo=core.config.payload_tempo)))
-    for seed in hard_demo_seeds(cfg.seed, p.hard_demos):
-        out.append(("hard ", seed, validate_trajectory(random_hard(seed), core.scenario.arena,
+        out.append(("", seed, smooth(seed, T, core.config.dt, core.scenario.arena,
+                                     core.config.payload_max_speed,
+                                     core.config.payload_max_turn_rate,
+                                     tempo=core.config.payload_tempo)))
+    for seed in hard_demo_seeds(cfg.seed, p.hard_demos, core.spatial):
+        out.append(("hard ", seed, validate_trajectory(_hard_path(seed, core.spatial),
+                                                      core.scenario.arena,
                                                       f"hard demonstration {seed}")))
     return out
+
+
+def _hard_path(seed: int, spatial: bool) -> np.ndarray:
+    """The hard stream's path of ``seed`` (a spatial one for a spatial payload)."""
+    if spatial:
+        return draw_hard_spatial(np.random.default_rng(seed), seed % 2 == 0)
+    return random_hard(seed)
 
 
 def _demo_env(cfg):
@@ -151,7 +169,7 @@ def collect_demos(cfg, log=print, plans: list | None = None, executor=None
             for key, (o, a) in data.items()}
 
 
-def hard_demo_seeds(run_seed: int, n: int) -> list[int]:
+def hard_demo_seeds(run_seed: int, n: int, spatial: bool = False) -> list[int]:
     """The first ``n`` seeds of the hard stream whose :func:`random_hard` path stays clear
     of every named benchmark trajectory.
 
@@ -162,13 +180,18 @@ def hard_demo_seeds(run_seed: int, n: int) -> list[int]:
     if n == 0:  # no benchmark paths to build
         return []
 
-    named = [make_trajectory(t) for t in DEFAULT_TRAJECTORIES if t in NAMED]
+    if spatial:  # the spatial benchmark's named paths (its arena is 5 m, not 0.8 m)
+        named = [make_trajectory(t) for t in DEFAULT_SPATIAL_TRAJECTORIES if t in SPATIAL_NAMED]
+        min_rms = HARD_DEMO_MIN_RMS * SPATIAL_SCALE
+    else:
+        named = [make_trajectory(t) for t in DEFAULT_TRAJECTORIES if t in NAMED]
+        min_rms = HARD_DEMO_MIN_RMS
     seeds: list[int] = []
     for k in range(MAX_DEMOS):
         if len(seeds) == n:
             break
         seed = HARD_DEMO_SEED_BASE + 10_000 * run_seed + k
-        if rms_distance(random_hard(seed), named) >= HARD_DEMO_MIN_RMS:
+        if rms_distance(_hard_path(seed, spatial), named) >= min_rms:
             seeds.append(seed)
     if len(seeds) < n:
         raise ValueError(f"pretrain.hard_demos: only {len(seeds)} of the stream's {MAX_DEMOS} "
