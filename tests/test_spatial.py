@@ -89,6 +89,12 @@ def test_seven_and_nine_cables_by_the_closed_form_and_the_simplex(m):
     np.testing.assert_allclose(tf[closed], ref[closed], atol=1e-7)
     # the simplex route agrees with the null-space route
     np.testing.assert_allclose(sc.tension_factor(poses, q, method="simplex"), tf, atol=1e-7)
+    # the paper's LP (15): equal to the exact TF for m = n + 1, a lower bound above
+    paper = sc.tension_factor(poses[:300], q[:300], method="paper")
+    if m == 7:
+        np.testing.assert_allclose(paper, tf[:300], atol=1e-7)
+    else:
+        assert np.all(paper <= tf[:300] + 1e-9) and np.any(paper < tf[:300] - 1e-3)
 
 
 @pytest.mark.parametrize("name", ["ipanema8", "gantry8", "masts8"])
@@ -436,3 +442,19 @@ def test_the_benchmark_on_a_spatial_team(tmp_path):
     assert any("no DP on 'gantry8'" in n for n in notes)
     assert all(by["ceiling"] >= v - 1e-9 for v in by.values())
     assert "Scenario `gantry8`" in md.read_text()
+
+
+def test_a_plan_becomes_a_gif_written_whole(tmp_path):
+    from PIL import Image
+
+    from agents import make_planner, make_task, rollout
+    from agents.animation import save_gif
+
+    task = make_task("turn", "gantry8", T=6)
+    q = rollout(make_planner("static"), task).plan.q
+    out = save_gif(task, q, tmp_path / "a" / "plan.gif", stride=2, size_px=120)
+    with Image.open(out) as im:
+        assert im.n_frames == 3 and im.size == (240, 120)
+    assert sorted(p.name for p in out.parent.iterdir()) == ["plan.gif"]  # no temporary left
+    with pytest.raises(ValueError, match=r"q must have shape \(6, 8\)"):
+        save_gif(task, q[:3], tmp_path / "b.gif")

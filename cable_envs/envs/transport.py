@@ -107,6 +107,10 @@ class CableTransportEnv(gym.Env):
                                      loss that only an early move avoids
     =========  ====================  =======================================================
 
+    A spatial payload (``scenario.pose_dim == 6``: ``gantry8``, ``masts8``) observes six
+    numbers a pose in ``pose`` and ``path`` (``x, y, z`` and the rotation vector) and
+    ``4 m`` in ``cables`` (each cable's unit direction, winch to payload, then its length).
+
     ``env.unwrapped.observation_names`` names every element;
     :func:`cable_envs.envs.observations.register_observation_part` adds a part. The part
     ``q`` was called ``gantries`` before teams of any kind (still accepted, with a
