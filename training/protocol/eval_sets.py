@@ -20,8 +20,8 @@ from cable_envs.trajectories import (
     validate_trajectory,
 )
 from training.protocol.heldout import family_path
-from training.protocol.spatial_family import spatial_family_path
 from training.protocol.seeds import SEED_BASES, SLOW_LENGTH, SLOW_PACE
+from training.protocol.spatial_family import spatial_family_path
 
 __all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory"]
 
