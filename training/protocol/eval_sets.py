@@ -42,7 +42,8 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
     if spec in NAMED or spec in SPATIAL_NAMED or is_trajectory_file(spec):
         return spec, None
     raise ValueError(f"unknown evaluation trajectory {spec!r}: use a named one "
-                     f"{sorted(NAMED)} (spatial: {sorted(SPATIAL_NAMED)}), {', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "
+                     f"{sorted(NAMED)} (spatial: {sorted(SPATIAL_NAMED)}), "
+                     f"{', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "
                      ".npy/.csv file")
 
 

@@ -5,7 +5,8 @@ validates or is tested on comes from a seed range named here, and the ranges nev
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "DEMO_SEED_BASE", "FAMILY_VALIDATION_SEED_BASE",
+__all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "DEMO_SEED_BASE",
+           "FAMILY_VALIDATION_SEED_BASE",
            "HARD_DEMO_SEED_BASE", "HELDOUT_SEED_BASE", "MAX_DEMOS", "REPORT_ONLY", "SEED_BASES",
            "SLOW_LENGTH", "SLOW_PACE"]
 
