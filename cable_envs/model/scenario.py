@@ -645,7 +645,8 @@ class Scenario:
         if method == "closed_form":
             return f
         p = self.check_poses(poses).reshape(-1, self.pose_dim)
-        b = self.check_base(q, "q").reshape(-1, self.dof)
+        b = self.check_base(q, "q")
+        b = b.reshape(max(1, int(np.prod(b.shape[:-1]))), self.dof)  # a fixed team: dof 0
         n = len(f)
         w = check_wrench(wrench, n, dim=self.wrench_dim)
         out = np.full_like(f, np.nan)
