@@ -40,8 +40,9 @@ class RecedingHorizonPlanner(Planner):
 
     Where not even one stage fits (``3^m > MAX_CONFIGS``: 16 variables, eight masts), the
     plan is a straight drive: each of a seeded Sobol sample of targets in the box reachable
-    in ``H`` steps (and staying put) is driven toward at the velocity limit for ``H``
-    steps, the best sum of TF wins and its first move is applied.
+    in ``H`` steps (and staying put, and the last decision's target, so a plan can keep its
+    course) is driven toward at the velocity limit for ``H`` steps, the best sum of TF wins
+    and its first move is applied.
     """
 
     name = "receding"
@@ -58,6 +59,7 @@ class RecedingHorizonPlanner(Planner):
     def reset(self, task: Task) -> None:
         super().reset(task)
         self.info = {"evaluations": 0}
+        self._target: NDArray | None = None
 
     def act(self, t: int, q: NDArray[np.float64]) -> NDArray[np.float64]:
         task = self.task
@@ -89,7 +91,8 @@ class RecedingHorizonPlanner(Planner):
         """The straight-drive plan for a team too large for a lattice (see the class)."""
         task = self.task
         lo, hi = task.reachable_box(q, H)
-        targets = task.admissible(np.vstack([q, sobol_points(lo, hi, SOBOL_POINTS, seed=t)]))
+        keep = [q] if self._target is None else [q, np.clip(self._target, lo, hi)]
+        targets = task.admissible(np.vstack([*keep, sobol_points(lo, hi, SOBOL_POINTS, seed=t)]))
         targets = np.ascontiguousarray(targets)
         pos = np.tile(q, (len(targets), 1))
         dq = np.empty_like(pos)
@@ -102,4 +105,6 @@ class RecedingHorizonPlanner(Planner):
             if first is None:
                 first = pos.copy()
         self.info["evaluations"] += H * len(targets)
-        return first[int(np.argmax(total))]
+        best = int(np.argmax(total))
+        self._target = targets[best]  # a candidate again next step: the plan keeps its course
+        return first[best]

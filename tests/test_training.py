@@ -209,6 +209,8 @@ def test_config_round_trip(tmp_path):
     ('mode = "shared"\nalgo = "sac"', r"the multi-agent modes train \[.ppo., .a2c.\] only"),
     ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
+    ('[pretrain]\nexpert_horizon = 10', "expert_horizon must be >= 0, and is the receding "
+     "expert's only, got 10 with expert 'dp'"),
     ("seed = ", "not valid TOML"),
     # hard demonstrations and the soup
     ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),

@@ -61,6 +61,8 @@ class PretrainConfig:
     demos: int = 0  #: expert trajectories for a behaviour-cloning warm start; 0: none
     expert: str = "dp"  #: a planner name (agents.PLANNERS)
     dp_points: int = 21  #: grid of the DP / greedy expert
+    #: the receding-horizon expert's horizon (poses planned ahead); 0: its default (5)
+    expert_horizon: int = 0
     epochs: int = 30
     batch_size: int = 256
     learning_rate: float = 1e-3
@@ -206,6 +208,10 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.expert", f"must be a planner {list(PLANNERS)}, got {cfg.pretrain.expert!r}")
     if cfg.pretrain.demos < 0 or cfg.pretrain.epochs < 1 or cfg.pretrain.batch_size < 1:
         raise bad("pretrain", "needs demos >= 0, epochs >= 1 and batch_size >= 1")
+    if cfg.pretrain.expert_horizon < 0 or (cfg.pretrain.expert_horizon
+                                           and cfg.pretrain.expert != "receding"):
+        raise bad("pretrain.expert_horizon", "must be >= 0, and is the receding expert's only, "
+                  f"got {cfg.pretrain.expert_horizon} with expert {cfg.pretrain.expert!r}")
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):
