@@ -82,7 +82,7 @@ def test_the_kind_registry_refuses_a_taken_name_and_names_the_kinds():
     from cable_envs.model.scenario_file import scenario_from_dict, tomllib
 
     with pytest.raises(ScenarioError, match=r"robots\[0\]\.kind: unknown robot kind 'crane' "
-                                            r"\(arm, fixed, fixed3d, gantry, gantry3d, mobile, mast"):
+                                            r"\(arm, arm3d, fixed, fixed3d, gantry, gantry3d, mobile, mast"):
         scenario_from_dict(tomllib.loads(text), "crane.toml")
 
 

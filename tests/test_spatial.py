@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from cable_envs.model import load_scenario, scenario_from_dict
 from cable_envs.model.fields import ScenarioError
-from cable_envs.model.robots import FixedWinch3D, Gantry3D, Mast
+from cable_envs.model.robots import Arm3D, FixedWinch3D, Gantry3D, Mast
 from cable_envs.model.rotations import rotvecs_from_quaternions
 from cable_envs.model.screws import coadjoint, skew3, spatial_twist
 from cable_envs.model.spatial_payload import SpatialPayload
@@ -138,6 +138,7 @@ def test_the_pulling_map_is_dual_to_the_cable_lengths_rates():
     Gantry3D("g", (0.0, -3.0, 4.0), (8.0, 1.0, 3.0)),
     Mast("m", (1.0, 2.0), (-1.0, 1.0), None, None, 3.5),
     FixedWinch3D("w", (4.0, 3.0, 0.0)),
+    Arm3D("a", 1.0, -2.0, 0.8, -1.0, 2.5, None, 3.0),
 ])
 def test_each_spatial_jacobian_against_finite_differences(robot):
     """J^s qdot = (g_dot g^-1)^vee of the cable-end frame from forward kinematics."""
@@ -471,3 +472,30 @@ def test_the_receding_expert_horizon_reaches_the_planner_and_the_plan_cache_key(
     assert _key(cfg)["expert_horizon"] == 10
     cfg.pretrain.expert_horizon = 0  # the default: the planner's own, and the old key
     assert _planner(cfg).horizon == 5 and "expert_horizon" not in _key(cfg)
+
+
+def test_arms_in_space_turn_their_winch_and_keep_the_exact_tf():
+    """Four slewing arms in place of ipanema8's high winches: the compiled turning term
+    against the robots' own winch positions, TF against the LP, and a step in the env."""
+    from cable_envs.envs import CableTransportEnv
+
+    base = load_scenario("ipanema8")
+    robots = [Arm3D(f"J{i}", *r.position[:2], 0.8, -np.pi, np.pi, None, r.position[2])
+              if r.position[2] > 2 else r for i, r in enumerate(base.robots)]
+    sc = SpatialScenario(robots, base.payload, base.arena, "arms8")
+    assert sc.dof == 4
+    poses, q = random_configs(sc, 2000, np.random.default_rng(10))
+    w = sc.winch_positions(q[0])
+    np.testing.assert_allclose(w, [r.winch(q[0][sl]) for r, sl in zip(sc.robots, sc.robot_slices)])
+    tf = sc.tension_factor(poses, q)
+    ref = lp_tension_factors(sc.pulling_map(poses, q))
+    closed = ref > 1e-7
+    assert closed.mean() > 0.3
+    np.testing.assert_array_equal(tf > 0, closed)
+    np.testing.assert_allclose(tf[closed], ref[closed], atol=1e-7)
+    env = CableTransportEnv(scenario=sc, trajectory="turn", trajectory_length=10)
+    env.reset(seed=0)
+    _, r, *_, info = env.step(np.full(4, 0.3, np.float32))
+    assert r == pytest.approx(sc.tension_factor(info["pose"][None], info["q"][None])[0], abs=1e-12)
+    step = np.abs(info["q"] - sc.q_mid) * 0.8  # the tip moves at most v_max dt
+    assert np.all(step <= 0.5 * 0.1 + 1e-9)

@@ -15,7 +15,8 @@ Schema (metres, kg, N)::
     inertia = 0.5                          # optional, kg m^2 (isotropic, about the COM)
     [[robots]]                             # one table per robot, in cable order
     name = "W1"
-    kind = "fixed3d"                       # a spatial kind: "gantry3d", "mast", "fixed3d"
+    kind = "fixed3d"                       # a spatial kind: "gantry3d", "mast", "fixed3d",
+                                           #   "arm3d" (each kind's file_fields)
     attachment = { corner = 5 }            # box corner (bit 0: +x, bit 1: +y, bit 2: +z)
                                            # or { point = [x, y, z] } in the box frame
     tension = [10.0, 1000.0]               # optional: this cable's limits, N

@@ -62,7 +62,7 @@ def spatial_map_of(pose, q, wmap, attach, inv_lc, R, P, lengths):
     ``lengths``. ``wmap = (origin (m, 3), cols (m, 2), coef (m, 2, 3), ncol (m,))``: winch
     ``j`` is ``origin[j] + sum_c coef[j, c] q[cols[j, c]]``. Returns True when a cable is
     too short to have a direction (degenerate)."""
-    origin, cols, coef, ncol = wmap[0], wmap[1], wmap[2], wmap[3]
+    origin, cols, coef, ncol, turn, radius = wmap[0], wmap[1], wmap[2], wmap[3], wmap[4], wmap[5]
     m = origin.shape[0]
     rotation_matrix(pose[3], pose[4], pose[5], R)
     min_len = LENGTH_TOL / inv_lc
@@ -74,6 +74,9 @@ def spatial_map_of(pose, q, wmap, attach, inv_lc, R, P, lengths):
             wx += coef[j, c, 0] * v
             wy += coef[j, c, 1] * v
             wz += coef[j, c, 2] * v
+        if turn[j] >= 0:  # an arm's tip, turning in the horizontal plane
+            wx += radius[j] * np.cos(q[turn[j]])
+            wy += radius[j] * np.sin(q[turn[j]])
         ax, ay, az = attach[j, 0], attach[j, 1], attach[j, 2]
         rx = R[0, 0] * ax + R[0, 1] * ay + R[0, 2] * az
         ry = R[1, 0] * ax + R[1, 1] * ay + R[1, 2] * az

@@ -6,7 +6,7 @@ moves, the fingerprint), with ``pose_dim = wrench_dim = 6``: poses
 ``(x, y, z, r_x, r_y, r_z)`` (:mod:`cable_envs.model.rotations` says why a rotation
 vector), a world-frame pulling map ``(6, m)`` and the compiled spatial kernels
 (:mod:`cable_envs.model.spatial_kernels`). Its robots are spatial kinds (``space = 3``:
-``gantry3d``, ``mast``, ``fixed3d``).
+``gantry3d``, ``mast``, ``fixed3d``, ``arm3d``).
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ class SpatialScenario(Scenario):
             if getattr(a, "space", 2) != 3:
                 raise ValueError(f"scenario {self.name!r}: robot {a.name!r} is of the planar "
                                  f"kind {a.kind!r}; a spatial scenario takes spatial kinds "
-                                 "(gantry3d, mast, fixed3d)")
+                                 "(gantry3d, mast, fixed3d, arm3d)")
         if self.loads is None:
             self.loads = SpatialLoads()
         elif not isinstance(self.loads, SpatialLoads):
@@ -82,12 +82,15 @@ class SpatialScenario(Scenario):
         m, d = len(self.robots), self.dof
         origin, cols = np.zeros((m, 3)), np.zeros((m, 2), dtype=np.int64)
         coef, ncol = np.zeros((m, 2, 3)), np.zeros(m, dtype=np.int64)
+        turn, radius = np.full(m, -1, dtype=np.int64), np.zeros(m)
         dense = np.zeros((m, 3, d))
         for j, (a, sl) in enumerate(zip(self.robots, self._slices)):
             form = a.winch_form()
-            if a.dof > 2 or form.turn >= 0:
-                raise ValueError(f"robot {a.name!r}: a spatial winch is affine in at most two "
-                                 f"variables, {a.kind} is not")
+            if a.dof > 2:
+                raise ValueError(f"robot {a.name!r}: a spatial winch takes at most two "
+                                 f"variables, {a.kind} has {a.dof}")
+            if form.turn >= 0:
+                turn[j], radius[j] = sl.start + form.turn, form.radius
             M = np.asarray(form.coef, dtype=float).reshape(3, a.dof)
             origin[j] = form.origin
             dense[j, :, sl] = M
@@ -95,8 +98,8 @@ class SpatialScenario(Scenario):
             for c in range(a.dof):
                 cols[j, c] = sl.start + c
                 coef[j, c] = M[:, c]
-        self._turning = False
-        self._wmap = (origin, cols, coef, ncol)
+        self._turning = bool(np.any(turn >= 0))
+        self._wmap = (origin, cols, coef, ncol, turn, radius)
         self._dense = dense
         self._refresh_motion()
 
@@ -112,7 +115,14 @@ class SpatialScenario(Scenario):
     # ------------------------------------------------------------ geometry
     def winch_positions_unchecked(self, b: NDArray[np.float64]) -> NDArray[np.float64]:
         b = np.asarray(b, dtype=float)
-        return self._wmap[0] + np.einsum("jkd,...d->...jk", self._dense, b)
+        w = self._wmap[0] + np.einsum("jkd,...d->...jk", self._dense, b)
+        if self._turning:
+            turn, radius = self._wmap[4], self._wmap[5]
+            j = np.flatnonzero(turn >= 0)
+            t = b[..., turn[j]]
+            w[..., j, 0] += radius[j] * np.cos(t)
+            w[..., j, 1] += radius[j] * np.sin(t)
+        return w
 
     def attachment_world(self, pose: ArrayLike) -> NDArray[np.float64]:
         """World positions ``(..., m, 3)`` of the attachment points for COM poses."""

@@ -5,6 +5,7 @@ Importing this package registers the built-in kinds; a user's kind registers its
 """
 
 from .arm import RevoluteArm
+from .arm3d import Arm3D
 from .base import ROBOT_KINDS, Robot, WinchForm, register_robot_kind
 from .fixed import FixedWinch
 from .fixed3d import FixedWinch3D
@@ -14,6 +15,6 @@ from .mast import Mast
 from .mobile import MobileBase, convex_ccw
 from .spatial import SpatialRobot
 
-__all__ = ["ROBOT_KINDS", "FixedWinch", "FixedWinch3D", "Gantry", "Gantry3D", "Mast",
+__all__ = ["ROBOT_KINDS", "Arm3D", "FixedWinch", "FixedWinch3D", "Gantry", "Gantry3D", "Mast",
            "MobileBase", "RevoluteArm", "Robot", "SpatialRobot", "WinchForm", "convex_ccw",
            "register_robot_kind"]
