@@ -31,7 +31,7 @@ def dp_refusal(task: Task, points: int = 41, memory_mb: float = 1024.0) -> str |
     shrink = (memory_mb * 4 / need_mb) ** (1 / task.m)
     fit = max(2, int(np.floor(max(grid.shape) * shrink)))
     return (f"DP: a grid of {' x '.join(map(str, grid.shape))} = {states:.3g} states for "
-            f"{task.m} decision variables needs about {need_mb / 1024:.1f} GB, more than its "
+            f"{task.m} decision variables needs about {need_mb / 1024:.3g} GB, more than its "
             f"memory_mb = {memory_mb:g} allows: use fewer points (about {fit} on the longest "
             "axis fit, if v_max * dt allows that spacing), or another planner; the "
             "velocity-free ceiling bounds every method on any team")
