@@ -52,7 +52,7 @@ class Task:
     """One planning problem. Use :func:`make_task` to build one from names or files."""
 
     scenario: Scenario
-    trajectory: NDArray[np.float64]  #: ``(T, 3)`` payload poses
+    trajectory: NDArray[np.float64]  #: ``(T, pose_dim)`` payload poses
     dt: float = DEFAULTS["dt"]
     v_max: float = DEFAULTS["v_max"]
     initial_positions: NDArray[np.float64] | None = None  #: default mid-stroke
@@ -171,7 +171,7 @@ class Task:
 
     @property
     def wrench(self) -> NDArray[np.float64]:
-        """The wrench ``(T, 3)`` every pose requires (:meth:`Scenario.required_wrench`)."""
+        """The wrench ``(T, wrench_dim)`` every pose requires (:meth:`Scenario.required_wrench`)."""
         w = self.__dict__.get("_wrench")
         if w is None:
             w = self.scenario.required_wrench(self.trajectory, self.dt)

@@ -186,7 +186,7 @@ class TransportCore:
 
     # ---------------------------------------------------------- episodes
     def draw_trajectories(self, rngs: list[np.random.Generator]) -> NDArray | list[NDArray]:
-        """One random trajectory per generator (seeded per environment): a ``(n, T, 3)``
+        """One random trajectory per generator (seeded per environment): a ``(n, T, pose_dim)``
         array, or with ``hard_paths`` a list (the hard paths have their own lengths)."""
         c = self.config
         if self.spatial:
@@ -322,7 +322,7 @@ class TransportCore:
         self.dq_prev[rows] = dq
 
     def poses(self) -> NDArray[np.float64]:
-        """Every env's current payload pose ``(N, 3)`` (what the step was scored at)."""
+        """Every env's current payload pose ``(N, pose_dim)`` (what the step was scored at)."""
         return parts.current_poses(self.traj, self.k)
 
     # ------------------------------------------------------------- the step

@@ -143,7 +143,7 @@ class CableTransportEnv(gym.Env):
     ``trajectory`` configured, ``reset(seed=...)`` draws a random smooth one from the seed
     (random trajectories' pace: ``payload_max_speed`` m/s, ``payload_max_turn_rate`` rad/s,
     ``payload_tempo``; each a number or a ``[lo, hi]`` range drawn once per episode).
-    ``reset(options=...)`` takes ``{"trajectory": name, (T, 3) poses or a .npy/.csv path,
+    ``reset(options=...)`` takes ``{"trajectory": name, (T, 3) poses ((T, 6) in space) or a .npy/.csv path,
     "initial_positions": (dof,)}``; options apply to that reset only.
 
     ## Episode End
@@ -242,7 +242,7 @@ class CableTransportEnv(gym.Env):
 
     @property
     def trajectory(self) -> np.ndarray:
-        """The current episode's poses ``(T, 3)`` (a copy)."""
+        """The current episode's poses ``(T, pose_dim)`` (a copy)."""
         return self.core.traj[0, : self.core.t_len[0]].copy()
 
     def _obs(self) -> np.ndarray:
