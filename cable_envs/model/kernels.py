@@ -437,6 +437,14 @@ def closure_core(P, use_lp, f):
         for j in range(m):
             f[j] = abs(f[j]) / amax
         return amin / amax, CLOSED
+    return simplex_closure(Ps, f)
+
+
+@nb.njit(cache=True)
+def simplex_closure(Ps, f):
+    """TF and status of a row-scaled map ``Ps`` by :func:`maxmin_simplex`, tensions into
+    ``f`` (max 1, or zeros without closure)."""
+    m = Ps.shape[1]
     t = maxmin_simplex(Ps, f)
     if t <= TF_TOL:
         f[:] = 0.0

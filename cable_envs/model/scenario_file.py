@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 import sys
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -121,10 +122,19 @@ def robot_class(f: Fields, space: int) -> type[Robot]:
 
 def _agent(table: Any, i: int, source: str, n_vertices: int,
            key: str = "robots") -> tuple[Robot, Attachment, tuple[float, float] | None]:
+    return read_robot(table, i, source, 2, lambda spec, where: _attachment(
+        spec, where, source, n_vertices), key)
+
+
+def read_robot(table: Any, i: int, source: str, space: int,
+               attachment: Callable[[Any, str], Any], key: str = "robots"
+               ) -> tuple[Robot, Any, tuple[float, float] | None]:
+    """The robot, its attachment (``attachment(spec, where)`` parses it: a planar or a
+    spatial payload's) and its tension limits (or None) of ``[[robots]]`` table ``i``."""
     where = f"{key}[{i}]"
     f = Fields(table, where, source)
     name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
-    cls = robot_class(f, 2)
+    cls = robot_class(f, space)
     moves = len(cls.variables) > 0  # a robot that does not move has no speed limit
     v_max = f.number("v_max", positive=True) if "v_max" in f.table and moves else None
     try:
@@ -133,7 +143,7 @@ def _agent(table: Any, i: int, source: str, n_vertices: int,
         raise
     except ValueError as exc:
         raise f.fail("kind", str(exc)) from None
-    att = _attachment(f.get("attachment"), f"{where}.attachment", source, n_vertices)
+    att = attachment(f.get("attachment"), f"{where}.attachment")
     tension = _tension(f, "tension") if "tension" in f.table else None
     f.finish()
     return agent, att, tension

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from .fields import Fields, ScenarioError
-from .scenario_file import _tension, robot_class
+from .scenario_file import _tension, read_robot
 from .spatial_loads import SpatialLoads
 from .spatial_payload import SpatialPayload, box_corners
 from .spatial_scenario import SpatialScenario
@@ -60,22 +60,8 @@ def _attachment3(spec: Any, where: str, source: str, size) -> tuple[float, float
 
 
 def _robot(table: Any, i: int, source: str, size):
-    where = f"robots[{i}]"
-    f = Fields(table, where, source)
-    name = f.string("name", default=chr(ord("A") + i) if i < 26 else f"robot{i}")
-    cls = robot_class(f, 3)
-    moves = len(cls.variables) > 0
-    v_max = f.number("v_max", positive=True) if "v_max" in f.table and moves else None
-    try:
-        robot = cls.from_table(f, name, v_max)
-    except ScenarioError:
-        raise
-    except ValueError as exc:
-        raise f.fail("kind", str(exc)) from None
-    point = _attachment3(f.get("attachment"), f"{where}.attachment", source, size)
-    tension = _tension(f, "tension") if "tension" in f.table else None
-    f.finish()
-    return robot, point, tension
+    return read_robot(table, i, source, 3,
+                      lambda spec, where: _attachment3(spec, where, source, size))
 
 
 def _vector(f: Fields, key: str, n: int, default: list[float], what: str) -> tuple[float, ...]:

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .kernels import CLOSED, DEGENERATE, LENGTH_TOL, OPEN, TF_TOL, maxmin_simplex
+from .kernels import CLOSED, DEGENERATE, LENGTH_TOL, OPEN, TF_TOL, simplex_closure
 
 __all__ = ["closure_of_spatial_matrices", "closure_of_spatial_team", "rotation_matrix",
            "spatial_map_of"]
@@ -209,17 +209,7 @@ def spatial_closure_core(P, use_lp, A, piv, N, f):
             s = max(s, abs(P[i, j]))
         for j in range(m):
             Ps[i, j] = P[i, j] / s
-    t = maxmin_simplex(Ps, f)
-    if t <= TF_TOL:
-        f[:] = 0.0
-        return -1.0, OPEN
-    fmax, fmin = 0.0, np.inf
-    for j in range(m):
-        fmax = max(fmax, f[j])
-        fmin = min(fmin, f[j])
-    for j in range(m):
-        f[j] /= fmax
-    return fmin / fmax, CLOSED
+    return simplex_closure(Ps, f)
 
 
 @nb.njit(cache=True)
