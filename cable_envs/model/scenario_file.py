@@ -126,6 +126,21 @@ def _agent(table: Any, i: int, source: str, n_vertices: int,
         spec, where, source, n_vertices), key)
 
 
+def cable_limits(own: list, default: tuple[float, float] | None, source: str,
+                 key: str = "robots") -> list | None:
+    """Every cable's ``[f_min, f_max]`` (its own, else the file's default), or None where no
+    cable has limits; a ScenarioError naming the first cable left without them."""
+    limits = [t if t is not None else default for t in own]
+    if all(t is None for t in limits):
+        return None
+    if any(t is None for t in limits):
+        i = next(i for i, t in enumerate(limits) if t is None)
+        raise ScenarioError(f"{source}: {key}[{i}].tension: is missing (other cables give "
+                            "theirs): give it here, or every cable's default as a top-level "
+                            "tension = [f_min, f_max]")
+    return limits
+
+
 def read_robot(table: Any, i: int, source: str, space: int,
                attachment: Callable[[Any, str], Any], key: str = "robots"
                ) -> tuple[Robot, Any, tuple[float, float] | None]:
@@ -208,16 +223,7 @@ def scenario_from_dict(data: dict, source: str = "<scenario>") -> Scenario:
     triples = [_agent(t, i, source, len(outline), key) for i, t in enumerate(robots_raw)]
     pairs = [(a, att) for a, att, _ in triples]
     payload = Payload(outline, com, tuple(att for _, att in pairs))
-    limits = [t if t is not None else default_tension for _, _, t in triples]
-    if all(t is None for t in limits):
-        tension = None
-    elif any(t is None for t in limits):
-        i = next(i for i, t in enumerate(limits) if t is None)
-        raise ScenarioError(f"{source}: {key}[{i}].tension: is missing (other cables give "
-                            "theirs): give it here, or every cable's default as a top-level "
-                            "tension = [f_min, f_max]")
-    else:
-        tension = limits
+    tension = cable_limits([t for _, _, t in triples], default_tension, source, key)
     loads = Loads(mass, inertia, gravity, friction, external, tension)
     try:
         scenario = Scenario([a for a, _ in pairs], payload, (*ax, *ay), name, loads)

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from .fields import Fields, ScenarioError
-from .scenario_file import _tension, read_robot
+from .scenario_file import _tension, cable_limits, read_robot
 from .spatial_loads import SpatialLoads
 from .spatial_payload import SpatialPayload, box_corners
 from .spatial_scenario import SpatialScenario
@@ -106,16 +106,7 @@ def spatial_scenario_from_dict(data: dict, source: str = "<scenario>") -> Spatia
         raise top.fail("robots", "must be a non-empty array of tables ([[robots]])")
     top.finish()
     triples = [_robot(t, i, source, size) for i, t in enumerate(raw)]
-    limits = [t if t is not None else default_tension for _, _, t in triples]
-    if all(t is None for t in limits):
-        tension = None
-    elif any(t is None for t in limits):
-        i = next(i for i, t in enumerate(limits) if t is None)
-        raise ScenarioError(f"{source}: robots[{i}].tension: is missing (other cables give "
-                            "theirs): give it here, or every cable's default as a top-level "
-                            "tension = [f_min, f_max]")
-    else:
-        tension = limits
+    tension = cable_limits([t for _, _, t in triples], default_tension, source)
     winches = [r.winch_segment() for r, _, _ in triples]
     for i in range(len(winches)):
         for j in range(i):
