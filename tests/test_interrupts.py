@@ -80,6 +80,11 @@ def test_eval_wall_time_goes_on_after_a_resume(tmp_path):
     assert walls == sorted(walls) and walls[len(first)] >= first[-1]
 
 
+def _as_background_job() -> None:
+    """In the child: SIGINT ignored, as bash starts a background job (``cmd &``)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_the_train_command_saves_says_how_to_resume_and_exits_130(tmp_path, sig):
     cfg = tiny("ppo", total_timesteps=10_000_000)
@@ -89,7 +94,7 @@ def test_the_train_command_saves_says_how_to_resume_and_exits_130(tmp_path, sig)
     proc = subprocess.Popen([sys.executable, "-m", "cable_cli", "train", "--config",
                              str(tmp_path / "long.toml"), "--out", str(tmp_path / "run"),
                              "--no-progress"], cwd=tmp_path, env=env, stderr=subprocess.PIPE,
-                            stdout=subprocess.DEVNULL, text=True)
+                            stdout=subprocess.DEVNULL, text=True, preexec_fn=_as_background_job)
     deadline = time.time() + 120
     while not (tmp_path / "run" / "checkpoint.zip").exists() and time.time() < deadline:
         time.sleep(0.2)
@@ -108,9 +113,11 @@ def test_an_interrupted_benchmark_leaves_the_earlier_results_whole(tmp_path, sig
     out.mkdir()
     (out / "benchmark.md").write_text("an earlier run\n")
     env = {**os.environ, "PYTHONPATH": str(ROOT), "NUMBA_NUM_THREADS": "1"}
+    # started as a shell's background job is (SIGINT ignored, which Python keeps): the
+    # command must listen to SIGINT itself
     proc = subprocess.Popen([sys.executable, "-m", "cable_cli", "benchmark", "--out", str(out),
                              "--seeds", "3"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_as_background_job)
     line = proc.stdout.readline()  # the first case has started
     assert line, proc.stderr.read()
     proc.send_signal(sig)

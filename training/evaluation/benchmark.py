@@ -466,7 +466,9 @@ def _run(args: argparse.Namespace) -> int:
     policies: str | dict = args.policies  # a folder, or {name: file} (cable-envs benchmark --retrain)
     import signal
 
-    previous = signal.signal(signal.SIGTERM, STOP.handler)
+    # SIGINT too: a shell's background job inherits SIGINT ignored, and Python then keeps it
+    # ignored; as the train command does, the benchmark listens to both
+    previous = {sig: signal.signal(sig, STOP.handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
 
         run_benchmark(args.out, args.trajectories, args.seeds, args.methods, policies,
@@ -480,6 +482,7 @@ def _run(args: argparse.Namespace) -> int:
               "(results are written at the end, atomically)", file=sys.stderr)
         return 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
 
