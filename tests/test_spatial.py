@@ -191,6 +191,11 @@ def test_loads_in_space_suspended8_holds_its_weight_only():
     margin = sc.capacity_margin(poses[:40], q[:40], weight)
     np.testing.assert_array_equal(margin > 1e-6, feas[:40] & (margin > 1e-6))
     assert np.all(margin[~feas[:40]] <= 1e-6)
+    scale = np.r_[np.ones(3), np.full(3, sc.inverse_length_scale)]  # moments over l_c
+    fmin, fmax = sc.tension_limits
+    for i in range(10):  # the compiled cofactor facets against SVD normals
+        P = sc.pulling_map(poses[i], q[i]) * scale[:, None]
+        assert margin[i] == pytest.approx(_svd_margin(P, weight * scale, fmin, fmax), abs=1e-6)
 
 
 def test_the_required_wrench_in_space_by_hand():

@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 
 from ..model.kernels import CLOSED, DEGENERATE
-from ..model.spatial_kernels import spatial_closure_core, spatial_map_of
+from ..model.spatial_kernels import capacity_margin, spatial_closure_core, spatial_map_of
 
 __all__ = ["ahead", "evaluate", "evaluate_loads", "features", "probe"]
 
@@ -121,79 +121,6 @@ def ahead(traj, t_len, k, q, steps, wmap, attach, inv_lc, col, out):
             pose = traj[i, min(k[i] + steps[c], t_len[i] - 1)]
             out[i, col + c] = _tf_at(pose, q[i], wmap, attach, inv_lc, R, P, A, piv, Nb, f,
                                      lengths)
-
-
-@nb.njit(cache=True)
-def _det(M, n):
-    """Determinant of ``M[:n, :n]`` by elimination with partial pivoting (``M`` overwritten)."""
-    d = 1.0
-    for c in range(n):
-        p = c
-        for r in range(c + 1, n):
-            if abs(M[r, c]) > abs(M[p, c]):
-                p = r
-        if M[p, c] == 0.0:
-            return 0.0
-        if p != c:
-            for j in range(n):
-                M[c, j], M[p, j] = M[p, j], M[c, j]
-            d = -d
-        d *= M[c, c]
-        for r in range(c + 1, n):
-            a = M[r, c] / M[c, c]
-            for j in range(c, n):
-                M[r, j] -= a * M[c, j]
-    return d
-
-
-@nb.njit(cache=True)
-def capacity_margin(P, w, fmin, fmax):
-    """Signed distance from ``w (n,)`` to the boundary of the zonotope ``{P f : fmin <= f <=
-    fmax}`` (positive inside): over every ``n - 1`` columns spanning a hyperplane, its unit
-    normal ``c`` (the generalised cross product: cofactors), ``min(c.w - lo, hi - c.w)``
-    with ``[lo, hi]`` the zonotope's extent along ``c``. ``-inf`` when no ``n - 1`` columns
-    span a hyperplane."""
-    n, m = P.shape
-    idx = np.arange(n - 1)
-    sub = np.empty((n - 1, n - 1))
-    c = np.empty(n)
-    best = np.inf
-    while True:
-        for r in range(n):  # cofactor r: the minor without row r
-            rr = 0
-            for i in range(n):
-                if i != r:
-                    for j in range(n - 1):
-                        sub[rr, j] = P[i, idx[j]]
-                    rr += 1
-            det = _det(sub, n - 1)
-            c[r] = det if r % 2 == 0 else -det
-        norm = np.sqrt((c * c).sum())
-        if norm > 1e-10:
-            lo = 0.0
-            hi = 0.0
-            for j in range(m):
-                pj = 0.0
-                for i in range(n):
-                    pj += c[i] * P[i, j]
-                pj /= norm
-                lo += min(pj * fmin[j], pj * fmax[j])
-                hi += max(pj * fmin[j], pj * fmax[j])
-            x = 0.0
-            for i in range(n):
-                x += c[i] * w[i]
-            x /= norm
-            best = min(best, min(x - lo, hi - x))
-        # the next combination of n - 1 columns
-        t = n - 2
-        while t >= 0 and idx[t] == m - (n - 1) + t:
-            t -= 1
-        if t < 0:
-            break
-        idx[t] += 1
-        for j in range(t + 1, n - 1):
-            idx[j] = idx[j - 1] + 1
-    return best if best < np.inf else -np.inf
 
 
 @nb.njit(cache=True)

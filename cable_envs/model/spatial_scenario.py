@@ -202,27 +202,9 @@ class SpatialScenario(Scenario):
 
     def _margin(self, P: NDArray[np.float64], w: NDArray[np.float64]) -> float:
         """Signed distance (N; moments over ``l_c``) from ``w`` to the boundary of the
-        zonotope ``{P f : f_min <= f <= f_max}`` (positive inside), by its facets: each
-        ``n - 1`` columns spanning a hyperplane give a normal ``c``; the zonotope spans ``c . P f`` over
-        ``[sum min, sum max]`` of the columns' ``c . P_j f_j``."""
-        from itertools import combinations
-
-        n, m = P.shape
+        zonotope ``{P f : f_min <= f <= f_max}`` (positive inside): the compiled facet
+        kernel (:func:`cable_envs.model.spatial_kernels.capacity_margin`)."""
         scale = np.r_[np.ones(3), np.full(3, self._inv_lc)]  # moments over l_c, as planar
-        P, w = P * scale[:, None], w * scale
-        if np.linalg.matrix_rank(P) < n:
-            return -np.inf
-        fmin, fmax = self._fmin, self._fmax
-        best = np.inf
-        for cols in combinations(range(m), n - 1):
-            sub = P[:, cols]
-            _, s, vt = np.linalg.svd(sub.T)
-            if s[-1] < 1e-10 * s[0]:
-                continue  # these columns do not span a hyperplane
-            c = vt[-1]  # the normal: orthogonal to every chosen column
-            proj = c @ P
-            lo = np.minimum(proj * fmin, proj * fmax).sum()
-            hi = np.maximum(proj * fmin, proj * fmax).sum()
-            x = c @ w
-            best = min(best, x - lo, hi - x)
-        return float(best)
+        return float(spatial_kernels.capacity_margin(
+            np.ascontiguousarray(P * scale[:, None]), np.ascontiguousarray(w * scale),
+            self._fmin, self._fmax))
