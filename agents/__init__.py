@@ -10,6 +10,7 @@ limits), so the single-agent env, the multi-agent env and the benchmark drive th
 ``cascaded``              the paper's cascaded optimisation, with its recoveries
 ``receding``              receding horizon: best H-step plan, first move applied
 ``dp``                    global optimum on a grid by dynamic programming
+``trajopt``               the best plan found: projected gradient from the others' plans
 ========================  ==========================================================
 
 >>> from agents import make_planner, make_task, rollout
@@ -30,6 +31,7 @@ from .metrics import Metrics, path_metrics
 from .receding import RecedingHorizonPlanner
 from .static import BestStaticPlanner, StaticPlanner
 from .task import Task, make_task
+from .trajopt import TrajOptPlanner
 
 __all__ = [
     "GRID_PLANNERS",
@@ -45,6 +47,7 @@ __all__ = [
     "Result",
     "StaticPlanner",
     "Task",
+    "TrajOptPlanner",
     "make_planner",
     "make_planner_on_grid",
     "make_task",
@@ -61,6 +64,7 @@ PLANNERS: dict[str, type[Planner]] = {
     "cascaded": CascadedPlanner,
     "receding": RecedingHorizonPlanner,
     "dp": DPPlanner,
+    "trajopt": TrajOptPlanner,
 }
 
 
@@ -75,7 +79,7 @@ def make_planner(name: str, **options: Any) -> Planner:
 
 
 #: the planners that search a grid of carriage positions (their ``points`` option)
-GRID_PLANNERS = ("greedy", "dp")
+GRID_PLANNERS = ("greedy", "dp", "trajopt")
 
 
 def make_planner_on_grid(name: str, points: int) -> Planner:

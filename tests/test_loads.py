@@ -401,7 +401,7 @@ def test_the_benchmark_reports_feasibility_and_margin_on_a_loaded_scenario(tmp_p
     md = run_benchmark(tmp_path / "res", [spec], seeds=1, methods=["static", "cascaded"],
                        policies={}, scenario="paper_vertical", dp_points=9, log=lambda *a: None)
     rows = {r["method"]: r for r in csv.DictReader(open(tmp_path / "res" / "benchmark.csv"))}
-    assert set(rows) == {"static", "cascaded", "dp", "ceiling"}
+    assert set(rows) == {"static", "cascaded", "dp", "trajopt", "ceiling"}
     text = md.read_text()
     assert "| method | mean margin (± 95% CI) | feasible poses |" in text
     s = load_scenario("paper_vertical")
@@ -413,11 +413,11 @@ def test_the_benchmark_reports_feasibility_and_margin_on_a_loaded_scenario(tmp_p
     assert float(rows["cascaded"]["feasible_fraction"]) == pytest.approx(np.mean(lp))
     mg = s.capacity_margin(task.trajectory, plan, task.wrench)[1:] / task.force_scale
     assert float(rows["cascaded"]["mean_margin"]) == pytest.approx(np.clip(mg, -1, 1).mean())
-    dp, ceil = float(rows["dp"]["mean_margin"]), float(rows["ceiling"]["mean_margin"])
-    for m in ("static", "cascaded", "dp"):
+    best, ceil = float(rows["trajopt"]["mean_margin"]), float(rows["ceiling"]["mean_margin"])
+    for m in ("static", "cascaded", "dp", "trajopt"):
         r = rows[m]
-        assert float(r["mean_margin"]) <= ceil + 1e-9
-        assert float(r["dp_fraction"]) == pytest.approx(float(r["mean_margin"]) / dp)
+        assert float(r["mean_margin"]) <= min(ceil, best) + 1e-9
+        assert float(r["best_fraction"]) == pytest.approx(float(r["mean_margin"]) / best)
         assert float(r["ceiling_fraction"]) == pytest.approx(float(r["mean_margin"]) / ceil)
     with pytest.raises(ValueError, match="objective must be one of"):
         run_benchmark(tmp_path / "bad", [spec], seeds=1, methods=["static"], policies={},

@@ -64,7 +64,7 @@ def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path)
         return [{k: v for k, v in r.items() if k != "ms_per_decision"}
                 for r in csv.DictReader(open(p / "benchmark.csv"))]
 
-    assert rows(tmp_path / "s") == rows(tmp_path / "r") and len(rows(tmp_path / "s")) == 4 * (3 + 1)
+    assert rows(tmp_path / "s") == rows(tmp_path / "r") and len(rows(tmp_path / "s")) == 4 * (4 + 1)
 
 
 def test_a_soups_fine_tunes_as_ray_tasks_give_the_serial_soup(local_ray, tmp_path):

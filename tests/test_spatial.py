@@ -444,7 +444,8 @@ def test_the_benchmark_on_a_spatial_team(tmp_path):
                        {}, "gantry8", log=notes.append)
     rows = list(csv.DictReader(open(md.parent / "benchmark.csv")))
     by = {r["method"]: float(r["mean_tf"]) for r in rows}
-    assert set(by) == {"static", "greedy", "cascaded", "ceiling"}  # the DP refused 8 rails
+    assert set(by) == {"static", "greedy", "cascaded", "trajopt", "ceiling"}  # no DP: 8 rails
+    assert max(by["static"], by["greedy"], by["cascaded"]) <= by["trajopt"] + 1e-12
     assert any("no DP on 'gantry8'" in n for n in notes)
     assert all(by["ceiling"] >= v - 1e-9 for v in by.values())
     assert "Scenario `gantry8`" in md.read_text()

@@ -330,10 +330,16 @@ def test_the_benchmark_reports_every_method_against_the_ceiling_where_the_dp_can
                        log=logs.append)
     assert any("no DP on 'mobile': DP: a grid of" in line for line in logs)
     rows = list(csv.DictReader(open(tmp_path / "res" / "benchmark.csv")))
-    assert {r["method"] for r in rows} == {"static", "cascaded", "ceiling"}
+    assert {r["method"] for r in rows} == {"static", "cascaded", "trajopt", "ceiling"}
     ceil = next(float(r["mean_tf"]) for r in rows if r["method"] == "ceiling")
+    best = next(float(r["mean_tf"]) for r in rows if r["method"] == "trajopt")
     for r in rows:
         assert float(r["mean_tf"]) <= ceil + 1e-12
         assert float(r["ceiling_fraction"]) == pytest.approx(float(r["mean_tf"]) / ceil)
-    assert "| cascaded |" in md.read_text()
-    assert (tmp_path / "res" / "plots" / "overall_fraction_of_dp.png").exists()
+        if r["method"] != "ceiling":  # the best plan found: started from every other plan
+            assert float(r["mean_tf"]) <= best + 1e-12
+            assert float(r["velocity_violations"]) == 0
+            assert float(r["best_fraction"]) == pytest.approx(float(r["mean_tf"]) / best)
+    text = md.read_text()
+    assert "| cascaded |" in text and "## By path kind" in text and "fast (1): mean" in text
+    assert (tmp_path / "res" / "plots" / "overall_fraction_of_best.png").exists()

@@ -142,27 +142,31 @@ def test_benchmark_end_to_end(tmp_path, capsys):
     out = capsys.readouterr().out
     assert rc == 0 and "[2/2]" in out
     md = (tmp_path / "res" / "benchmark.md").read_text()
-    for m in ("static", "best_static", "greedy", "cascaded", "receding", "dp", "ppo"):
+    for m in ("static", "best_static", "greedy", "cascaded", "receding", "dp", "trajopt", "ppo"):
         assert f"| {m} |" in md
     rows = (tmp_path / "res" / "benchmark.csv").read_text().splitlines()
-    assert len(rows) == 1 + 2 * (7 + 1)  # 2 cases x (7 methods + the ceiling)
+    assert len(rows) == 1 + 2 * (8 + 1)  # 2 cases x (8 methods + the ceiling)
     header = rows[0].split(",")
     table = [r.split(",") for r in rows[1:]]
     col = header.index
-    dp = [r for r in table if r[col("method")] == "dp"]
-    for r in dp:  # 1 by definition; undefined (nan) where the optimum itself is <= 0
-        frac, tf = float(r[col("dp_fraction")]), float(r[col("mean_tf")])
+    best = [r for r in table if r[col("method")] == "trajopt"]
+    for r in best:  # 1 by definition; undefined (nan) where the best plan itself is <= 0
+        frac, tf = float(r[col("best_fraction")]), float(r[col("mean_tf")])
         assert frac == 1.0 if tf > 0 else np.isnan(frac)
-    for seed in ("0", "1"):  # the ceiling bounds every method, the DP beats every planner
+    for seed in ("0", "1"):  # the ceiling bounds every method, the DP beats every planner,
+        # and the best plan every method (the policy's too: it starts from its plan)
         case = [r for r in table if r[col("seed")] == seed]
         ceiling = next(float(r[col("mean_tf")]) for r in case if r[col("method")] == "ceiling")
         dp_tf = next(float(r[col("mean_tf")]) for r in case if r[col("method")] == "dp")
+        best_tf = next(float(r[col("mean_tf")]) for r in case if r[col("method")] == "trajopt")
         for r in case:
             assert float(r[col("mean_tf")]) <= ceiling + 1e-9
             if r[col("method")] in ("static", "best_static", "greedy", "cascaded", "receding"):
                 assert float(r[col("mean_tf")]) <= dp_tf + 1e-12
+            if r[col("method")] != "ceiling":
+                assert float(r[col("mean_tf")]) <= best_tf + 1e-12
     assert "| ceiling |" in md and "95% CI" in md and "full closure" in md
-    for png in ("tf_short.png", "positions_short.png", "overall_fraction_of_dp.png"):
+    for png in ("tf_short.png", "positions_short.png", "overall_fraction_of_best.png"):
         assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 
 

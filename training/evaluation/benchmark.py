@@ -1,17 +1,21 @@
 """``cable-envs benchmark``: every method on held-out
-trajectories, against the DP optimum.
+trajectories, against the best plan found and the velocity-free ceiling.
 
 Methods: the planners (static, best static, greedy, cascaded optimiser, receding horizon,
-DP optimum) and every trained policy found in ``--policies`` (single-agent and
-decentralised). Cases: each trajectory of ``--trajectories`` from ``--seeds`` starts
-(seed 0 starts at mid-stroke, the paper's Fig. 8 case; seed ``s > 0`` at team configurations
-drawn uniformly from the strokes with that seed). No policy trained on any of them: they
-train on random trajectories of their own seed streams, and ``test:<k>`` trajectories come
-from a reserved seed range (:data:`training.protocol.seeds.SEED_BASES`).
+the DP on a lattice where its grid fits, and the continuous trajectory optimiser started
+from every other method's plan: the best plan found) and every trained policy found in
+``--policies`` (single-agent and decentralised). Cases: each trajectory of
+``--trajectories`` from ``--seeds`` starts (seed 0 starts at mid-stroke, the paper's Fig. 8
+case; seed ``s > 0`` at team configurations drawn uniformly from the strokes with that
+seed). No policy trained on any of them: they train on random trajectories of their own
+seed streams, and ``test:<k>`` trajectories come from a reserved seed range
+(:data:`training.protocol.seeds.SEED_BASES`).
 
-Writes ``benchmark.md`` (a table per trajectory and overall), ``benchmark.csv`` (one row per
-case and method) and plots (TF and team configurations over time per trajectory, a bar chart
-of the overall fractions of the DP optimum) into ``--out``.
+Writes ``benchmark.md`` (a table overall, one by path kind, one per trajectory),
+``benchmark.csv`` (one row per case and method) and plots (TF and team configurations over
+time per trajectory, a bar chart of the overall fractions of the best plan) into ``--out``.
+A path's kind (:func:`path_kind`): ``hard`` (the named fast paths :data:`HARD`), ``fast``
+(the payload's peak speed at least half the robots' speed limit) or ``slow``.
 """
 
 from __future__ import annotations
@@ -37,12 +41,15 @@ from training.protocol.eval_sets import make_eval_tasks
 from training.protocol.seeds import DEFAULT_SPATIAL_TRAJECTORIES, DEFAULT_TRAJECTORIES
 from training.stop import STOP
 
-__all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "HARD", "POLICY_DIR",
-           "run_benchmark"]
+__all__ = ["BEST", "DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "HARD", "PATH_KINDS",
+           "POLICY_DIR", "path_kind", "run_benchmark"]
 
 #: fast payload relative to v_max: a myopic method loses TF or closure there
 HARD = ("fast_eight", "sprint_eight", "fast_waypoints", "fast_helix", "fast_zigzag")
-PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp")
+PLANNER_METHODS = ("static", "best_static", "greedy", "cascaded", "receding", "dp", "trajopt")
+#: the method whose plan is the best found (every ratio's reference)
+BEST = "trajopt"
+PATH_KINDS = ("slow", "fast", "hard")
 #: the benchmark's row of the velocity-free ceiling (not a method: an upper bound)
 CEILING = "ceiling"
 MARGIN_NOTE = ("Objective: the capacity margin (the signed distance from the required "
@@ -52,6 +59,17 @@ MARGIN_NOTE = ("Objective: the capacity margin (the signed distance from the req
                "decided poses whose required wrench the cables can produce. TF columns are "
                "for reference (-1 outside closure).")
 _ENV = {"trajectory_length": 60, "payload_max_speed": 0.3, "payload_max_turn_rate": 0.6}
+
+
+def path_kind(task: Task) -> str:
+    """``"hard"`` for a named hard path (:data:`HARD`), ``"fast"`` where the payload's peak
+    speed (of its centre, between poses) is at least half the robots' speed limit
+    ``v_max``, else ``"slow"``."""
+    if task.name in HARD:
+        return "hard"
+    n = 2 if task.scenario.pose_dim == 3 else 3
+    speed = np.linalg.norm(np.diff(task.trajectory[:, :n], axis=0), axis=1) / task.dt
+    return "fast" if speed.size and speed.max() >= 0.5 * task.v_max else "slow"
 
 
 @dataclass
@@ -149,7 +167,7 @@ def _summary(rows: list[dict], methods: list[str], key_rows, objective: str = "t
             mg = np.array([x["mean_margin"] for x in r])
             extra = [f"{mg.mean():.4f} ± {ci95(mg):.4f}",
                      f"{np.mean([x['feasible_fraction'] for x in r]):.1%}"]
-        ratio = np.array([x["dp_fraction"] for x in r], dtype=float)
+        ratio = np.array([x["best_fraction"] for x in r], dtype=float)
         cratio = np.array([x["ceiling_fraction"] for x in r], dtype=float)
         viol = [x["velocity_violations"] for x in r]
         ms = [x["ms_per_decision"] for x in r]
@@ -165,8 +183,32 @@ def _summary(rows: list[dict], methods: list[str], key_rows, objective: str = "t
     return table
 
 
+def _kind_table(rows: list[dict], methods: list[str], objective: str = "tf") -> str:
+    """One row per method: for each path kind in the run, the mean objective and its
+    fractions of the best plan's and the ceiling's (means over cases)."""
+    key = "mean_margin" if objective == "margin" else "mean_tf"
+    kinds = [k for k in PATH_KINDS if any(r["kind"] == k for r in rows)]
+    head = ["method"]
+    for k in kinds:
+        n = len({(r["trajectory"], r["seed"]) for r in rows if r["kind"] == k})
+        head += [f"{k} ({n}): mean", "of best", "of ceiling"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for m in methods:
+        cells = [m]
+        for k in kinds:
+            r = [x for x in rows if x["method"] == m and x["kind"] == k]
+            v = np.array([x[key] for x in r], dtype=float)
+            fb = np.array([x["best_fraction"] for x in r], dtype=float)
+            fc = np.array([x["ceiling_fraction"] for x in r], dtype=float)
+            cells += [f"{np.nanmean(v):.3f}" if np.isfinite(v).any() else "-",
+                      f"{np.nanmean(fb):.1%}" if np.isfinite(fb).any() else "n/a",
+                      f"{np.nanmean(fc):.1%}" if np.isfinite(fc).any() else "n/a"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def _md_table(rows: list[list], objective: str = "tf") -> str:
-    head = ["method", "mean TF (± 95% CI)", "of DP", "of ceiling", "closure", "full closure",
+    head = ["method", "mean TF (± 95% CI)", "of best plan", "of ceiling", "closure", "full closure",
             "velocity violations", "ms / decision"]
     if objective == "margin":
         head = ["method", "mean margin (± 95% CI)", "feasible poses", *head[1:]]
@@ -179,9 +221,9 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
            ceilings: dict | None = None, modes: dict[str, str] | None = None,
            objective: str = "tf") -> list[Path]:
     """Per trajectory (seed 0): TF over time in panels of a handful of lines (planners;
-    centralised policies; decentralised ones), each with the DP and the ceiling for
-    reference, and the positions of the DP, the cascaded optimiser and the best policy;
-    overall: every method's fraction of the DP."""
+    centralised policies; decentralised ones), each with the best plan and the ceiling
+    for reference, and the positions of the best plan, the cascaded optimiser and the best
+    policy; overall: every method's fraction of the best plan."""
     from cable_envs.plotting import pyplot
 
     plt = pyplot()
@@ -198,7 +240,7 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         fig, axes = plt.subplots(1, len(groups), figsize=(5.6 * len(groups), 4.6), sharey=True,
                                  squeeze=False)
         for ax, (group, ms) in zip(axes[0], groups):
-            for m in dict.fromkeys([*ms, *(["dp"] if "dp" in by_method else [])]):
+            for m in dict.fromkeys([*ms, *([BEST] if BEST in by_method else [])]):
                 r = by_method[m]
                 ax.plot(np.arange(r.task.T) * r.task.dt, r.tf, label=m, **_style(m, list(by_method)))
             if traj in ceilings:
@@ -216,7 +258,7 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         paths.append(save_figure(fig, out / "plots" / f"tf_{_stem(traj)}.png"))
         plt.close(fig)
         policies = [m for m in by_method if m not in PLANNER_METHODS]
-        shown = ["dp", "cascaded"] + ([max(policies, key=lambda m: by_method[m].metrics.mean_tf)]
+        shown = [BEST, "cascaded"] + ([max(policies, key=lambda m: by_method[m].metrics.mean_tf)]
                                       if policies else [])
         shown = [m for m in shown if m in by_method]
         any_r = next(iter(by_method.values()))
@@ -246,10 +288,10 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
         except ValueError:
             return np.nan
 
-    col = 4 if objective == "margin" else 2  # the "of DP" column
+    col = 4 if objective == "margin" else 2  # the "of best plan" column
     vals = [frac(r[col]) for r in summary]
-    ref = "the DP"
-    if np.all(np.isnan(vals)):  # no DP on this team: the fraction of the ceiling
+    ref = "the best plan"
+    if np.all(np.isnan(vals)):  # no plan above 0 on any case: the fraction of the ceiling
         vals, ref = [frac(r[col + 1]) for r in summary], "the ceiling"
     colours = ["0.25" if n == CEILING else "0.6" if n in PLANNER_METHODS else "tab:blue" for n in names]
     ax.bar(names, vals, color=colours)
@@ -261,7 +303,7 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
     for label in ax.get_xticklabels():
         label.set_ha("right")
     fig.tight_layout()
-    paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_dp.png"))
+    paths.append(save_figure(fig, out / "plots" / "overall_fraction_of_best.png"))
     plt.close(fig)
     return paths
 
@@ -276,10 +318,10 @@ def _load_metrics(task: Task, q: np.ndarray) -> dict[str, float]:
 
 
 def _style(method: str, methods: list[str]) -> dict:
-    """Distinct colours for up to 20 methods; policies dashed, the DP optimum thick black."""
+    """Distinct colours for up to 20 methods; policies dashed, the best plan thick black."""
     import matplotlib
 
-    if method == "dp":
+    if method == BEST:
         return {"color": "k", "lw": 2.0}
     colour = matplotlib.colormaps["tab20"](methods.index(method) % 20)
     return {"color": colour, "lw": 1.2, "ls": "-" if method in PLANNER_METHODS else "--"}
@@ -298,18 +340,17 @@ def run_case(job: tuple) -> dict[str, Result]:
 
 
 def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -> dict[str, Result]:
-    """Every method on ``task``; the DP last, starting its polish from the others' plans;
-    and the velocity-free ceiling (under ``"ceiling"``)."""
-    res: dict = {m: rollout(planners[m], task) for m in methods if m != "dp"}
-    if "dp" not in methods:  # a team whose DP grid does not fit: the ceiling is the bound
-        out = dict(res)
-        out["ceiling"] = velocity_free_ceiling(task)
-        return out
-    dp = planners["dp"]
-    if hasattr(dp, "offer"):
-        dp.offer(task, {m: r.plan.q for m, r in res.items()})  # policies' plans too
-    res["dp"] = rollout(dp, task)
-    out = {m: res[m] for m in ["dp"] + [m for m in methods if m != "dp"]}
+    """Every method on ``task``; the DP and then the trajectory optimiser last, each
+    starting from every plan made before it (the policies' too); and the velocity-free
+    ceiling (under ``"ceiling"``)."""
+    later = [m for m in ("dp", BEST) if m in methods]
+    res: dict = {m: rollout(planners[m], task) for m in methods if m not in later}
+    for m in later:
+        p = planners[m]
+        if hasattr(p, "offer"):
+            p.offer(task, {k: r.plan.q for k, r in res.items()})
+        res[m] = rollout(p, task)
+    out = {m: res[m] for m in methods}
     out["ceiling"] = velocity_free_ceiling(task)
     return out
 
@@ -348,7 +389,9 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
         log(f"  no DP on {scen.name!r}: {why}")
         methods = [m for m in methods if m != "dp"]
     elif "dp" not in methods:
-        methods.append("dp")  # every ratio needs it
+        methods.append("dp")  # the optimiser starts from its plan
+    if BEST not in methods:
+        methods.append(BEST)  # every ratio needs it
     planners = _planners(methods, dp_points, pol)
     rows: list[dict] = []
     seed0: dict[str, dict[str, Result]] = {}
@@ -364,11 +407,12 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
         else:
             res = _run_methods(planners, methods, case.task)
         ceil = res.pop("ceiling")
+        kind = path_kind(case.task)
         margin = {m: _load_metrics(case.task, res[m].plan.q) for m in methods} \
             if objective == "margin" else {}
         # each method's figure on the objective (what the ratios compare)
         score = {m: margin[m]["mean_margin"] if margin else res[m].metrics.mean_tf for m in methods}
-        dp_tf = score["dp"] if "dp" in res else float("nan")
+        best_tf = score[BEST]
         if not ceil.converged:
             log(f"  note: the ceiling's search on {case.trajectory} seed {case.seed} moved by more "
                 f"than its tolerance at the last level: {ceil.level_means}")
@@ -376,13 +420,15 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
             d = res[m].metrics.as_dict()
             rows.append({"trajectory": case.trajectory, "seed": case.seed, "method": m,
                          "hard": case.trajectory in HARD, **d, **margin.get(m, {}),
-                         "dp_fraction": score[m] / dp_tf if dp_tf > 0 else float("nan"),
+                         "kind": kind,
+                         "best_fraction": score[m] / best_tf if best_tf > 0 else float("nan"),
                          "ceiling_fraction": score[m] / ceil.mean_tf if ceil.mean_tf > 0
                          else float("nan")})
         row = {**{k: float("nan") for k in rows[-1]}, "trajectory": case.trajectory,
                "seed": case.seed, "method": CEILING, "hard": case.trajectory in HARD,
                "velocity_violations": float("nan"), "ms_per_decision": float("nan"),
-               "dp_fraction": ceil.mean_tf / dp_tf if dp_tf > 0 else float("nan"),
+               "kind": kind,
+               "best_fraction": ceil.mean_tf / best_tf if best_tf > 0 else float("nan"),
                "ceiling_fraction": 1.0}
         if margin:  # the ceiling of the margin: its TF is not what it maximised
             row.update(mean_margin=ceil.mean_tf,
@@ -395,10 +441,9 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
         if case.seed == 0:
             seed0[case.trajectory] = {m: res[m] for m in methods}
             ceilings[case.trajectory] = ceil
-        best = max((m for m in methods if m != "dp"), key=score.get)
-        dp_part = f"DP {dp_tf:.3f}, best other" if why is None else "best"
-        log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed}: {dp_part} "
-            f"{best} {score[best]:.3f}, ceiling {ceil.mean_tf:.3f} "
+        other = max((m for m in methods if m not in ("dp", BEST)), key=score.get)
+        log(f"[{k}/{len(cases)}] {case.trajectory} seed {case.seed} ({kind}): best plan "
+            f"{best_tf:.3f}, best other {other} {score[other]:.3f}, ceiling {ceil.mean_tf:.3f} "
             f"({time.perf_counter() - t0:.1f} s)")
     cols = list(rows[0])
     write_csv(out / "benchmark.csv", cols, [[r[c] for c in cols] for r in rows])
@@ -410,17 +455,26 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
              f"(seed 0: mid-stroke). DP: the lattice DP on a grid of (at least) {dp_points} "
              "points on the longest stroke or region side, one spacing on every axis, "
              "refined, then the best of its plan and every other planner's, polished "
-             "continuously (the best plan found, not a proven optimum); ceiling: the best TF "
-             "at each pose with no speed limit, an upper bound on every method. Mean TF counts "
+             "on the box of moves (where the grid fits); trajopt: projected gradient ascent "
+             "on the whole plan in every robot's reachable set (a mobile base's speed disc), "
+             "from the best plans of every other method: the best plan found, not a proven "
+             "optimum; ceiling: the best TF at each pose with no speed limit, an upper bound "
+             "on every method. Mean TF counts "
              "-1 for every step outside wrench closure, ± a 95% confidence interval over cases; "
-             "'of DP' / 'of ceiling': the mean over cases of mean TF / theirs (cases where "
-             "theirs > 0); 'full closure': the share of cases with closure at every step. "
+             "'of best plan' / 'of ceiling': the mean over cases of mean TF / theirs (cases "
+             "where theirs > 0); 'full closure': the share of cases with closure at every step. "
              "ms / decision: wall time of one decision on one core (plan-ahead methods: "
              "their planning time spread over the steps; policies: the forward pass of "
              "their compiled actor, every robot together). Per-trajectory tables: std over "
              "the starts.", "",
              *([MARGIN_NOTE, ""] if objective == "margin" else []),
              "## Overall", "", _md_table(overall, objective), "",
+             "## By path kind", "",
+             "hard: the named hard paths; fast: the payload's peak speed at least half the "
+             "robots' v_max; slow: the rest. Each kind: mean " +
+             ("margin" if objective == "margin" else "TF") + ", its fraction of the best "
+             "plan's and of the ceiling's.", "",
+             _kind_table(rows, methods, objective), "",
              f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",
              _md_table(hard, objective) if hard else "(none in this run)", ""]
     for traj in dict.fromkeys(c.trajectory for c in cases):
@@ -439,7 +493,7 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser("benchmark", help="planners and trained policies vs the DP optimum")
+    p = sub.add_parser("benchmark", help="planners and trained policies vs the best plan found")
     p.add_argument("--out", default="results", help="output folder")
     p.add_argument("--trajectories", nargs="+", default=None,
                    help="named trajectories, test:<k> random ones, or .npy/.csv files (default: "
