@@ -93,11 +93,13 @@ class DPPlanner(Planner):
         why = dp_refusal(task, self.points, self.memory_mb)
         if why is not None:
             raise ValueError(why)
-        grid = StrokeGrid.for_task(task, self.points)
+        # a mobile base moves in its whole speed disc on the lattice
+        grid = StrokeGrid.for_task(task, self.points, disc=True)
         sol = solve_lattice_dp(task.score, list(grid.axes), grid.start, grid.radius, task.T - 1,
-                               self.memory_mb)
+                               self.memory_mb, grid.discs)
         q, value, evals = refine_repeatedly(task.score, grid.positions(sol.path), grid.spacing,
-                                             task.box_vstep, *task.bounds, self.refine)
+                                            task.vstep, *task.bounds, self.refine,
+                                            disc_axes=task.disc_axes)
         self.grid = grid
         self.info = {"grid_value": sol.value, "value": sol.value if value is None else value,
                      "evaluations": sol.evaluations + evals,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,15 +31,20 @@ class StrokeGrid:
 
     ``points`` is a minimum: where a stroke is so long (or ``v_max dt`` so short) that a
     step could not move one cell, the grid takes the fewest points that let it
-    (:func:`min_points`), so a user's scenario with longer strokes plans on the default."""
+    (:func:`min_points`), so a user's scenario with longer strokes plans on the default.
+
+    ``disc=True`` (the DP): a mobile base's two axes reach the lattice disc of radius
+    ``vstep / h`` cells (:attr:`discs`, see :mod:`agents.lattice`) instead of the box."""
 
     axes: tuple[NDArray[np.float64], ...]
     start: NDArray[np.int64]
     radius: NDArray[np.int64]
     spacing: NDArray[np.float64]
+    #: ``{x axis: radius in cells}`` of the mobile bases that move in their disc
+    discs: dict = field(default_factory=dict)
 
     @classmethod
-    def for_task(cls, task: Task, points: int = 41) -> StrokeGrid:
+    def for_task(cls, task: Task, points: int = 41, disc: bool = False) -> StrokeGrid:
         if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
             raise ValueError(f"grid points must be an integer >= 2, got {points!r}")
         lo, hi = task.bounds
@@ -53,7 +58,8 @@ class StrokeGrid:
             k_hi = int(np.floor((hi[j] - s) / h[j] + 1e-9))
             axes.append(np.clip(s + h[j] * np.arange(-k_lo, k_hi + 1), lo[j], hi[j]))
             start.append(k_lo)
-        return cls(tuple(axes), np.array(start, dtype=np.int64), radius, h)
+        discs = {j: float(task.vstep[j] / h[j]) for j in task.disc_axes} if disc else {}
+        return cls(tuple(axes), np.array(start, dtype=np.int64), radius, h, discs)
 
     @property
     def shape(self) -> tuple[int, ...]:

@@ -11,6 +11,13 @@ per axis (``m * n_states * (2r + 1)`` comparisons instead of ``n_states * (2r + 
 Only the states reachable from the start at step ``t`` (a box of radius ``t r``) are
 evaluated. The TF of each stage comes from one batched call of the model per step.
 
+A mobile base moves anywhere in its speed disc, not only in the box inscribed in it: its
+two axes ``(x, y)`` then have one reach, the lattice moves ``(dx, dy)`` with ``dx^2 + dy^2
+<= R^2`` (``R = v_max dt / h`` cells, ``discs = {x axis: R}``). The maximum over a disc is
+the maximum over its rows: for each ``dy``, a 1-D running maximum along ``x`` of half-width
+``floor(sqrt(R^2 - dy^2))``, shifted by ``dy`` along ``y`` (``2 floor(R) + 1`` pairs of
+passes, exact).
+
 Back-tracking needs ``V_{t-1}``: every value array is kept when that fits in
 ``memory_mb``; otherwise one in every ``C`` is kept and the others are recomputed one
 segment at a time on the way back (at most one extra forward pass).
@@ -27,8 +34,11 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LatticeSolution", "cells_per_step", "neighbour_offsets", "refine_in_tube",
-           "refine_repeatedly", "running_box_max", "solve_lattice_dp"]
+__all__ = ["LatticeSolution", "cells_per_step", "disc_cells", "neighbour_offsets",
+           "refine_in_tube", "refine_repeatedly", "running_box_max", "solve_lattice_dp"]
+
+#: relative slack on a disc's radius (a move of exactly ``v_max dt`` is allowed)
+_DISC_TOL = 1e-9
 
 
 def cells_per_step(vstep: NDArray, spacing: NDArray) -> NDArray[np.int64]:
@@ -63,29 +73,60 @@ def _running_max_axis(src, dst, r, shift):
                             dst[o, i, c] = v
 
 
-def running_box_max(V: NDArray, radius: NDArray, shift: NDArray | None = None) -> NDArray:
+def _axis_max(cur: NDArray, j: int, r: int, sh: int) -> NDArray:
+    shape = cur.shape
+    if sh == 0 and (r == 0 or shape[j] == 1):
+        return cur
+    outer, inner = int(np.prod(shape[:j])), int(np.prod(shape[j + 1:]))
+    out = np.empty_like(cur)
+    _running_max_axis(cur.reshape(outer, shape[j], inner), out.reshape(outer, shape[j], inner),
+                      int(r), int(sh))
+    return out
+
+
+def disc_cells(R: float) -> list[tuple[int, int]]:
+    """``(dy, half-width along x)`` of every row of the lattice disc of radius ``R`` cells."""
+    top = int(np.floor(R * (1 + _DISC_TOL)))
+    r2 = (R * (1 + _DISC_TOL)) ** 2
+    return [(dy, int(np.floor(np.sqrt(max(r2 - dy * dy, 0.0))))) for dy in range(-top, top + 1)]
+
+
+def running_box_max(V: NDArray, radius: NDArray, shift: NDArray | None = None,
+                    discs: dict[int, float] | None = None) -> NDArray:
     """``M(s) = max V(s')`` over ``|s' - s - shift|_j <= radius_j`` (per axis ``j``), the
     box clipped to the array; ``-inf`` where it misses the array. The box is separable, so
-    one 1-D pass per axis gives the exact maximum."""
+    one 1-D pass per axis gives the exact maximum. ``discs`` ``{j: R}``: axes ``j, j + 1``
+    (a mobile base's x and y) reach the disc of radius ``R`` cells instead (see the module
+    docstring); their ``radius`` entries are then unused."""
     cur = np.ascontiguousarray(V, dtype=float)
-    shape = cur.shape
+    discs = discs or {}
+    in_disc = set(discs) | {j + 1 for j in discs}
     for j, r in enumerate(radius):
-        sh = 0 if shift is None else int(shift[j])
-        if sh == 0 and (r == 0 or shape[j] == 1):
-            continue
-        outer, inner = int(np.prod(shape[:j])), int(np.prod(shape[j + 1:]))
-        out = np.empty_like(cur)
-        _running_max_axis(cur.reshape(outer, shape[j], inner), out.reshape(outer, shape[j], inner),
-                          int(r), sh)
-        cur = out
+        if j not in in_disc:
+            cur = _axis_max(cur, j, int(r), 0 if shift is None else int(shift[j]))
+    for j, R in discs.items():
+        sx, sy = (0, 0) if shift is None else (int(shift[j]), int(shift[j + 1]))
+        best = None
+        for dy, rx in disc_cells(R):
+            row = _axis_max(_axis_max(cur, j, rx, sx), j + 1, 0, dy + sy)
+            best = row.copy() if best is None else np.maximum(best, row, out=best)
+        cur = best
     return cur
 
 
-def neighbour_offsets(radius: NDArray) -> NDArray[np.int64]:
-    """All index moves within ``radius`` per axis, smallest total move first (ties in a
-    maximum then go to the smaller move: less motion for the same value)."""
+def neighbour_offsets(radius: NDArray, discs: dict[int, float] | None = None
+                      ) -> NDArray[np.int64]:
+    """All index moves within ``radius`` per axis (and within each disc of ``discs``, see
+    :func:`running_box_max`), smallest total move first (ties in a maximum then go to the
+    smaller move: less motion for the same value)."""
+    discs = discs or {}
+    radius = np.array(radius, dtype=np.int64)
+    for j, R in discs.items():
+        radius[j] = radius[j + 1] = int(np.floor(R * (1 + _DISC_TOL)))
     grids = np.meshgrid(*[np.arange(-r, r + 1) for r in radius], indexing="ij")
     off = np.stack([g.ravel() for g in grids], axis=1)
+    for j, R in discs.items():
+        off = off[off[:, j] ** 2 + off[:, j + 1] ** 2 <= (R * (1 + _DISC_TOL)) ** 2]
     return off[np.argsort(np.abs(off).sum(axis=1), kind="stable")]
 
 
@@ -102,18 +143,22 @@ class LatticeSolution:
 
 def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDArray],
                      start: NDArray, radius: NDArray, n_steps: int,
-                     memory_mb: float = 1024.0) -> LatticeSolution:
+                     memory_mb: float = 1024.0, discs: dict[int, float] | None = None
+                     ) -> LatticeSolution:
     """Maximise ``sum_{t=1..n_steps} stage_tf(t, l1_t)`` over lattice paths from ``start``.
 
     ``stage_tf(t, bases (N, m))`` returns the TF of candidate positions at stage ``t``;
     ``axes[j]`` are the lattice values of axis ``j``; ``start`` its start indices;
-    ``radius`` the largest index move per step per axis.
+    ``radius`` the largest index move per step per axis; ``discs`` ``{j: R}`` the mobile
+    bases whose axes ``j, j + 1`` move in a disc of ``R`` cells (:func:`running_box_max`).
     """
     t_begin = time.perf_counter()
     shape = tuple(len(a) for a in axes)
     m = len(shape)
     start = np.asarray(start, dtype=np.int64)
-    radius = np.asarray(radius, dtype=np.int64)
+    radius = np.array(radius, dtype=np.int64)
+    for j, R in (discs or {}).items():  # the reach of a disc's axes, for the boxes below
+        radius[j] = radius[j + 1] = int(np.floor(R * (1 + _DISC_TOL)))
     n_states = int(np.prod(shape))
     full_bases = None
     counters = {"evals": 0, "tf_s": 0.0}
@@ -127,7 +172,7 @@ def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDA
         return _product([a[sl] for a, sl in zip(axes, box)])
 
     def step(V_prev: NDArray, t: int) -> NDArray:
-        M = running_box_max(V_prev, radius, None)
+        M = running_box_max(V_prev, radius, None, discs)
         box = tuple(slice(max(0, s - t * r), min(n, s + t * r + 1))
                     for s, r, n in zip(start, radius, shape))
         bases = bases_of(box)
@@ -158,7 +203,7 @@ def solve_lattice_dp(stage_tf: Callable[[int, NDArray], NDArray], axes: list[NDA
     value = float(V.reshape(-1)[best])
     path = np.empty((n_steps + 1, m), dtype=np.int64)
     path[n_steps] = np.unravel_index(best, shape)
-    offsets = neighbour_offsets(radius)
+    offsets = neighbour_offsets(radius, discs)
     segment: dict[int, NDArray] = {}
 
     def values_at(t: int) -> NDArray:
@@ -212,14 +257,16 @@ def _product(axes: list[NDArray]) -> NDArray[np.float64]:
 
 def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray,
                    spacing: NDArray, radius: NDArray, lo: NDArray, hi: NDArray,
-                   half_cells: int = 4) -> tuple[NDArray[np.float64], float, int]:
+                   half_cells: int = 4, discs: dict[int, float] | None = None
+                   ) -> tuple[NDArray[np.float64], float, int]:
     """The best path on a finer lattice within a tube around a coarse one.
 
     ``centres (n + 1, m)`` is a lattice path (its start first) whose points lie on the
     fine lattice of ``spacing`` (consecutive centres a whole number of cells apart); at
     step ``t`` the states are ``centres[t] + spacing * k`` for ``|k_j| <= half_cells``
     inside the strokes ``[lo, hi]``, and a move changes the fine index by at most
-    ``radius``. The coarse path is in the tube, so the answer is never worse than it.
+    ``radius`` (and each disc of ``discs``, :func:`running_box_max`). The coarse path is in
+    the tube, so the answer is never worse than it.
     Returns ``(positions (n + 1, m), value, evaluations)``.
     """
     n, m = len(centres) - 1, centres.shape[1]
@@ -228,7 +275,9 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
     steps = np.rint(np.diff(centres, axis=0) / spacing).astype(np.int64)
     if not np.allclose(steps * spacing, np.diff(centres, axis=0), atol=1e-9):
         raise ValueError("refine_in_tube: centres are not on the fine lattice")
-    radius = np.asarray(radius, dtype=np.int64)
+    radius = np.array(radius, dtype=np.int64)
+    for j, R in (discs or {}).items():
+        radius[j] = radius[j + 1] = int(np.floor(R * (1 + _DISC_TOL)))
     k_axis = np.arange(-K, K + 1)
     offsets = _product([k_axis.astype(float)] * m).astype(np.int64)  # (width^m, m), C order
     shape = (width,) * m
@@ -238,7 +287,7 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
     evals = 0
     for t in range(1, n + 1):
         # index k at step t is index k + steps[t-1] relative to centre t-1
-        M = running_box_max(V, radius, steps[t - 1])
+        M = running_box_max(V, radius, steps[t - 1], discs)
         pos = centres[t] + offsets * spacing
         inside = np.all((pos >= lo - 1e-12) & (pos <= hi + 1e-12), axis=1)
         tf = np.full(len(pos), -np.inf)
@@ -254,7 +303,11 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
     for t in range(n, 0, -1):
         # predecessor k' (relative to centre t-1) with |k' - (k + d)| <= radius
         target = path_k[t] + steps[t - 1]
-        cand = by_move[np.all(np.abs(by_move - target) <= radius, axis=1)]
+        d = by_move - target
+        ok = np.all(np.abs(d) <= radius, axis=1)
+        for j, R in (discs or {}).items():
+            ok = ok & (d[:, j] ** 2 + d[:, j + 1] ** 2 <= (R * (1 + _DISC_TOL)) ** 2)
+        cand = by_move[ok]
         vals = values[t - 1][tuple((cand + K).T)]
         path_k[t - 1] = cand[int(np.argmax(vals))]
     return np.clip(centres + path_k * spacing, lo, hi), value, evals
@@ -262,15 +315,18 @@ def refine_in_tube(stage_tf: Callable[[int, NDArray], NDArray], centres: NDArray
 
 def refine_repeatedly(stage_tf: Callable[[int, NDArray], NDArray], path: NDArray,
                       spacing: NDArray, vstep: NDArray, lo: NDArray, hi: NDArray, levels: int,
-                      half_cells: int = 4) -> tuple[NDArray[np.float64], float | None, int]:
+                      half_cells: int = 4, disc_axes: tuple[int, ...] = ()
+                      ) -> tuple[NDArray[np.float64], float | None, int]:
     """:func:`refine_in_tube` ``levels`` times, halving the lattice spacing each time.
+    ``disc_axes``: the x axes of the mobile bases that move in their disc of ``vstep``.
 
     Returns ``(positions, value of the last refinement or None if levels == 0, evaluations)``.
     """
     value, evals = None, 0
     for _ in range(levels):
         spacing = spacing / 2
+        discs = {j: float(vstep[j] / spacing[j]) for j in disc_axes}
         path, value, n = refine_in_tube(stage_tf, path, spacing, cells_per_step(vstep, spacing),
-                                        lo, hi, half_cells)
+                                        lo, hi, half_cells, discs)
         evals += n
     return path, value, evals

@@ -28,7 +28,8 @@ class RecedingHorizonPlanner(Planner):
 
     The ``H``-step problem is solved exactly on a local lattice centred on the current
     positions with spacing ``v_max dt / substeps``, so every move of up to ``substeps``
-    lattice cells per axis respects the velocity limit; it is the global DP
+    lattice cells per axis respects the velocity limit (a mobile base's, of up to
+    ``substeps`` cells in the plane: its lattice disc, not the box inside it); it is the global DP
     (:func:`agents.lattice.solve_lattice_dp`) restricted to ``H`` stages, evaluating
     ``sum_h (2 h substeps + 1)^m`` configurations per decision (313,000 for 4 gantries,
     H = 5, substeps = 2). The plan is then re-optimised ``refine`` times on a lattice
@@ -70,7 +71,10 @@ class RecedingHorizonPlanner(Planner):
             sub, H = (sub - 1, H) if sub > 1 else (sub, H - 1)
         H = min(H, task.T - 1 - t)
         lo, hi = task.bounds
-        h = task.box_vstep / sub
+        # spacing v dt / substeps on every axis; a mobile base's moves are the lattice disc
+        # of radius ``substeps`` cells (its whole speed disc), a gantry's the interval
+        h = task.vstep / sub
+        discs = {j: float(sub) for j in task.disc_axes}
         axes, start = [], []
         for j in range(task.m):
             k = np.arange(-H * sub, H * sub + 1)
@@ -79,11 +83,12 @@ class RecedingHorizonPlanner(Planner):
             axes.append(np.clip(pts[keep], lo[j], hi[j]))
             start.append(int(np.flatnonzero(k[keep] == 0)[0]))
         stage = lambda s, c: task.score(t + s, c)  # noqa: E731
-        sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, sub), H)
+        sol = solve_lattice_dp(stage, axes, np.array(start), np.full(task.m, sub), H,
+                               discs=discs)
         path = np.stack([axes[j][sol.path[:, j]] for j in range(task.m)], axis=1)
         # finer lattices in a tube around the plan
-        path, _, evals = refine_repeatedly(stage, path, h, task.box_vstep, lo, hi, self.refine,
-                                           half_cells=2)
+        path, _, evals = refine_repeatedly(stage, path, h, task.vstep, lo, hi, self.refine,
+                                           half_cells=2, disc_axes=task.disc_axes)
         self.info["evaluations"] += sol.evaluations + evals
         return path[1]
 

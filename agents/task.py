@@ -8,12 +8,14 @@ team's configuration ``q`` for pose ``t + 1`` (every gantry within ``v_max * dt`
 current position and within its stroke; every mobile base within ``v_max * dt`` in the
 plane and within its region); that configuration's TF is the step's reward.
 
-The planners search boxes of configurations. For a gantry team the reachable set *is* a
-box; a mobile base's is a disc, so they search the largest box inside it
-(:attr:`Task.box_vstep`: ``v_max dt / sqrt(2)`` per axis), which keeps every plan feasible
-at the price of slower straight moves. Candidates outside a polygon region are
-evaluated, and returned, at their nearest point inside it (:meth:`Task.admissible`): the
-projection never lengthens a move, so a feasible plan stays feasible.
+The one-step planners (greedy, cascaded) search boxes of configurations. For a gantry team
+the reachable set *is* a box; a mobile base's is a disc, so they search the largest box
+inside it (:attr:`Task.box_vstep`: ``v_max dt / sqrt(2)`` per axis), which keeps every plan
+feasible at the price of slower straight moves. The planners that plan ahead (the DP, the
+receding horizon and the trajectory optimiser) plan in the disc (:attr:`Task.disc_axes`).
+Candidates outside a polygon region are evaluated, and returned, at their nearest point
+inside it (:meth:`Task.admissible`): the projection never lengthens a move, so a feasible
+plan stays feasible.
 """
 
 from __future__ import annotations
@@ -132,6 +134,13 @@ class Task:
         planar = self.scenario.motion_layout[0]
         v = self.vstep
         return np.where(planar == -1, v, v / np.sqrt(2.0))
+
+    @property
+    def disc_axes(self) -> tuple[int, ...]:
+        """The x coordinate of each mobile base (its y follows): the axis pairs whose move
+        is limited in the plane, to the disc of radius :attr:`vstep`."""
+        planar = self.scenario.motion_layout[0]
+        return tuple(int(j) for j in np.flatnonzero(planar >= 0))
 
     @property
     def box_moves(self) -> bool:

@@ -254,7 +254,7 @@ def test_planner_in_parallel_env_matches_the_model_rollout(paper):
 def test_make_planner_on_grid_gives_points_only_to_the_grid_planners():
     from agents import GRID_PLANNERS, make_planner_on_grid
 
-    assert set(GRID_PLANNERS) == {"dp", "greedy"}
+    assert set(GRID_PLANNERS) == {"dp", "greedy", "trajopt"}  # trajopt: its DP start
     for name in GRID_PLANNERS:
         assert make_planner_on_grid(name, 13).points == 13
     assert type(make_planner_on_grid("cascaded", 13)) is PLANNERS["cascaded"]  # no points option
@@ -309,3 +309,79 @@ def test_plan_cli_bad_trajectory_file(tmp_path, capsys):
     bad.write_text("x,y\n1,2\n3,4\n")
     assert main(["plan", "--trajectory", str(bad)]) == 2
     assert "bad.csv" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ a mobile base's disc
+@pytest.mark.parametrize("shift", [None, (1, -2, 0), (-1, 1, 2)])
+def test_the_disc_running_max_matches_brute_force(shift):
+    """Axes 0, 1 reach a disc of 2.3 cells (a mobile base), axis 2 a box of 1."""
+    rng = np.random.default_rng(2)
+    V = rng.random((7, 6, 5))
+    V[3, 2, 1] = -np.inf
+    R, r = 2.3, np.array([9, 9, 1])  # the disc's box radius is unused
+    sh = np.zeros(3, int) if shift is None else np.array(shift)
+    got = running_box_max(V, r, None if shift is None else sh, {0: R})
+    want = np.full(V.shape, -np.inf)
+    for s in itertools.product(*[range(n) for n in V.shape]):
+        for d in itertools.product(range(-3, 4), range(-3, 4), range(-1, 2)):
+            if d[0] ** 2 + d[1] ** 2 > R * R:
+                continue
+            k = np.array(s) + sh + np.array(d)
+            if np.all(k >= 0) and np.all(k < V.shape):
+                want[s] = max(want[s], V[tuple(k)])
+    np.testing.assert_array_equal(got, want)
+
+
+def test_the_lattice_dp_in_a_disc_matches_brute_force():
+    """A synthetic stage value on a (5, 4, 3) lattice whose axes 0, 1 move in a disc of
+    1.5 cells: the DP's value and path are those of enumerating every path."""
+    rng = np.random.default_rng(3)
+    shape, T, R = (5, 4, 3), 3, 1.5
+    table = rng.random((T + 1, *shape))
+    axes = [np.arange(n, dtype=float) for n in shape]
+
+    def stage(t, pts):
+        i = pts.astype(int)
+        return table[t][i[:, 0], i[:, 1], i[:, 2]]
+
+    start = np.array([2, 1, 1])
+    sol = solve_lattice_dp(stage, axes, start, np.array([0, 0, 1]), T, discs={0: R})
+    states = list(itertools.product(*[range(n) for n in shape]))
+
+    def ok(a, b):
+        d = np.subtract(b, a)
+        return d[0] ** 2 + d[1] ** 2 <= R * R and abs(d[2]) <= 1
+
+    best = -np.inf
+    for seq in itertools.product(states, repeat=T):
+        prev, total = tuple(start), 0.0
+        for t, s in enumerate(seq, 1):
+            if not ok(prev, s):
+                break
+            total += table[t][s]
+            prev = s
+        else:
+            best = max(best, total)
+    assert sol.value == pytest.approx(best, abs=1e-12)
+    assert sum(table[t][tuple(sol.path[t])] for t in range(1, T + 1)) == pytest.approx(best)
+    for a, b in zip(sol.path[:-1], sol.path[1:]):
+        assert ok(a, b)
+
+
+def test_the_dp_plans_a_mobile_base_in_its_disc():
+    """On ``mixed`` (a mobile base among gantries) the disc's lattice holds the box's, so its
+    optimum is at least the box's; the plan is feasible, and on a fast path some move of the
+    base is longer along an axis than the box inscribed in the disc allows."""
+    task = make_task("fast_eight", "mixed", T=20)
+    disc = StrokeGrid.for_task(task, 21, disc=True)
+    box = StrokeGrid.for_task(task, 21)
+    a = solve_lattice_dp(task.tf, list(disc.axes), disc.start, disc.radius, task.T - 1,
+                         discs=disc.discs)
+    b = solve_lattice_dp(task.tf, list(box.axes), box.start, box.radius, task.T - 1)
+    assert a.value >= b.value - 1e-12
+    dp = make_planner("dp", points=21, refine=2, rivals=None)  # a finer lattice: R 5.7 cells
+    r = rollout(dp, task)
+    assert r.metrics.velocity_violations == 0
+    j = task.disc_axes[0]
+    step = np.abs(np.diff(r.plan.q[:, j:j + 2], axis=0))
+    assert (step > task.box_vstep[j] * (1 + 1e-6)).any()

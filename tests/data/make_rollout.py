@@ -3,7 +3,9 @@ scenario under fixed seeds and actions, and every planner's plans. It was run on
 the env core was split into named parts; ``tests/test_rollout.py`` checks that the envs
 still give these numbers bit for bit. Rerun it only on purpose (it overwrites the
 reference): the DP's plans were rewritten once, when the DP began to polish the best of
-every planner's plans (a change of behaviour, not a refactor); nothing else changed then."""
+every planner's plans (a change of behaviour, not a refactor); nothing else changed then.
+The DP's and the receding horizon's plans on ``mixed`` and ``mobile`` were rewritten once
+more, when they began to plan a mobile base in its whole speed disc (stop 31)."""
 
 from __future__ import annotations
 
