@@ -343,3 +343,19 @@ def test_the_benchmark_reports_every_method_against_the_ceiling_where_the_dp_can
     text = md.read_text()
     assert "| cascaded |" in text and "## By path kind" in text and "fast (1): mean" in text
     assert (tmp_path / "res" / "plots" / "overall_fraction_of_best.png").exists()
+
+
+def test_a_paths_kind_is_hard_by_name_else_fast_or_slow_by_its_peak_speed():
+    from agents import make_task
+    from cable_envs.trajectories import make_trajectory
+    from training.evaluation.benchmark import path_kind
+
+    assert path_kind(make_task("fast_eight", "mobile")) == "hard"
+    slow = make_task("line", "mobile")  # 0.073 m/s against v_max 0.5
+    assert path_kind(slow) == "slow"
+    # the same line in 12 poses: about 0.6 m/s, above half of v_max
+    assert path_kind(make_task(make_trajectory("line", 12), "mobile")) == "fast"
+    # the threshold is half the robots' speed limit
+    peak = float(np.max(np.linalg.norm(np.diff(slow.trajectory[:, :2], axis=0), axis=1)) / slow.dt)
+    assert path_kind(make_task("line", "mobile", v_max=1.9 * peak)) == "fast"
+    assert path_kind(make_task("line", "mobile", v_max=2.1 * peak)) == "slow"
