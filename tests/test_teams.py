@@ -342,7 +342,8 @@ def test_the_benchmark_reports_every_method_against_the_ceiling_where_the_dp_can
             assert float(r["best_fraction"]) == pytest.approx(float(r["mean_tf"]) / best)
     text = md.read_text()
     assert "| cascaded |" in text and "## By path kind" in text and "fast (1): mean" in text
-    assert (tmp_path / "res" / "plots" / "overall_fraction_of_best.png").exists()
+    for png in ("overall_fraction_of_best.png", "fraction_by_kind.png"):
+        assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 
 
 def test_a_paths_kind_is_hard_by_name_else_fast_or_slow_by_its_peak_speed():

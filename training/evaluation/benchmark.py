@@ -308,6 +308,36 @@ def _plots(out: Path, results: dict[str, dict[str, Result]], summary: list[list]
     return paths
 
 
+def _kind_plot(out: Path, rows: list[dict], methods: list[str], objective: str = "tf") -> Path:
+    """Grouped bars: each method's mean fraction of the best plan, per path kind."""
+    from cable_envs.plotting import pyplot
+
+    plt = pyplot()
+    kinds = [k for k in PATH_KINDS if any(r["kind"] == k for r in rows)]
+    shown = [m for m in methods if m != BEST]
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.8 * len(shown) * len(kinds) / 2 + 3), 4.2))
+    width = 0.8 / max(len(kinds), 1)
+    x = np.arange(len(shown))
+    for i, k in enumerate(kinds):
+        vals = []
+        for m in shown:
+            f = np.array([r["best_fraction"] for r in rows if r["method"] == m
+                          and r["kind"] == k], dtype=float)
+            vals.append(float(np.nanmean(f)) if np.isfinite(f).any() else np.nan)
+        ax.bar(x + (i - (len(kinds) - 1) / 2) * width, vals, width, label=k)
+    ax.axhline(1.0, color="k", lw=0.8)
+    ax.set_ylim(-1.0, 2.0)  # a best plan near 0 makes huge ratios: they leave the axis
+    ax.set_xticks(x, shown, rotation=35, ha="right")
+    ax.set_ylabel(f"mean {'margin' if objective == 'margin' else 'TF'} / the best plan's")
+    ax.set_title("fraction of the best plan found, by path kind (above 1: the ceiling; "
+                 "axis cut at -1 and 2)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = save_figure(fig, out / "plots" / "fraction_by_kind.png")
+    plt.close(fig)
+    return path
+
+
 def _load_metrics(task: Task, q: np.ndarray) -> dict[str, float]:
     """The margin objective's figures of a plan over its decided poses: the mean clipped
     margin (what the planners maximised) and the share of wrench-feasible poses."""
@@ -486,6 +516,7 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
     md = atomic_write_text(out / "benchmark.md", "\n".join(parts))
     modes = {m: load_bundle(p).meta.get("mode", "single") for m, p in pol.items() if m in methods}
     plots = _plots(out, seed0, overall, ceilings, modes, objective)
+    plots.append(_kind_plot(out, rows, methods, objective))
     log(_md_table(overall, objective))
     log(f"wrote {md}, {out / 'benchmark.csv'} and {len(plots)} plots in {out / 'plots'} "
         f"({time.perf_counter() - t_start:.0f} s)")
