@@ -21,8 +21,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cable_envs.multi.transport_v0 import pad
-
 from .actor_kernel import PackedMLP
 from .base import Plan, Planner
 from .task import Task
@@ -167,6 +165,9 @@ class LearnedPlanner(Planner):
             self._sizes = [sl.stop - sl.start for sl in self.env.agent_slices.values()]
             if self.mode == "independent" and len(self._policies) != n:
                 raise ValueError(f"{self.name}: {len(self._policies)} actors for {n} agents")
+            if self.mode == "shared":  # every agent's padded observation, one batch
+                width = self._policies["shared"].packed.obs_dim
+                self._batch = np.zeros((n, width), np.float32)
         self._t = 0
         self._decisions: list[float] = []
         for actor in self._policies.values():  # compile the kernel now, not in a timed decision
@@ -194,8 +195,11 @@ class LearnedPlanner(Planner):
             agents = self.env.possible_agents
             t0 = time.perf_counter()
             if self.mode == "shared":  # one policy for every size: padded (multi.sb3.pad)
-                shared = self._policies["shared"].packed
-                acts = shared(np.stack([pad(self._obs[a], shared.obs_dim) for a in agents]))
+                batch = self._batch  # zeros beyond each agent's width stay zero
+                for i, a in enumerate(agents):
+                    o = self._obs[a]
+                    batch[i, : o.shape[0]] = o
+                acts = self._policies["shared"].packed(batch)
             else:  # one actor per agent, in the agents' order (files name them as trained)
                 acts = [actor.packed(self._obs[a][None])[0]
                         for actor, a in zip(self._policies.values(), agents)]

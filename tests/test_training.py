@@ -971,3 +971,30 @@ def test_a_users_own_team_end_to_end(tmp_path, capsys, monkeypatch, config):
     v = [float(r["velocity_violations"]) for r in rows if r.get("velocity_violations")]
     v = [x for x in v if x == x]  # the ceiling has none (NaN): it is not a plan
     assert v and all(x == 0 for x in v)
+
+
+def test_a_shared_policy_acts_for_agents_of_every_size_as_padding_each_gives():
+    """The shipped ``mixed_ma_shared_bc`` (gantries and a mobile base: observations of two
+    sizes, one network): the planner's batched decision equals padding every agent's
+    observation and acting on each alone, step by step along a path."""
+    from agents import make_task, rollout
+    from cable_envs.multi import transport_v0
+    from cable_envs.multi.transport_v0 import pad
+    from training.base.policy_file import POLICY_DIR, planner_from_file
+
+    p = planner_from_file(POLICY_DIR / "mixed_ma_shared_bc.zip", "m")
+    task = make_task("figure_eight", "mixed", T=25)
+    got = rollout(p, task).plan.q
+    actor = p._policies["shared"]
+    env = transport_v0.parallel_env(obs_mode="local", **p._env_kwargs(task))
+    obs, _ = env.reset(seed=0, options={"trajectory": task.trajectory,
+                                        "initial_positions": task.q_start})
+    sizes = {a: sl.stop - sl.start for a, sl in env.agent_slices.items()}
+    assert len(set(len(o) for o in obs.values())) > 1  # the sizes do differ
+    want = [env.core.q[0].copy()]
+    while env.agents:
+        acts = {a: actor(pad(obs[a], actor.packed.obs_dim)[None])[0][: sizes[a]]
+                for a in env.possible_agents}
+        obs, *_ = env.step(acts)
+        want.append(env.core.q[0].copy())
+    np.testing.assert_array_equal(got, np.array(want))
