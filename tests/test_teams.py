@@ -352,6 +352,11 @@ def test_a_paths_kind_is_hard_by_name_else_fast_or_slow_by_its_peak_speed():
     from training.evaluation.benchmark import path_kind
 
     assert path_kind(make_task("fast_eight", "mobile")) == "hard"
+    from cable_envs.model import load_scenario
+    from training.evaluation.benchmark import make_cases
+
+    case = make_cases(["validation_hard:0"], 1, load_scenario("mobile"))[0]
+    assert path_kind(case.task) == "hard"  # a random path of the hard kind
     slow = make_task("line", "mobile")  # 0.073 m/s against v_max 0.5
     assert path_kind(slow) == "slow"
     # the same line in 12 poses: about 0.6 m/s, above half of v_max

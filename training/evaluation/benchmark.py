@@ -14,7 +14,7 @@ seed streams, and ``test:<k>`` trajectories come from a reserved seed range
 Writes ``benchmark.md`` (a table overall, one by path kind, one per trajectory),
 ``benchmark.csv`` (one row per case and method) and plots (TF and team configurations over
 time per trajectory, a bar chart of the overall fractions of the best plan) into ``--out``.
-A path's kind (:func:`path_kind`): ``hard`` (the named fast paths :data:`HARD`), ``fast``
+A path's kind (:func:`path_kind`): ``hard`` (:func:`is_hard`), ``fast``
 (the payload's peak speed at least half the robots' speed limit) or ``slow``.
 """
 
@@ -61,11 +61,17 @@ MARGIN_NOTE = ("Objective: the capacity margin (the signed distance from the req
 _ENV = {"trajectory_length": 60, "payload_max_speed": 0.3, "payload_max_turn_rate": 0.6}
 
 
+def is_hard(spec: str) -> bool:
+    """A named hard path (:data:`HARD`) or a random one of the hard kind
+    (``validation_hard:<k>``)."""
+    return spec in HARD or spec.startswith("validation_hard:")
+
+
 def path_kind(task: Task) -> str:
-    """``"hard"`` for a named hard path (:data:`HARD`), ``"fast"`` where the payload's peak
+    """``"hard"`` for a hard path (:func:`is_hard`), ``"fast"`` where the payload's peak
     speed (of its centre, between poses) is at least half the robots' speed limit
     ``v_max``, else ``"slow"``."""
-    if task.name in HARD:
+    if is_hard(task.name):
         return "hard"
     n = 2 if task.scenario.pose_dim == 3 else 3
     speed = np.linalg.norm(np.diff(task.trajectory[:, :n], axis=0), axis=1) / task.dt
@@ -449,13 +455,13 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
         for m in methods:
             d = res[m].metrics.as_dict()
             rows.append({"trajectory": case.trajectory, "seed": case.seed, "method": m,
-                         "hard": case.trajectory in HARD, **d, **margin.get(m, {}),
+                         "hard": is_hard(case.trajectory), **d, **margin.get(m, {}),
                          "kind": kind,
                          "best_fraction": score[m] / best_tf if best_tf > 0 else float("nan"),
                          "ceiling_fraction": score[m] / ceil.mean_tf if ceil.mean_tf > 0
                          else float("nan")})
         row = {**{k: float("nan") for k in rows[-1]}, "trajectory": case.trajectory,
-               "seed": case.seed, "method": CEILING, "hard": case.trajectory in HARD,
+               "seed": case.seed, "method": CEILING, "hard": is_hard(case.trajectory),
                "velocity_violations": float("nan"), "ms_per_decision": float("nan"),
                "kind": kind,
                "best_fraction": ceil.mean_tf / best_tf if best_tf > 0 else float("nan"),
@@ -480,6 +486,7 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
     methods = [*methods, CEILING]
     overall = _summary(rows, methods, lambda rs: rs, objective)
     hard = _summary(rows, methods, lambda rs: [r for r in rs if r["hard"]], objective)
+    hard_specs = [t for t in trajectories if is_hard(t)]
     parts = ["# cable-envs benchmark", "",
              f"Scenario `{scen.name}`; {len(trajectories)} trajectories x {seeds} starts "
              f"(seed 0: mid-stroke). DP: the lattice DP on a grid of (at least) {dp_points} "
@@ -500,17 +507,17 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
              *([MARGIN_NOTE, ""] if objective == "margin" else []),
              "## Overall", "", _md_table(overall, objective), "",
              "## By path kind", "",
-             "hard: the named hard paths; fast: the payload's peak speed at least half the "
-             "robots' v_max; slow: the rest. Each kind: mean " +
+             "hard: the named hard paths and validation_hard:<k>; fast: the payload's peak "
+             "speed at least half the robots' v_max; slow: the rest. Each kind: mean " +
              ("margin" if objective == "margin" else "TF") + ", its fraction of the best "
              "plan's and of the ceiling's.", "",
              _kind_table(rows, methods, objective), "",
-             f"## Hard trajectories ({', '.join(t for t in trajectories if t in HARD)})", "",
+             "## Hard trajectories" + (f" ({', '.join(hard_specs)})" if hard_specs else ""), "",
              _md_table(hard, objective) if hard else "(none in this run)", ""]
     for traj in dict.fromkeys(c.trajectory for c in cases):
         tab = _summary(rows, methods, lambda rs, tr=traj: [r for r in rs if r["trajectory"] == tr],
                        objective)
-        parts += [f"## `{traj}`" + (" (hard)" if traj in HARD else ""), "",
+        parts += [f"## `{traj}`" + (" (hard)" if is_hard(traj) else ""), "",
                   _md_table(tab, objective), ""]
     parts += [f"Wall time of the whole benchmark: {time.perf_counter() - t_start:.0f} s.", ""]
     md = atomic_write_text(out / "benchmark.md", "\n".join(parts))
