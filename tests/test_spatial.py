@@ -467,19 +467,6 @@ def test_a_plan_becomes_a_gif_written_whole(tmp_path):
         save_gif(task, q[:3], tmp_path / "b.gif")
 
 
-def test_the_receding_expert_horizon_reaches_the_planner_and_the_plan_cache_key():
-    from training.base.config import load_config
-    from training.runs.imitation import _planner
-    from training.runs.plan_cache import _key
-
-    cfg = load_config("masts8_ppo_bc")
-    assert cfg.pretrain.expert == "receding" and cfg.pretrain.expert_horizon == 10
-    assert _planner(cfg).horizon == 10
-    assert _key(cfg)["expert_horizon"] == 10
-    cfg.pretrain.expert_horizon = 0  # the default: the planner's own, and the old key
-    assert _planner(cfg).horizon == 5 and "expert_horizon" not in _key(cfg)
-
-
 def test_arms_in_space_turn_their_winch_and_keep_the_exact_tf():
     """Four slewing arms in place of ipanema8's high winches: the compiled turning term
     against the robots' own winch positions, TF against the LP, and a step in the env."""

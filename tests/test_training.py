@@ -213,8 +213,10 @@ def test_config_round_trip(tmp_path):
     ('mode = "shared"\nalgo = "sac"', r"the multi-agent modes train \[.ppo., .a2c.\] only"),
     ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
-    ('[pretrain]\nexpert_horizon = 10', "expert_horizon must be >= 0, and is the receding "
-     "expert's only, got 10 with expert 'dp'"),
+    ('[pretrain]\nexpert_rivals = ["static"]', r"expert_rivals are the trajopt expert's starts "
+     r"only, got \['static'\] with expert 'dp'"),
+    ('[pretrain]\nexpert = "trajopt"\nexpert_rivals = ["trajopt"]', r"expert_rivals must be a "
+     r"list of other planners"),
     ("seed = ", "not valid TOML"),
     # hard demonstrations and the soup
     ("[pretrain]\ndemos = 6000", r"pretrain.demos must be <= 5000"),
@@ -998,3 +1000,17 @@ def test_a_shared_policy_acts_for_agents_of_every_size_as_padding_each_gives():
         obs, *_ = env.step(acts)
         want.append(env.core.q[0].copy())
     np.testing.assert_array_equal(got, np.array(want))
+
+
+def test_the_trajopt_experts_starts_reach_the_planner_and_the_plan_cache_key():
+    from agents.trajopt import TRAJOPT_RIVALS
+    from training.base.config import load_config
+    from training.runs.imitation import _planner
+    from training.runs.plan_cache import _key
+
+    cfg = load_config("ppo_bc")
+    cfg.pretrain.expert = "trajopt"
+    assert _planner(cfg).rivals == TRAJOPT_RIVALS and "expert_rivals" not in _key(cfg)
+    cfg.pretrain.expert_rivals = ["cascaded", "static"]
+    assert _planner(cfg).rivals == ("cascaded", "static")
+    assert _key(cfg)["expert_rivals"] == ["cascaded", "static"]  # another cache

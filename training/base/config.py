@@ -61,8 +61,10 @@ class PretrainConfig:
     demos: int = 0  #: expert trajectories for a behaviour-cloning warm start; 0: none
     expert: str = "dp"  #: a planner name (agents.PLANNERS)
     dp_points: int = 21  #: grid of the DP / greedy expert
-    #: the receding-horizon expert's horizon (poses planned ahead); 0: its default (5)
-    expert_horizon: int = 0
+    #: the trajopt expert's starts (planner names); []: its default (every other planner).
+    #: Cheap starts make demonstrations affordable on teams where the receding horizon is
+    #: slow (four mobile bases: 1.5 s a decision)
+    expert_rivals: list[str] = field(default_factory=list)
     epochs: int = 30
     batch_size: int = 256
     learning_rate: float = 1e-3
@@ -208,10 +210,13 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.expert", f"must be a planner {list(PLANNERS)}, got {cfg.pretrain.expert!r}")
     if cfg.pretrain.demos < 0 or cfg.pretrain.epochs < 1 or cfg.pretrain.batch_size < 1:
         raise bad("pretrain", "needs demos >= 0, epochs >= 1 and batch_size >= 1")
-    if cfg.pretrain.expert_horizon < 0 or (cfg.pretrain.expert_horizon
-                                           and cfg.pretrain.expert != "receding"):
-        raise bad("pretrain.expert_horizon", "must be >= 0, and is the receding expert's only, "
-                  f"got {cfg.pretrain.expert_horizon} with expert {cfg.pretrain.expert!r}")
+    rivals = cfg.pretrain.expert_rivals
+    if rivals and cfg.pretrain.expert != "trajopt":
+        raise bad("pretrain.expert_rivals", "are the trajopt expert's starts only, got "
+                  f"{rivals} with expert {cfg.pretrain.expert!r}")
+    if not isinstance(rivals, list) or any(r not in PLANNERS or r == "trajopt" for r in rivals):
+        raise bad("pretrain.expert_rivals", f"must be a list of other planners "
+                  f"{sorted(set(PLANNERS) - {'trajopt'})}, got {rivals!r}")
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):

@@ -58,8 +58,8 @@ def _planner(cfg):
     p = cfg.pretrain
     if p.expert == "dp":
         return make_planner("dp", points=p.dp_points, rivals=None)
-    if p.expert_horizon:
-        return make_planner(p.expert, horizon=p.expert_horizon)
+    if p.expert_rivals:
+        return make_planner(p.expert, rivals=tuple(p.expert_rivals), points=p.dp_points)
     return make_planner_on_grid(p.expert, p.dp_points)
 
 

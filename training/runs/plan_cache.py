@@ -38,8 +38,8 @@ def _key(cfg) -> dict:
     if scen.is_file():  # a scenario file: its contents, not just its name
         key["scenario_sha256"] = hashlib.sha256(scen.read_bytes()).hexdigest()
     key.update(expert=cfg.pretrain.expert, dp_points=cfg.pretrain.dp_points)
-    if cfg.pretrain.expert_horizon:  # (absent by default: the caches made before it still load)
-        key["expert_horizon"] = cfg.pretrain.expert_horizon
+    if cfg.pretrain.expert_rivals:  # (absent by default: the caches made before it still load)
+        key["expert_rivals"] = list(cfg.pretrain.expert_rivals)
     return key
 
 
