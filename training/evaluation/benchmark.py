@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import Planner, Result, Task, make_planner_on_grid, rollout
+from agents import Planner, Result, Task, make_planner, make_planner_on_grid, rollout
 from agents.ceiling import velocity_free_ceiling
 from agents.task import OBJECTIVES, default_objective
 from cable_envs.envs.config import EnvConfig
@@ -144,6 +144,9 @@ def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, P
     for m in methods:
         if m in policies:
             out[m] = planner_from_file(policies[m], m)
+        elif m == BEST:  # it starts from the plans of the methods run here, nothing else
+            out[m] = make_planner(BEST, points=dp_points, rivals=tuple(
+                x for x in methods if x in PLANNER_METHODS and x != BEST))
         else:
             out[m] = make_planner_on_grid(m, dp_points)
     return out
@@ -494,7 +497,7 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
              "refined, then the best of its plan and every other planner's, polished "
              "on the box of moves (where the grid fits); trajopt: projected gradient ascent "
              "on the whole plan in every robot's reachable set (a mobile base's speed disc), "
-             "from the best plans of every other method: the best plan found, not a proven "
+             "from the best plans of every other method run: the best plan found, not a proven "
              "optimum; ceiling: the best TF at each pose with no speed limit, an upper bound "
              "on every method. Mean TF counts "
              "-1 for every step outside wrench closure, ± a 95% confidence interval over cases; "
