@@ -1014,3 +1014,34 @@ def test_the_trajopt_experts_starts_reach_the_planner_and_the_plan_cache_key():
     cfg.pretrain.expert_rivals = ["cascaded", "static"]
     assert _planner(cfg).rivals == ("cascaded", "static")
     assert _key(cfg)["expert_rivals"] == ["cascaded", "static"]  # another cache
+
+
+def test_remote_demonstrations_come_in_batches_each_cached_before_the_next(tmp_path, monkeypatch):
+    """Planned as tasks, demonstrations arrive a batch at a time: a progress line each, and
+    the plan cache saved each time, so a run stopped in the second batch keeps the first."""
+    from training.runs import imitation
+    from training.runs.plan_cache import PlanCache
+
+    class Pool:  # an executor that is not the serial one, run here
+        name, calls = "pool", 0
+
+        def map(self, fn, items):
+            Pool.calls += 1
+            if Pool.calls == 2:
+                raise KeyboardInterrupt
+            return [fn(x) for x in items]
+
+    monkeypatch.setattr(imitation, "REMOTE_BATCH", 2)
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.hard_demos = 3, 1
+    cfg.pretrain.plan_cache = str(tmp_path / "plans")
+    lines: list[str] = []
+    with pytest.raises(KeyboardInterrupt):
+        imitation.collect_demos(cfg, lines.append, None, Pool())
+    assert "  planned 2/4 as tasks" in lines
+    assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 2
+    Pool.calls = 2  # no more interruptions: the rest is planned, the first two are not again
+    lines.clear()
+    imitation.collect_demos(cfg, lines.append, None, Pool())
+    assert any("planning 2 demonstrations as pool tasks" in m for m in lines)
+    assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 4

@@ -48,6 +48,8 @@ __all__ = ["HARD_DEMO_MIN_RMS",
 
 #: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
 HARD_DEMO_MIN_RMS = 0.1
+#: demonstrations planned remotely per batch (a progress line and a cache save after each)
+REMOTE_BATCH = 40
 #: a spatial arena's size over the planar one's (5 m against 0.8 m): the distance scales
 SPATIAL_SCALE = 6.0
 
@@ -135,13 +137,17 @@ def collect_demos(cfg, log=print, plans: list | None = None, executor=None
                 if cache is None or cache.get(seed) is None]
         if todo:
             log(f"  planning {len(todo)} demonstrations as {executor.name} tasks ({p.expert})")
-            results = executor.map(plan_demo, [(cfg, seed, traj) for seed, traj in todo])
-            for (seed, traj), (demo, track) in zip(todo, results):
-                ready[seed] = (demo, track)
+            # in batches: progress is reported, and a stopped run keeps what was planned
+            for k in range(0, len(todo), REMOTE_BATCH):
+                part = todo[k:k + REMOTE_BATCH]
+                results = executor.map(plan_demo, [(cfg, seed, traj) for seed, traj in part])
+                for (seed, traj), (demo, track) in zip(part, results):
+                    ready[seed] = (demo, track)
+                    if cache is not None:
+                        cache.put(seed, traj, track)
                 if cache is not None:
-                    cache.put(seed, traj, track)
-            if cache is not None:
-                cache.save()
+                    cache.save()
+                log(f"  planned {min(k + REMOTE_BATCH, len(todo))}/{len(todo)} as tasks")
     counts: dict[str, int] = {}
     for label, _, _ in paths:
         counts[label] = counts.get(label, 0) + 1
