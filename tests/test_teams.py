@@ -365,3 +365,24 @@ def test_a_paths_kind_is_hard_by_name_else_fast_or_slow_by_its_peak_speed():
     peak = float(np.max(np.linalg.norm(np.diff(slow.trajectory[:, :2], axis=0), axis=1)) / slow.dt)
     assert path_kind(make_task("line", "mobile", v_max=1.9 * peak)) == "fast"
     assert path_kind(make_task("line", "mobile", v_max=2.1 * peak)) == "slow"
+
+
+@pytest.mark.parametrize("name", ["mobile_ppo_bc", "mobile_ma_shared_bc"])
+def test_the_shipped_mobile_policies_load_and_keep_every_base_in_its_disc(name):
+    from agents import make_planner, make_task, rollout
+    from cable_envs.model import load_scenario
+    from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
+
+    path = POLICY_DIR / f"{name}.zip"
+    trained_on = load_bundle(path).env_config.problem.load_scenario()
+    assert trained_on.fingerprint() == load_scenario("mobile").fingerprint()
+    task = make_task("fast_eight", "mobile", T=30)
+    res = rollout(planner_from_file(path, name), task)
+    q = res.plan.q
+    assert res.metrics.velocity_violations == 0
+    step = np.linalg.norm(np.diff(q, axis=0).reshape(29, 4, 2), axis=2)
+    assert step.max() <= task.vstep[0] + 1e-9
+    tf = task.scenario.tension_factor(task.trajectory, q)
+    np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
+    cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
+    assert res.metrics.mean_tf > cascaded  # on a fast path it moves ahead of the paper's method
