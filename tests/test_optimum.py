@@ -24,12 +24,18 @@ def _random_task(seed: int):
 
 @pytest.mark.parametrize("seed", TASK_SEEDS)
 def test_the_dp_plan_is_at_least_every_other_planners(seed):
+    """... but the trajectory optimiser's, which starts from every plan, the DP's too, and
+    leaves the lattice: it is at least every plan, the DP's included."""
     task = _random_task(seed)
-    res = {m: rollout(make_planner_on_grid(m, 11), task) for m in PLANNERS}
+    res = {m: rollout(make_planner_on_grid(m, 11), task) for m in PLANNERS if m != "trajopt"}
     dp = res["dp"].metrics
     assert dp.velocity_violations == 0
     for m, r in res.items():
         assert dp.mean_tf >= r.metrics.mean_tf - 1e-12, (m, r.metrics.mean_tf, dp.mean_tf)
+    best = make_planner_on_grid("trajopt", 11)
+    best.offer(task, {m: r.plan.q for m, r in res.items()})
+    top = rollout(best, task).metrics
+    assert top.velocity_violations == 0 and top.mean_tf >= dp.mean_tf - 1e-12
 
 
 def test_the_polish_never_lowers_a_plan_and_keeps_it_feasible():

@@ -284,8 +284,10 @@ def test_every_planner_runs_on_a_mixed_team_within_the_limits(mixed_task):
     res = {n: rollout(make_planner(n), mixed_task) for n in PLANNERS}
     for n, r in res.items():
         assert r.metrics.velocity_violations == 0, n
-    best = res["dp"].metrics.mean_tf
+    best = res["trajopt"].metrics.mean_tf  # the best plan found: it starts from every plan
     assert all(best >= r.metrics.mean_tf - 1e-12 for r in res.values())
+    dp = res["dp"].metrics.mean_tf
+    assert all(dp >= r.metrics.mean_tf - 1e-12 for n, r in res.items() if n != "trajopt")
     ceil = velocity_free_ceiling(mixed_task)
     assert ceil.converged and ceil.mean_tf >= best - 1e-12
     assert res["cascaded"].metrics.mean_tf > res["static"].metrics.mean_tf
