@@ -48,6 +48,7 @@ from .fields import MAX_COORD, Fields, ScenarioError, ScenarioWarning
 from .geometry_checks import check_geometry
 from .loads import Loads
 from .payload import Attachment, Payload
+from .random_team import is_random_team, random_team, random_team_seed
 from .robots import ROBOT_KINDS, Robot
 from .scenario import Scenario
 
@@ -244,14 +245,16 @@ def load_scenario(name_or_path: str | Path = "paper") -> Scenario:
     if isinstance(name_or_path, Scenario):
         return name_or_path
     text = str(name_or_path)
+    if is_random_team(text):  # a drawn team (cable_envs.model.random_team)
+        return random_team(random_team_seed(text))
     if text in BUILTIN_SCENARIOS:
         path = BUILTIN_DIR / f"{text}.toml"
     else:
         path = Path(text)
         if not path.exists():
             raise ScenarioError(
-                f"scenario {text!r} is neither a built-in name {list(BUILTIN_SCENARIOS)} "
-                "nor an existing TOML file"
+                f"scenario {text!r} is neither a built-in name {list(BUILTIN_SCENARIOS)}, "
+                "a drawn team 'random:<seed>' nor an existing TOML file"
             )
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))

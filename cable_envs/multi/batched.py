@@ -73,8 +73,7 @@ class TransportBatchEnv:
             sp = [lay.observation_space(self.possible_agents[i]) for i in rows]
             self._lo[g] = np.stack([s.low for s in sp])
             self._hi[g] = np.stack([s.high for s in sp])
-            self._ids[g] = (np.ascontiguousarray(lay._onehot[rows]) if obs_mode == "local"
-                            else np.zeros((len(rows), 0), np.float32))
+            self._ids[g] = np.ascontiguousarray(lay._tail[rows])
             self._slices[g] = [lay.agent_slices[self.possible_agents[i]] for i in rows]
             a_dim = self._slices[g][0].stop - self._slices[g][0].start
             self.observation_spaces[g] = spaces.Box(self._lo[g], self._hi[g], dtype=np.float32)

@@ -39,7 +39,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from .batched import TransportBatchEnv
 from .transport_v0 import pad
 
-__all__ = ["SB3ParallelVecEnv", "TeamCopies", "make_parallel_envs", "pad"]
+__all__ = ["SB3ParallelVecEnv", "SB3TeamsVecEnv", "TeamCopies", "make_parallel_envs", "pad"]
 
 
 def make_parallel_envs(n: int, env_kwargs: dict, obs_mode: str = "local") -> TransportBatchEnv:
@@ -207,6 +207,83 @@ class SB3ParallelVecEnv(VecEnv):
     def env_method(self, method_name, *args, indices=None, **kwargs):
         return [getattr(self.team.layout, method_name)(*args, **kwargs)
                 for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._get_indices(indices)]
+
+
+class SB3TeamsVecEnv(VecEnv):
+    """Several teams' :class:`SB3ParallelVecEnv` side by side as one SB3 ``VecEnv``: one
+    policy learns to act for every robot of every team (``transport_v0(describe=True)``
+    gives every robot of any planar team an observation of one size).
+
+    Parameters
+    ----------
+    envs : list of SB3ParallelVecEnv
+        One per team; their observations and actions must have one size (padded sizes).
+    """
+
+    def __init__(self, envs: list[SB3ParallelVecEnv]) -> None:
+        from gymnasium import spaces
+
+        if not envs:
+            raise ValueError("SB3TeamsVecEnv: needs at least one team")
+        shapes = {(e.obs_dim, e.act_dim) for e in envs}
+        if len(shapes) != 1:
+            raise ValueError(f"SB3TeamsVecEnv: the teams' (observation, action) sizes differ: "
+                             f"{sorted(shapes)}; build them with describe=True")
+        self.envs = list(envs)
+        low = np.min([e.observation_space.low for e in envs], axis=0)
+        high = np.max([e.observation_space.high for e in envs], axis=0)
+        obs_space = spaces.Box(low, high, dtype=np.float32)
+        self._bounds = np.cumsum([0] + [e.num_envs for e in envs])
+        super().__init__(int(self._bounds[-1]), obs_space, envs[0].action_space)
+        self._actions = None
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        """Team ``i``'s copies are seeded from ``seed + 1000 * i`` (distinct paths per team)."""
+        out: list[int | None] = []
+        for i, e in enumerate(self.envs):
+            out += e.seed(None if seed is None else seed + 1000 * i)
+        return out
+
+    def reset(self) -> np.ndarray:
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return np.concatenate([e.reset() for e in self.envs])
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self):
+        obs, rew, done, infos = [], [], [], []
+        for e, a, b in zip(self.envs, self._bounds[:-1], self._bounds[1:]):
+            e.step_async(self._actions[a:b])
+            o, r, d, i = e.step_wait()
+            obs.append(o)
+            rew.append(r)
+            done.append(d)
+            infos += i
+        return np.concatenate(obs), np.concatenate(rew), np.concatenate(done), infos
+
+    def close(self) -> None:
+        for e in self.envs:
+            e.close()
+
+    def _split(self, indices):
+        for i in self._get_indices(indices):
+            k = int(np.searchsorted(self._bounds, i, side="right") - 1)
+            yield self.envs[k], int(i - self._bounds[k])
+
+    def get_attr(self, attr_name, indices=None):
+        return [e.get_attr(attr_name, [j])[0] for e, j in self._split(indices)]
+
+    def set_attr(self, attr_name, value, indices=None):
+        for e in self.envs:
+            e.set_attr(attr_name, value)
+
+    def env_method(self, method_name, *args, indices=None, **kwargs):
+        return [e.env_method(method_name, *args, indices=[j], **kwargs)[0]
+                for e, j in self._split(indices)]
 
     def env_is_wrapped(self, wrapper_class, indices=None):
         return [False for _ in self._get_indices(indices)]

@@ -66,6 +66,7 @@ from ..envs.core import (
     TransportCore,
     check_gantry_team,
 )
+from ..envs.describe import DESCRIPTION_BOUND, MAX_COORDS, description_names, robot_descriptions
 from ..envs.parts import copy_finite, observation
 from ..envs.transport import check_action
 from ..model.kernels import CLOSED
@@ -105,8 +106,15 @@ class TransportParallelEnv(ParallelEnv):
     _gantry_only = False
 
     def __init__(self, obs_mode: str = "local", max_cycles: int | None = None,
-                 render_mode: str | None = None, neighbours: int = 0, **config: Any) -> None:
+                 render_mode: str | None = None, neighbours: int = 0, describe: bool = False,
+                 **config: Any) -> None:
         self._name = self.metadata["name"]
+        if not isinstance(describe, (bool, np.bool_)):
+            raise ValueError(f"{self._name}: describe must be True or False, got {describe!r}")
+        if describe and obs_mode != "local":
+            raise ValueError(f"{self._name}: describe applies to obs_mode='local' (it replaces "
+                             "the local observation's one-hot agent id)")
+        self.describe = bool(describe)
         if isinstance(neighbours, bool) or not isinstance(neighbours, (int, np.integer)) or neighbours < 0:
             raise ValueError(f"{self._name}: neighbours must be an integer >= 0, got {neighbours!r}")
         if neighbours and obs_mode != "local":
@@ -145,21 +153,34 @@ class TransportParallelEnv(ParallelEnv):
             idx = [self.core.obs_index] * m
         else:
             idx = self._local_index()
-        self._index = idx
+        # the constant block after the features: the one-hot agent id, or (describe) the
+        # robot's description of itself and its team (cable_envs.envs.describe)
+        if self.describe:
+            self._tail = robot_descriptions(scen, self.config.v_max)
+            tail_names, tail_lo, tail_hi = description_names(), -DESCRIPTION_BOUND, DESCRIPTION_BOUND
+        else:
+            self._tail = np.eye(m, dtype=np.float32) if obs_mode == "local" else np.zeros((m, 0), np.float32)
+            tail_names, tail_lo, tail_hi = [f"is_{b.name}" for b in scen.movable_robots], 0.0, 1.0
         self._obs_spaces = {}
         self.observation_names = {}
         for i, a in enumerate(self.possible_agents):
-            extra = m if obs_mode == "local" else 0
-            low = np.concatenate([lo[idx[i]], np.zeros(extra)]).astype(np.float32)
-            high = np.concatenate([hi[idx[i]], np.ones(extra)]).astype(np.float32)
+            extra = self._tail.shape[1]
+            gap = idx[i] < 0  # a padded column (describe): always 0
+            low = np.where(gap, 0.0, lo[idx[i]])
+            high = np.where(gap, 0.0, hi[idx[i]])
+            low = np.concatenate([low, np.full(extra, tail_lo)]).astype(np.float32)
+            high = np.concatenate([high, np.full(extra, tail_hi)]).astype(np.float32)
             self._obs_spaces[a] = spaces.Box(low, high, dtype=np.float32)
-            self.observation_names[a] = [names[j] for j in idx[i]] + (
-                [f"is_{b.name}" for b in scen.movable_robots] if extra else [])
+            self.observation_names[a] = [names[j] if j >= 0 else "pad" for j in idx[i]] + (
+                tail_names if extra else [])
+            idx[i] = np.where(gap, 0, idx[i])  # read any column: the bounds clip it to 0
+        self._index = idx
         self._act_spaces = {a: spaces.Box(-1.0, 1.0, (sl.stop - sl.start,), np.float32)
                             for a, (_, sl) in zip(self.possible_agents, self._robots)}
         #: (longest observation, longest action): what one policy shared by every agent
         #: pads to (:func:`pad`; :class:`cable_envs.multi.sb3.SB3ParallelVecEnv`)
         self.padded_sizes = (max(sp.shape[0] for sp in self._obs_spaces.values()),
+                             MAX_COORDS if self.describe else
                              max(sp.shape[0] for sp in self._act_spaces.values()))
         #: PettingZoo's dicts of every agent's spaces (MARL libraries read these)
         self.observation_spaces = dict(self._obs_spaces)
@@ -168,7 +189,6 @@ class TransportParallelEnv(ParallelEnv):
         #: the global state for centralised critics: the single-agent env's observation
         self.state_space = spaces.Box(lo_s.astype(np.float32), hi_s.astype(np.float32),
                                       dtype=np.float32)
-        self._onehot = np.eye(m, dtype=np.float32)
         self._rng, _ = seeding.np_random(None)
         self._renderer = None
         self._cycles = 0
@@ -190,15 +210,18 @@ class TransportParallelEnv(ParallelEnv):
         near = self._nearest()
         for r, (j, sl) in enumerate(self._robots):
             own = list(range(sl.start, sl.stop))
+            # describe: every robot's coordinates padded to MAX_COORDS (-1: a padded column)
+            gaps = [-1] * (MAX_COORDS - len(own)) if self.describe else []
             # its neighbours' cables (angle or direction, length) whatever their kind
             cables = [j] + [self._robots[o][0] for o in near[r]]
-            parts = [np.arange(c), [c + i for i in own]
+            parts = [np.arange(c), [c + i for i in own] + gaps
                      + [c + d + per * jj + e for jj in cables for e in range(per)]
                      + [c + d + per * m + jj for jj in cables]]
             if core.probe_col >= 0:  # its base, then this robot's +r and -r per radius
                 parts.append([core.probe_col] + [core.probe_col + 1 + 2 * (r * d + i) + s
-                                                 for r in range(len(PROBE_RADII)) for i in own
-                                                 for s in (0, 1)])
+                                                 if i >= 0 else -1
+                                                 for r in range(len(PROBE_RADII))
+                                                 for i in own + gaps for s in (0, 1)])
             if core.ahead_col >= 0:
                 parts.append(np.arange(core.ahead_col, core.ahead_col + len(core.ahead_steps)))
             for _, cols in core.user_parts:  # a registered part is the team's: seen whole
@@ -240,7 +263,7 @@ class TransportParallelEnv(ParallelEnv):
         for i, a in enumerate(self.possible_agents):
             o = f[self._index[i]].astype(np.float32)
             if self.obs_mode == "local":
-                o = np.concatenate([o, self._onehot[i]])
+                o = np.concatenate([o, self._tail[i]])
             sp = self._obs_spaces[a]
             out[a] = np.clip(o, sp.low, sp.high)
         return out

@@ -24,13 +24,15 @@ from cable_envs.envs.config import EnvConfig
 from training.base.algos import ALGORITHMS, check_algo_kwargs
 from training.base.errors import ConfigError
 from training.protocol.eval_sets import parse_eval_trajectory
-from training.protocol.seeds import MAX_DEMOS, REPORT_ONLY
+from training.protocol.seeds import MAX_DEMOS, REPORT_ONLY, TEAM_SEED_RANGES
 
 __all__ = ["CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config",
            "load_config"]
 
 CONFIG_DIR = Path(__file__).parent.parent / "configs"
 MODES = ("single", "shared", "independent")  #: centralised; parameter-shared; one policy each
+#: [env] keys of transport_v0 alone (the single-agent env has no such option)
+MULTI_AGENT_ENV_KEYS = ("describe",)
 
 
 @dataclass
@@ -98,6 +100,17 @@ class SoupConfig:
 
 
 @dataclass
+class TeamsConfig:
+    """Drawn teams (``random:<seed>``) for one policy that acts for any team (issue 27.3).
+    Each is a seed range ``[start, stop)`` inside its use's range of
+    :data:`training.protocol.seeds.TEAM_SEED_RANGES`; [] (the default): the [env] scenario."""
+    #: the teams trained on; the run's ``n_envs`` copies of each step together
+    train: list[int] = field(default_factory=list)
+    #: the teams the best checkpoint is chosen on, each on every [eval] trajectory
+    validation: list[int] = field(default_factory=list)
+
+
+@dataclass
 class CheckpointConfig:
     every: int = 100_000  #: timesteps between checkpoints
     replay_buffer: bool = True  #: off-policy algorithms: keep the replay buffer for --resume
@@ -121,6 +134,7 @@ class TrainConfig:
     eval: EvalConfig = field(default_factory=EvalConfig)
     pretrain: PretrainConfig = field(default_factory=PretrainConfig)
     soup: SoupConfig = field(default_factory=SoupConfig)
+    teams: TeamsConfig = field(default_factory=TeamsConfig)
     checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
     source: str = field(default="<dict>", repr=False)
 
@@ -129,6 +143,18 @@ class TrainConfig:
         d.pop("source")
         return d
 
+    def team_names(self, use: str) -> list[str]:
+        """The drawn teams of ``use`` (``"train"`` or ``"validation"``) as scenario names."""
+        r = getattr(self.teams, use)
+        return [f"random:{s}" for s in range(*r)] if r else []
+
+    def for_team(self, scenario: str) -> TrainConfig:
+        """This config on one team: ``[env] scenario`` set to it (what a team's
+        demonstrations, plan cache and env are made from)."""
+        from dataclasses import replace
+
+        return replace(self, env={**self.env, "scenario": scenario})
+
     @property
     def env_config(self) -> EnvConfig:
         """``[env]`` resolved into the env's config (its problem, scenario and fingerprint
@@ -136,14 +162,17 @@ class TrainConfig:
         key = repr(sorted(self.env.items()))
         cached = self.__dict__.get("_env_config")
         if cached is None or cached[0] != key:
-            cached = (key, EnvConfig.from_kwargs(dict(self.env)))
+            # describe is the multi-agent env's own option (what its local observation holds)
+            cached = (key, EnvConfig.from_kwargs({k: v for k, v in self.env.items()
+                                                  if k not in MULTI_AGENT_ENV_KEYS}))
             self.__dict__["_env_config"] = cached
         return cached[1]
 
 
 TOP_KEYS = [f.name for f in fields(TrainConfig) if f.name != "source"]
 _TABLES = {"policy": PolicyConfig, "normalize": NormalizeConfig, "eval": EvalConfig,
-           "pretrain": PretrainConfig, "soup": SoupConfig, "checkpoint": CheckpointConfig}
+           "pretrain": PretrainConfig, "soup": SoupConfig, "teams": TeamsConfig,
+           "checkpoint": CheckpointConfig}
 
 
 def _check_type(where: str, key: str, value: Any, want: Any) -> None:
@@ -240,6 +269,7 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")
+    _validate_teams(cfg, bad)
     try:
         cfg.env_config  # noqa: B018 (resolved once here, where a bad [env] is reported)
     except ValueError as exc:
@@ -258,6 +288,32 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
                               "sets only (validation:, validation_fast:, validation_hard:, "
                               "validation_slow:)")
     return cfg
+
+
+def _validate_teams(cfg: TrainConfig, bad) -> None:
+    describe = cfg.env.get("describe", False)
+    if not isinstance(describe, bool):
+        raise bad("env.describe", f"must be true or false, got {describe!r}")
+    if describe and cfg.mode != "shared":
+        raise bad("env.describe", f"is the decentralised env's (mode = 'shared'), got mode "
+                  f"{cfg.mode!r}")
+    t = cfg.teams
+    for use in ("train", "validation"):
+        r = getattr(t, use)
+        lo, hi = TEAM_SEED_RANGES[use]
+        if r != [] and not (isinstance(r, list) and len(r) == 2 and all(
+                isinstance(v, int) and not isinstance(v, bool) for v in r)
+                and lo <= r[0] < r[1] <= hi):
+            raise bad(f"teams.{use}", f"must be a seed range [start, stop) inside its drawn "
+                      f"teams' range [{lo}, {hi}), got {r!r}")
+    if bool(t.train) != bool(t.validation):
+        raise bad("teams", "needs both train and validation (or neither)")
+    if t.train:
+        if not describe:
+            raise bad("teams", "trains one policy for many teams: it needs env.describe = true "
+                      "(a fixed-size observation that describes the team)")
+        if "scenario" in cfg.env:
+            raise bad("env.scenario", "must be unset in a [teams] run: the teams are drawn")
 
 
 def load_config(path_or_name: str | Path | dict, **overrides: Any) -> TrainConfig:

@@ -132,9 +132,12 @@ def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = N
     # file (init_from) weighs its new observations against exactly these
     counts = {k: float(v.obs_rms.count) for k, v in (vecnorms or {}).items() if v is not None}
     try:  # what the scenario is, whatever it was called (the benchmark matches on it)
-        fingerprint = cfg.env_config.problem.fingerprint()
+        fingerprint = None if cfg.teams.train else cfg.env_config.problem.fingerprint()
     except ValueError:
         fingerprint = None
+    if cfg.teams.train:  # one policy for any planar team (the benchmark runs it on each)
+        extra = {"teams": {"train": list(cfg.teams.train),
+                           "validation": list(cfg.teams.validation)}, **(extra or {})}
     return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,
             "scenario_fingerprint": fingerprint,
             "obs_count": counts, "models": list(models), "timesteps": int(timesteps), "env": dict(cfg.env),

@@ -116,6 +116,13 @@ def load_policies(folder: Path, scenario: Scenario, log=print) -> dict[str, Path
     want = scenario.fingerprint()
     for path in sorted(folder.glob("*.zip")):
         meta = load_bundle(path).meta  # a corrupt file raises, naming it
+        if meta.get("env", {}).get("describe"):  # a policy for any planar team (27.3)
+            if scenario.pose_dim != 3:
+                log(f"  skipping {path.name}: a policy for planar teams, {scenario.name!r} is "
+                    "spatial")
+                continue
+            found[path.stem] = path
+            continue
         trained_on = meta.get("env", {}).get("scenario", "paper")
         theirs = meta.get("scenario_fingerprint") or _fingerprint_of(trained_on, path)
         if theirs != want:  # by content: a scenario file is known by what it holds

@@ -8,7 +8,14 @@ from __future__ import annotations
 __all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "DEMO_SEED_BASE",
            "FAMILY_VALIDATION_SEED_BASE",
            "HARD_DEMO_SEED_BASE", "HELDOUT_SEED_BASE", "MAX_DEMOS", "REPORT_ONLY", "SEED_BASES",
-           "SLOW_LENGTH", "SLOW_PACE"]
+           "SLOW_LENGTH", "SLOW_PACE", "TEAM_SEED_RANGES"]
+
+#: the seeds of drawn teams (``random:<seed>``, :mod:`cable_envs.model.random_team`) by use,
+#: each ``[start, stop)``: a team-agnostic policy trains on the first range, chooses its
+#: checkpoints on the second, and is reported on the third (and on the built-in teams, which
+#: no range holds) once
+TEAM_SEED_RANGES = {"train": (0, 100_000), "validation": (100_000, 200_000),
+                    "heldout": (1_000_000, 2_000_000)}
 
 #: seeds of the random trajectories a spec ``"validation:k"`` / ``"test:k"`` names. Training
 #: draws its trajectories from the run's seed stream, never from these.

@@ -65,20 +65,23 @@ def _planner(cfg):
     return make_planner_on_grid(p.expert, p.dp_points)
 
 
-def _demo_paths(cfg, core) -> list[tuple[str, int, np.ndarray]]:
+def _demo_paths(cfg, core, share: tuple[int, int] = (0, 1)) -> list[tuple[str, int, np.ndarray]]:
     """Every demonstration's ``(label, seed, trajectory)``: the random smooth stream, then
-    the hard one (cheap to draw: planning them is the slow part)."""
+    the hard one (cheap to draw: planning them is the slow part). ``share = (i, n)``: the
+    ``i``-th of ``n`` shares of both streams (every ``n``-th path; a [teams] run's team
+    ``i`` of ``n``)."""
     p = cfg.pretrain
     T = core.config.trajectory_length
     out = []
     smooth = random_smooth_spatial if core.spatial else random_smooth
-    for k in range(p.demos):
+    i, n = share
+    for k in range(i, p.demos, n):
         seed = DEMO_SEED_BASE + 10_000 * cfg.seed + k
         out.append(("", seed, smooth(seed, T, core.config.dt, core.scenario.arena,
                                      core.config.payload_max_speed,
                                      core.config.payload_max_turn_rate,
                                      tempo=core.config.payload_tempo)))
-    for seed in hard_demo_seeds(cfg.seed, p.hard_demos, core.spatial):
+    for seed in hard_demo_seeds(cfg.seed, p.hard_demos, core.spatial)[i::n]:
         out.append(("hard ", seed, validate_trajectory(_hard_path(seed, core.spatial),
                                                       core.scenario.arena,
                                                       f"hard demonstration {seed}")))
@@ -112,8 +115,8 @@ def plan_demo(job: tuple) -> tuple[dict, np.ndarray]:
     return data, plans[0][1]
 
 
-def collect_demos(cfg, log=print, plans: list | None = None, executor=None
-                  ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def collect_demos(cfg, log=print, plans: list | None = None, executor=None,
+                  share: tuple[int, int] = (0, 1)) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``{model key: (observations, expert actions)}`` over ``cfg.pretrain.demos`` trajectories.
 
     With a list ``plans``, each demonstration's ``(trajectory, expert positions (T, m),
@@ -130,7 +133,7 @@ def collect_demos(cfg, log=print, plans: list | None = None, executor=None
     cache = PlanCache(p.plan_cache, cfg) if p.plan_cache else None
     if cache is not None and cache.loaded:
         log(f"  plan cache {cache.path}: {cache.loaded} plans")
-    paths = _demo_paths(cfg, core)
+    paths = _demo_paths(cfg, core, share)
     ready: dict[int, tuple[dict, np.ndarray]] = {}  #: seed -> a demonstration planned remotely
     if executor is not None and executor.name != "serial":
         todo = [(seed, traj) for _, seed, traj in paths

@@ -118,10 +118,20 @@ class Run:
         self.save_best = True  #: write policy.zip at each new best (a soup writes its average)
         self.checkpoints = True  #: write checkpoint.zip periodically
         self.evaluate_first = False  #: eval.csv's first row: the warm start before RL
-        self.tasks = make_eval_tasks(cfg.eval.trajectories, cfg.env_config.problem)
+        self.tasks = self._eval_tasks(cfg)
         self._warned_tb = False
         self.t0 = time.perf_counter()
         self.bar = _Progress(0, 0, False, "")
+
+    @staticmethod
+    def _eval_tasks(cfg: TrainConfig) -> list:
+        """The validation tasks: every [eval] trajectory on the scenario, or on each
+        validation team of a [teams] run."""
+        teams = cfg.team_names("validation")
+        if not teams:
+            return make_eval_tasks(cfg.eval.trajectories, cfg.env_config.problem)
+        return [t for team in teams
+                for t in make_eval_tasks(cfg.eval.trajectories, cfg.for_team(team).env_config.problem)]
 
     # ------------------------------------------------------------ building
     def keys(self) -> list[str]:

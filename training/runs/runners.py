@@ -62,6 +62,12 @@ class SharedRunner(Runner):
     def raw_env(self, cfg, key: str, run) -> Any:
         from training.runs.vec_envs import ParallelEnvVecEnv, make_parallel_envs
 
+        teams = cfg.team_names("train")
+        if teams:  # one policy for every drawn team: n_envs copies of each, side by side
+            from cable_envs.multi.sb3 import SB3TeamsVecEnv
+
+            return SB3TeamsVecEnv([ParallelEnvVecEnv(make_parallel_envs(
+                cfg.n_envs, cfg.for_team(t).env)) for t in teams])
         return ParallelEnvVecEnv(make_parallel_envs(cfg.n_envs, cfg.env))
 
 

@@ -71,7 +71,19 @@ def clone_expert(run) -> None:
     cfg, p = run.cfg, run.cfg.pretrain
     run.log(f"{cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
     plans: list = []
-    demos = collect_demos(cfg, run.log, plans, run.executor)
+    teams = cfg.team_names("train")
+    if teams:  # the demonstrations dealt out over the teams, every team a share of each stream
+        demos = {}
+        for i, team in enumerate(teams):
+            run.log(f"  team {team} ({i + 1}/{len(teams)})")
+            got = collect_demos(cfg.for_team(team), run.log, plans, run.executor,
+                                share=(i, len(teams)))
+            for key, (obs, act) in got.items():
+                old = demos.get(key)
+                demos[key] = (obs, act) if old is None else (np.concatenate([old[0], obs]),
+                                                             np.concatenate([old[1], act]))
+    else:
+        demos = collect_demos(cfg, run.log, plans, run.executor)
     for key, (obs, act) in demos.items():
         loss = pretrain_policy(run.models[key], run.vecnorms[key], obs, act, cfg, run.log)
         run.state.setdefault("pretrain_mse", {})[key] = loss

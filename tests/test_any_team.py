@@ -1,0 +1,287 @@
+"""One policy for any team (issue 27.3): drawn teams, the team-describing observation, a
+[teams] training run and its policy on teams it never saw."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+import tomllib
+
+from cable_envs.envs.describe import DESCRIPTION_SIZE, description_names, robot_descriptions
+from cable_envs.model import load_scenario
+from cable_envs.model.random_team import random_team, random_team_table, random_team_toml
+from cable_envs.multi import transport_v0
+
+OBS = ["pose", "path", "q", "cables", "tf", "probe", "ahead"]
+
+
+# ------------------------------------------------------------------ drawn teams
+def test_a_drawn_team_is_a_pure_function_of_its_seed():
+    a, b = random_team(7), load_scenario("random:7")
+    assert a.fingerprint() == b.fingerprint()
+    assert random_team(8).fingerprint() != a.fingerprint()
+
+
+def test_drawn_teams_follow_the_documented_distribution():
+    sizes, kinds = set(), {}
+    for seed in range(60):
+        s = random_team(seed)
+        sizes.add(s.num_robots)
+        for r in s.robots:
+            kinds[r.kind] = kinds.get(r.kind, 0) + 1
+        assert 4 <= s.num_robots <= 6
+        assert sum(r.kind != "fixed" for r in s.robots) >= 2
+        # accepted only where the team holds the payload at the centre, every robot mid-range
+        assert s.tension_factor(np.zeros(3), s.q_mid)[0] >= 0.05
+        # every winch on the frame (an edge: |x| = 1 or |y| = 1 for rails and fixed winches)
+        w = s.winch_positions(s.q_mid)
+        assert np.all(np.abs(w) <= 1.0 + 1e-9)
+        assert len(np.unique(s.attachments.round(9), axis=0)) == s.num_robots  # one vertex each
+    assert sizes == {4, 5, 6}
+    assert set(kinds) == {"gantry", "mobile", "fixed"}
+    assert kinds["gantry"] > kinds["mobile"] > kinds["fixed"]  # 0.45 > 0.35 > 0.2
+
+
+def test_a_drawn_team_saved_as_toml_loads_as_the_same_team(tmp_path):
+    path = tmp_path / "team.toml"
+    path.write_text(random_team_toml(11))
+    assert tomllib.loads(path.read_text()) == random_team_table(11)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert load_scenario(path).fingerprint() == random_team(11).fingerprint()
+
+
+def test_a_drawn_teams_tf_agrees_with_highs_and_its_pulling_map_with_the_winches():
+    """The model on drawn teams (4 to 6 cables, every kind): the env kernels' TF against
+    scipy's HiGHS, and each pulling-map column against the winch and attachment points."""
+    from cable_envs.model import tension_factor
+
+    from .conftest import random_configs
+
+    for seed in (0, 1, 2, 3):
+        s = random_team(seed)
+        poses, base = random_configs(s, 300, seed=seed, spread=0.3)
+        poses[:, 2] *= 0.3
+        P = s.pulling_map(poses, base)
+        ours, highs = tension_factor(P), tension_factor(P, method="highs")
+        assert np.array_equal(ours > 0, highs > 0)
+        np.testing.assert_allclose(ours, highs, atol=1e-7)
+        ours_env = s.tension_factor(poses, base)
+        np.testing.assert_allclose(ours_env, ours, atol=1e-9)
+        # column j in the payload frame: the unit cable direction from the attachment to the
+        # winch, and its moment about the COM (paper eq. 10-12)
+        k = 5
+        w = s.winch_positions(base[k])
+        c, sn = np.cos(poses[k, 2]), np.sin(poses[k, 2])
+        R = np.array([[c, -sn], [sn, c]])
+        a = s.attachments
+        u = (w - (poses[k, :2] + a @ R.T)) @ R  # world direction, then R^T
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        np.testing.assert_allclose(P[k, :2].T, u, atol=1e-9)
+        np.testing.assert_allclose(P[k, 2], a[:, 0] * u[:, 1] - a[:, 1] * u[:, 0], atol=1e-9)
+
+
+def test_the_team_seed_ranges_never_meet():
+    from training.protocol.seeds import TEAM_SEED_RANGES
+
+    spans = sorted(TEAM_SEED_RANGES.values())
+    assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))
+
+
+@pytest.mark.parametrize("name, match", [("random:x", "random:<seed>"),
+                                         ("random:-1", "random:<seed>"),
+                                         ("random:", "random:<seed>")])
+def test_a_bad_drawn_team_name_is_named(name, match):
+    with pytest.raises(ValueError, match=match):
+        load_scenario(name)
+
+
+# ------------------------------------------------------------------ the description
+def test_the_description_holds_each_robots_geometry():
+    s = load_scenario("mixed")
+    d = robot_descriptions(s, 0.5)
+    names = description_names()
+    assert d.shape == (3, DESCRIPTION_SIZE) == (3, len(names))
+    col = {n: i for i, n in enumerate(names)}
+    a, b, c = d  # gantry A, mobile base B, gantry C (the fixed winch D is not an agent)
+    assert a[col["kind_gantry"]] == 1 and a[col["kind_mobile"]] == 0
+    assert b[col["kind_mobile"]] == 1
+    # mixed.toml: A's rail from (-0.5, -1) along +x, 1 m; B's strip x in [0.8, 1], y in [-0.6, 0.6]
+    np.testing.assert_allclose(a[[col["reach0_lo_x"], col["reach0_lo_y"], col["reach0_hi_x"],
+                                  col["reach0_hi_y"]]], [-0.5, -1.0, 0.5, -1.0], atol=1e-6)
+    assert np.all(a[[col[f"reach1_{e}"] for e in ("lo_x", "lo_y", "hi_x", "hi_y")]] == 0)
+    np.testing.assert_allclose(b[[col["reach0_lo_x"], col["reach0_hi_x"], col["reach1_lo_y"],
+                                  col["reach1_hi_y"]]], [0.8, 1.0, -0.6, 0.6], atol=1e-6)
+    np.testing.assert_allclose(b[[col["reach0_lo_y"], col["reach1_lo_x"]]], [0.0, 0.9], atol=1e-6)
+    np.testing.assert_allclose(a[[col["attach_x"], col["attach_y"]]], s.attachments[0], atol=1e-6)
+    assert a[col["rate0"]] == 1 and a[col["rate1"]] == 0
+    assert math.isclose(a[col["team_size"]], 4 / 6, rel_tol=1e-6)
+    # A (bottom) sees, counter-clockwise: B (right), C (top), D (left, fixed), then nothing
+    w = s.winch_positions(s.q_mid)
+    for i, (j, movable) in enumerate([(1, 1), (2, 1), (3, 0)]):
+        got = a[[col[f"other{i}_{e}"] for e in ("present", "movable", "winch_x", "winch_y",
+                                                  "attach_x", "attach_y")]]
+        np.testing.assert_allclose(got, [1, movable, *w[j], *s.attachments[j]], atol=1e-6)
+    assert np.all(a[[col[n] for n in names if n.startswith("other3_")]] == 0)
+
+
+def test_every_team_observes_one_size_and_the_padding_is_zero():
+    sizes = set()
+    for name in ("paper", "mixed", "mobile", "paper6", "random:3", "random:4"):
+        env = transport_v0.parallel_env(scenario=name, describe=True, obs_include=OBS)
+        obs, _ = env.reset(seed=1)
+        plain = transport_v0.parallel_env(scenario=name, obs_include=OBS)
+        ref, _ = plain.reset(seed=1)
+        for a, o in obs.items():
+            sizes.add(o.shape)
+            assert env.observation_space(a).contains(o)
+            names = env.observation_names[a]
+            pads = [i for i, n in enumerate(names) if n == "pad"]
+            assert np.all(o[pads] == 0)
+            # the dynamic columns are the plain local observation's, in the same order
+            kept = [n for n in names if n != "pad" and n not in description_names()]
+            pn = plain.observation_names[a]
+            np.testing.assert_array_equal(o[[names.index(n) for n in kept]],
+                                          ref[a][[pn.index(n) for n in kept]])
+        assert env.padded_sizes[1] == 2
+    assert len(sizes) == 1
+
+
+def test_the_described_batch_equals_the_parallel_env_step_for_step():
+    batch = transport_v0.vector_env(2, scenario="random:5", describe=True, obs_include=OBS,
+                                    trajectory_length=10)
+    envs = [transport_v0.parallel_env(scenario="random:5", describe=True, obs_include=OBS,
+                                      trajectory_length=10) for _ in range(2)]
+    bo, _ = batch.reset(seed=3)
+    pos = [e.reset(seed=3 + i)[0] for i, e in enumerate(envs)]
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        for g, names in batch.groups.items():
+            for j, a in enumerate(names):
+                for i in range(2):
+                    np.testing.assert_array_equal(bo[g][i, j], pos[i][a])
+        acts = {g: rng.uniform(-1, 1, (2, *batch.action_spaces[g].shape)) for g in batch.groups}
+        bo, *_ = batch.step(acts)
+        for i, e in enumerate(envs):
+            pos[i] = e.step({a: acts[g][i, j] for g, names in batch.groups.items()
+                             for j, a in enumerate(names)})[0]
+
+
+def test_the_described_env_passes_the_pettingzoo_suite():
+    from pettingzoo.test import parallel_api_test
+
+    parallel_api_test(transport_v0.parallel_env(scenario="random:2", describe=True,
+                                                trajectory_length=20), num_cycles=30)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"describe": True, "obs_mode": "global"}, "describe applies to obs_mode='local'"),
+    ({"describe": "yes"}, "describe must be True or False"),
+    ({"describe": True, "scenario": "masts8"}, "planar"),
+])
+def test_bad_describe_options_are_named(kw, match):
+    with pytest.raises(ValueError, match=match):
+        transport_v0.parallel_env(**kw)
+
+
+# ------------------------------------------------------------------ training on many teams
+pytest.importorskip("stable_baselines3")
+
+
+def _teams_cfg(**teams):
+    from training.base.config import load_config
+
+    cfg = load_config("any_team_bc", total_timesteps=256, n_envs=1)
+    cfg.env["trajectory_length"] = 12
+    cfg.eval.every = cfg.checkpoint.every = 128
+    cfg.eval.trajectories = ["validation:0"]
+    cfg.policy.net_arch, cfg.policy.actor_arch = [16, 16], [8]
+    cfg.pretrain.demos, cfg.pretrain.hard_demos, cfg.pretrain.epochs = 2, 0, 2
+    cfg.pretrain.expert, cfg.pretrain.expert_rivals = "greedy", []
+    cfg.pretrain.plan_cache = ""
+    cfg.teams.train, cfg.teams.validation = teams.get("train", [0, 2]), [100_000, 100_001]
+    cfg.algo_kwargs.update(n_steps=16, batch_size=32, n_epochs=2)
+    return cfg
+
+
+@pytest.mark.parametrize("edit, match", [
+    ("[teams]\ntrain = [0, 2]\nvalidation = [0, 1]\n", r"teams.validation .*\[100000, 200000\)"),
+    ("[teams]\ntrain = [100000, 100002]\nvalidation = [100000, 100001]\n", "teams.train"),
+    ("[teams]\ntrain = [0, 2]\n", "needs both train and validation"),
+])
+def test_bad_teams_tables_are_named(tmp_path, edit, match):
+    from training.base.config import CONFIG_DIR, ConfigError, load_config
+
+    text = (CONFIG_DIR / "any_team_bc.toml").read_text()
+    head, _, tail = text.partition("[teams]")
+    tail = tail.split("[checkpoint]", 1)[1]
+    path = tmp_path / "bad.toml"
+    path.write_text(head + edit + "\n[checkpoint]" + tail)
+    with pytest.raises(ConfigError, match=match):
+        load_config(path)
+
+
+def test_teams_need_the_described_observation_and_no_scenario(tmp_path):
+    from training.base.config import CONFIG_DIR, ConfigError, load_config
+
+    text = (CONFIG_DIR / "any_team_bc.toml").read_text()
+    line = "\ndescribe = true"
+    for old, new, match in [(line, "\ndescribe = false", "needs env.describe"),
+                            (line, line + '\nscenario = "paper"', "env.scenario must be unset"),
+                            ('mode = "shared"', 'mode = "single"', "env.describe")]:
+        path = tmp_path / "bad.toml"
+        path.write_text(text.replace(old, new, 1))
+        with pytest.raises(ConfigError, match=match):
+            load_config(path)
+
+
+def test_the_demonstrations_are_dealt_out_over_the_teams():
+    from training.runs.imitation import _demo_paths
+
+    cfg = _teams_cfg()
+    cfg.pretrain.demos, cfg.pretrain.hard_demos = 7, 3
+    core = transport_v0.parallel_env(scenario="random:0", describe=True,
+                                     trajectory_length=12).core
+    whole = [seed for _, seed, _ in _demo_paths(cfg, core)]
+    shares = [[seed for _, seed, _ in _demo_paths(cfg, core, (i, 3))] for i in range(3)]
+    assert sorted(sum(shares, [])) == sorted(whole) and len(set(whole)) == 10
+
+
+def test_a_teams_run_gives_one_policy_that_acts_for_teams_it_never_saw(tmp_path):
+    from agents import make_task, rollout
+    from cable_envs.multi.sb3 import SB3TeamsVecEnv
+    from training.base.policy_file import load_bundle, planner_from_file
+    from training.evaluation.benchmark import load_policies
+    from training.runs.runners import RUNNERS
+    from training.runs.train import train
+
+    cfg = _teams_cfg()
+    venv = RUNNERS["shared"].raw_env(cfg, "shared", None)
+    assert isinstance(venv, SB3TeamsVecEnv)
+    agents = [len(transport_v0.parallel_env(scenario=f"random:{s}").possible_agents)
+              for s in (0, 1)]
+    assert venv.num_envs == sum(agents)
+    o = venv.reset()
+    assert o.shape == (venv.num_envs, venv.observation_space.shape[0])
+    train(cfg, tmp_path, progress=False, log=lambda *a: None)
+    meta = load_bundle(tmp_path / "policy.zip").meta
+    assert meta["teams"] == {"train": [0, 2], "validation": [100_000, 100_001]}
+    assert meta["scenario_fingerprint"] is None and meta["env"]["describe"] is True
+    for team in ("paper", "mixed", "mobile"):  # built-in teams, never trained on
+        res = rollout(planner_from_file(tmp_path / "policy.zip"),
+                      make_task("line", team, T=12))
+        assert np.isfinite(res.metrics.mean_tf) and -1.0 <= res.metrics.mean_tf <= 1.0
+    # the benchmark offers it on any planar team, not on a spatial one
+    notes: list[str] = []
+    assert "policy" in load_policies(tmp_path, load_scenario("mixed"), notes.append)
+    assert load_policies(tmp_path, load_scenario("masts8"), notes.append) == {}
+    assert any("planar" in n for n in notes)
+
+
+def test_teams_of_other_sizes_are_refused_side_by_side():
+    from cable_envs.multi.sb3 import SB3ParallelVecEnv, SB3TeamsVecEnv
+
+    with pytest.raises(ValueError, match="describe=True"):
+        SB3TeamsVecEnv([SB3ParallelVecEnv.make(1, scenario="paper"),
+                        SB3ParallelVecEnv.make(1, scenario="mixed")])
