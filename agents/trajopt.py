@@ -246,11 +246,19 @@ class TrajOptPlanner(Planner):
         t0 = time.perf_counter()
         offered = self._offered.pop(id(task), {})
         starts: dict[str, NDArray] = {}
-        for name in self.rivals:
+        for name in self.rivals:  # the DP last: it takes the best of the others' plans
             if name in offered:
                 starts[name] = offered[name]
-            elif name != "dp" or dp_refusal(task, self.points) is None:
+            elif name != "dp":
                 starts[name] = make_planner_on_grid(name, self.points).plan(task).q
+        if "dp" in self.rivals and "dp" not in offered and dp_refusal(task, self.points) is None:
+            # its rivals are this planner's (the default: the DP's own), offered as made, so
+            # a cheap set of starts never runs a costly planner inside the DP
+            from .dp import DPPlanner
+
+            dp = DPPlanner(points=self.points, rivals=tuple(r for r in self.rivals if r != "dp"))
+            dp.offer(task, dict(starts))
+            starts = {"dp": dp.plan(task).q, **starts}
         for name, plan in offered.items():
             if name not in starts and plan.shape == (task.T, task.m):
                 starts[name] = plan

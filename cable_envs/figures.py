@@ -156,6 +156,28 @@ FIGURES: dict[str, Callable[..., list[Path]]] = {
 }
 
 
+def teams_figure(names: list[str], out: str | Path, cols: int = 4) -> Path:
+    """Each team of ``names`` (built-in, ``random:<seed>`` or a TOML path) drawn with every
+    robot mid-range and the payload at the centre, in a grid; returns the PNG written."""
+    plt = pyplot()
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, min(cols, len(names)), figsize=(3 * min(cols, len(names)),
+                                                                   3.2 * rows), squeeze=False)
+    for ax, name in zip(axes.flat, names):
+        s = load_scenario(name)
+        draw_configuration(ax, s, np.zeros(3), s.q_mid, title=f"{name}: " + " ".join(
+            sorted({r.kind for r in s.robots})))
+        ax.set_xticks([])
+        ax.set_yticks([])
+    for ax in list(axes.flat)[len(names):]:
+        ax.axis("off")
+    fig.tight_layout()
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    path = save_figure(fig, out, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def make_figures(out: str | Path = "results/figures", scenario: str | Scenario = "paper",
                  which: list[str] | None = None, log=print, trajectory="paper",
                  figures: dict[str, Callable[..., list[Path]]] | None = None) -> list[Path]:

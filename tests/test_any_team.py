@@ -97,6 +97,17 @@ def test_a_bad_drawn_team_name_is_named(name, match):
         load_scenario(name)
 
 
+def test_the_team_command_prints_a_drawn_team_and_draws_teams(tmp_path, capsys):
+    from cable_cli.main import main
+
+    assert main(["team", "random:4"]) == 0
+    assert tomllib.loads(capsys.readouterr().out) == random_team_table(4)
+    assert main(["team", "mixed", "random:4", "--png", str(tmp_path / "t.png")]) == 0
+    assert (tmp_path / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["team", "random:four"]) == 2
+    assert "random:<seed>" in capsys.readouterr().err
+
+
 # ------------------------------------------------------------------ the description
 def test_the_description_holds_each_robots_geometry():
     s = load_scenario("mixed")
@@ -277,6 +288,20 @@ def test_a_teams_run_gives_one_policy_that_acts_for_teams_it_never_saw(tmp_path)
     assert "policy" in load_policies(tmp_path, load_scenario("mixed"), notes.append)
     assert load_policies(tmp_path, load_scenario("masts8"), notes.append) == {}
     assert any("planar" in n for n in notes)
+    # the report, team by team: the policy beside cascaded, the team's own and the best plan
+    import csv
+
+    from training.evaluation.any_team import any_team_report, expand_teams
+
+    assert expand_teams(["paper", "random:3-5"]) == ["paper", "random:3", "random:4", "random:5"]
+    text = any_team_report(tmp_path / "policy.zip", ["mixed"], ["line"], out=tmp_path / "rep",
+                           log=lambda *a: None)
+    rows = list(csv.DictReader(open(tmp_path / "rep" / "any_team.csv")))
+    tf = {r["method"]: float(r["mean_tf"]) for r in rows}
+    assert set(tf) == {"policy", "cascaded", "mixed_ppo_bc", "mixed_ma_shared_bc", "trajopt"}
+    assert tf["trajopt"] >= max(tf.values()) - 1e-12  # it starts from every plan
+    line = next(x for x in text.splitlines() if x.startswith("| `mixed`"))
+    assert f"| {tf['policy'] / tf['cascaded']:.2f} |" in line
 
 
 def test_teams_of_other_sizes_are_refused_side_by_side():

@@ -107,6 +107,28 @@ def test_the_planner_beats_every_start_and_takes_offered_plans():
     assert p.info["value"] >= plan_value(task, mine) - 1e-12
 
 
+def test_its_dp_start_takes_its_rivals_and_no_other_planner(monkeypatch):
+    """The DP start is the DP whose rivals are the optimiser's: by default the DP's own (so
+    its start is the DP planner's plan), and with cheap rivals no costly planner runs."""
+    from agents.dp import DPPlanner
+    from agents.receding import RecedingHorizonPlanner
+
+    task = make_task("line", "paper", T=12)
+    p = TrajOptPlanner(starts=1, iterations=5)
+    p.reset(task)
+    dp = rollout(DPPlanner(points=31), task).plan.q
+    assert p.info["start_values"]["dp"] == plan_value(task, dp)
+
+    def refuse(*a, **k):
+        raise AssertionError("the receding horizon ran")
+
+    monkeypatch.setattr(RecedingHorizonPlanner, "reset", refuse)
+    cheap = TrajOptPlanner(rivals=("dp", "greedy", "static"), starts=1, iterations=5)
+    cheap.reset(task)
+    assert set(cheap.info["start_values"]) == {"dp", "greedy", "static"}
+    assert cheap.info["start_values"]["dp"] >= max(cheap.info["start_values"].values()) - 1e-12
+
+
 @pytest.mark.parametrize("kw, msg", [({"rivals": ("trajopt",)}, "rivals must be other"),
                                       ({"rivals": ("nope",)}, "rivals must be other"),
                                       ({"starts": 0}, "starts must be an integer >= 1"),

@@ -385,10 +385,11 @@ def run_case(job: tuple) -> dict[str, Result]:
     return _run_methods(_planners(methods, dp_points, pol), methods, case.task)
 
 
-def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -> dict[str, Result]:
+def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task,
+                 ceiling: bool = True) -> dict[str, Result]:
     """Every method on ``task``; the DP and then the trajectory optimiser last, each
     starting from every plan made before it (the policies' too); and the velocity-free
-    ceiling (under ``"ceiling"``)."""
+    ceiling (under ``"ceiling"``, unless ``ceiling=False``)."""
     later = [m for m in ("dp", BEST) if m in methods]
     res: dict = {m: rollout(planners[m], task) for m in methods if m not in later}
     for m in later:
@@ -397,7 +398,8 @@ def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task) -
             p.offer(task, {k: r.plan.q for k, r in res.items()})
         res[m] = rollout(p, task)
     out = {m: res[m] for m in methods}
-    out["ceiling"] = velocity_free_ceiling(task)
+    if ceiling:
+        out["ceiling"] = velocity_free_ceiling(task)
     return out
 
 

@@ -1,0 +1,144 @@
+"""``python -m training.evaluation.any_team``: one policy for any team, team by team.
+
+Runs the benchmark's cases on each team (a built-in name, a drawn team ``random:<seed>``
+or a range ``random:<a>-<b>``) with the policy, the planners asked for and, where the team
+has them, its own shipped policies, then the best plan found (``trajopt`` from all their
+plans); then prints one table: per team, each method's mean TF and the policy's ratio to
+the cascaded optimisation, to the best team-specific policy and to the best plan.
+
+    python -m training.evaluation.any_team --policy training/policies/any_team_bc.zip \\
+        --teams mixed mobile random:1000000-1000007 --trajectories heldout:0-7 --seeds 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cable_envs.io import atomic_write_text, write_csv
+from cable_envs.model import load_scenario
+from training.evaluation.benchmark import (
+    BEST,
+    PLANNER_METHODS,
+    POLICY_DIR,
+    _planners,
+    _run_methods,
+    load_policies,
+    make_cases,
+)
+from training.evaluation.compare import expand_set
+
+__all__ = ["any_team_report", "expand_teams"]
+
+
+def expand_teams(specs: list[str]) -> list[str]:
+    """Team specs with ranges spelt out: ``random:5-7`` is ``random:5 random:6 random:7``."""
+    out = []
+    for spec in specs:
+        head, _, tail = spec.rpartition("-")
+        if spec.startswith("random:") and head and tail.isdigit():
+            lo = head.removeprefix("random:")
+            if not lo.isdigit() or int(lo) > int(tail):
+                raise ValueError(f"--teams: {spec!r} is not a range random:<a>-<b> with a <= b")
+            out += [f"random:{k}" for k in range(int(lo), int(tail) + 1)]
+        else:
+            out.append(spec)
+    return out
+
+
+def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str], seeds: int = 1,
+                    methods: list[str] | None = None, out: str | Path = "results/any_team",
+                    own_policies: str | Path = POLICY_DIR, log=print) -> str:
+    """The report (see the module); returns its markdown, also written to
+    ``<out>/any_team.md`` with every case in ``<out>/any_team.csv``."""
+    policy = Path(policy)
+    if not policy.is_file():
+        raise ValueError(f"--policy: {policy} is not a policy file")
+    name = policy.stem
+    methods = list(methods or ["cascaded"])
+    bad = [m for m in methods if m not in PLANNER_METHODS or m == BEST]
+    if bad:
+        raise ValueError(f"--methods: {bad} are not planners {[m for m in PLANNER_METHODS if m != BEST]}"
+                         f" ({BEST} always runs last)")
+    out = Path(out)
+    rows, table = [], []
+    t0 = time.perf_counter()
+    for k, team in enumerate(teams, 1):
+        scen = load_scenario(team)
+        own = {m: p for m, p in load_policies(Path(own_policies), scen, lambda *a: None).items()
+               if m != name and not _is_any_team(p)}
+        pol = {name: policy, **own}
+        run = [*methods, name, *own, BEST]
+        log(f"[{k}/{len(teams)}] {team}: {name}, {' '.join(methods)}"
+            + (f", its own {' '.join(own)}" if own else ""))
+        score: dict[str, list[float]] = {m: [] for m in run}
+        for case in make_cases(trajectories, seeds, scen):
+            res = _run_methods(_planners(run, 21, pol), run, case.task, ceiling=False)
+            for m in run:
+                mt = res[m].metrics
+                score[m].append(mt.mean_tf)
+                rows.append([team, case.trajectory, case.seed, m, mt.mean_tf,
+                             mt.closure_fraction, mt.ms_per_decision])
+        means = {m: float(np.mean(v)) for m, v in score.items()}
+        table.append((team, means, list(own)))
+        log(f"  {name} {means[name]:.3f}, "
+            + ", ".join(f"{m} {means[m]:.3f}" for m in [*methods, *own, BEST])
+            + f" ({time.perf_counter() - t0:.0f} s)")
+    write_csv(out / "any_team.csv", ["team", "trajectory", "seed", "method", "mean_tf",
+                                     "closure_fraction", "ms_per_decision"], rows)
+    lines = [f"# `{name}` on each team", "",
+             f"{len(trajectories)} paths x {seeds} start(s) a team ({' '.join(trajectories)}). "
+             f"Mean TF; the ratios are `{name}`'s mean TF over each reference's. Best plan: "
+             f"`{BEST}` from every plan here (the DP and the ceiling are left out: on six "
+             "variables they take minutes a case).", "",
+             f"| team | `{name}` | cascaded | best team policy | best plan | x cascaded | "
+             "x team policy | x best plan |", "|---|---|---|---|---|---|---|---|"]
+    for team, m, own in table:
+        mine = m[name]
+        best_own = max(own, key=m.get) if own else None
+        casc = m.get("cascaded", float("nan"))
+        lines.append(f"| `{team}` | {mine:.3f} | {casc:.3f} | "
+                     + (f"{m[best_own]:.3f} (`{best_own}`)" if best_own else "-")
+                     + f" | {m[BEST]:.3f} | {mine / casc:.2f} | "
+                     + (f"{mine / m[best_own]:.2f}" if best_own else "-")
+                     + f" | {mine / m[BEST]:.2f} |")
+    beats = sum(m[name] > m.get("cascaded", np.inf) for _, m, _ in table)
+    lines += ["", f"Above cascaded on {beats} of {len(table)} teams. Wall time "
+              f"{time.perf_counter() - t0:.0f} s.", ""]
+    text = "\n".join(lines)
+    atomic_write_text(out / "any_team.md", text)
+    log(text)
+    return text
+
+
+def _is_any_team(path: Path) -> bool:
+    from training.base.policy_file import load_bundle
+
+    return bool(load_bundle(path).meta.get("env", {}).get("describe"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.evaluation.any_team",
+                                description=__doc__.split("\n\n")[0])
+    p.add_argument("--policy", required=True, help="the policy file (trained with describe)")
+    p.add_argument("--teams", nargs="+", required=True,
+                   help="built-in names, random:<seed>, random:<a>-<b>")
+    p.add_argument("--trajectories", nargs="+", required=True,
+                   help="trajectory specs; validation:0-7 style ranges are spelt out")
+    p.add_argument("--seeds", type=int, default=1, help="starts per path (seed 0: mid-range)")
+    p.add_argument("--methods", nargs="+", default=["cascaded"], help="planners beside it")
+    p.add_argument("--out", default="results/any_team")
+    p.add_argument("--own-policies", default=str(POLICY_DIR),
+                   help="folder of the teams' own policies (compared where they exist)")
+    args = p.parse_args(argv)
+    trajs = [t for spec in args.trajectories for t in expand_set(spec)]
+    any_team_report(args.policy, expand_teams(args.teams), trajs, args.seeds, args.methods,
+                    args.out, args.own_policies)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
