@@ -39,6 +39,19 @@ def test_drawn_teams_follow_the_documented_distribution():
         assert np.all(np.abs(w) <= 1.0 + 1e-9)
         assert len(np.unique(s.attachments.round(9), axis=0)) == s.num_robots  # one vertex each
     assert sizes == {4, 5, 6}
+    # a kept team holds where the paths go: closure at mid-range or one of 511 fresh
+    # configurations for most poses x, y in {-0.3, 0, 0.3}, phi in {-0.5, 0, 0.5} (the
+    # generator asks 85% of its own 64 samples; fresh ones find a pose or two fewer where
+    # the closed region is small)
+    rng = np.random.default_rng(5)
+    poses = np.array([(x, y, p) for x in (-0.3, 0, 0.3) for y in (-0.3, 0, 0.3)
+                      for p in (-0.5, 0, 0.5)])
+    for seed in range(8):
+        s = random_team(seed)
+        lo, hi = s.q_bounds
+        q = np.vstack([s.q_mid, lo + (hi - lo) * rng.random((511, len(lo)))])
+        held = [np.max(s.tension_factor(np.tile(p, (512, 1)), q)) > 0 for p in poses]
+        assert np.mean(held) >= 0.75
     assert set(kinds) == {"gantry", "mobile", "fixed"}
     assert kinds["gantry"] > kinds["mobile"] > kinds["fixed"]  # 0.45 > 0.35 > 0.2
 

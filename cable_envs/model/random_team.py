@@ -27,14 +27,23 @@ fixed winch     at its point
 attachments     ``m`` of the hexagon's vertices, chosen at random and given to the robots
                 in the same angular order (cables that do not cross at the middle)
 accepted        if the team holds the payload at the centre (pose 0) with every robot
-                mid-range with TF >= 0.05; otherwise redrawn from the same stream
+                mid-range with TF >= 0.05, and has wrench closure, at one of 64
+                configurations (mid-range and 63 drawn uniformly), at >= 85% of the 27
+                poses ``x, y in {-0.3, 0, 0.3}`` m, ``phi in {-0.5, 0, 0.5}`` rad (where
+                the random paths go; the built-in ``mixed`` team: 89%); otherwise redrawn
+                from the same stream (about 2% of draws are kept)
 ==============  ========================================================================
 
-Arms are not drawn (a team with one is unseen by kind as well as by layout).
+The kept teams differ from the draws: over seeds 0-199, 4, 5 and 6 robots make 46%, 43%
+and 11% of them, and gantries, mobile bases and fixed winches 50%, 40% and 10% of their
+robots (teams of many fixed winches rarely hold every pose). Arms are not drawn (a team
+with one is unseen by kind as well as by layout).
 """
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from typing import Any
 
@@ -49,7 +58,11 @@ RANDOM_PREFIX = "random:"
 RANDOM_TEAM_KINDS = {"gantry": 0.45, "mobile": 0.35, "fixed": 0.2}
 _TEAM_SIZES, _SIZE_P = (4, 5, 6), (0.3, 0.4, 0.3)
 _MIN_TF = 0.05
-_MAX_TRIES = 200
+_MAX_TRIES = 2000
+#: the poses a kept team must be able to hold (at some configuration), and the share
+_PROBE_POSES = np.array([(x, y, p) for x in (-0.3, 0.0, 0.3) for y in (-0.3, 0.0, 0.3)
+                         for p in (-0.5, 0.0, 0.5)])
+_PROBE_CONFIGS, _MIN_HELD = 64, 0.85
 
 
 def is_random_team(name: Any) -> bool:
@@ -139,15 +152,30 @@ def _draw(rng: np.random.Generator, seed: int) -> dict:
             "robots": robots}
 
 
+def _held(s, rng: np.random.Generator) -> float:
+    """The share of :data:`_PROBE_POSES` that one of the probe configurations holds."""
+    lo, hi = s.q_bounds
+    q = np.vstack([s.q_mid, lo + (hi - lo) * rng.random((_PROBE_CONFIGS - 1, len(lo)))])
+    n = len(q)
+    tf = s.tension_factor(np.repeat(_PROBE_POSES, n, axis=0), np.tile(q, (len(_PROBE_POSES), 1)))
+    return float(np.mean(tf.reshape(len(_PROBE_POSES), n).max(axis=1) > 0))
+
+
 def random_team_table(seed: int) -> dict:
     """The scenario table of drawn team ``seed`` (what a TOML file of it would hold)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"random team: the seed must be an integer >= 0, got {seed!r}")
+    return copy.deepcopy(_table(int(seed)))
+
+
+@functools.lru_cache(maxsize=1024)
+def _table(seed: int) -> dict:
+    """The drawing itself (about 0.2 s: most draws are redrawn), kept per seed."""
     import warnings
 
     from .scenario_file import ScenarioError, ScenarioWarning, scenario_from_dict
 
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"random team: the seed must be an integer >= 0, got {seed!r}")
-    rng = np.random.default_rng([int(seed), 27])
+    rng = np.random.default_rng([seed, 27])
     for _ in range(_MAX_TRIES):
         table = _draw(rng, int(seed))
         try:
@@ -156,7 +184,7 @@ def random_team_table(seed: int) -> dict:
                 s = scenario_from_dict(table, f"{RANDOM_PREFIX}{seed}")
         except ScenarioError:
             continue
-        if s.tension_factor(np.zeros(3), s.q_mid) >= _MIN_TF:
+        if s.tension_factor(np.zeros(3), s.q_mid)[0] >= _MIN_TF and _held(s, rng) >= _MIN_HELD:
             return table
     raise RuntimeError(f"random team {seed}: no acceptable team in {_MAX_TRIES} draws")
 
