@@ -170,6 +170,29 @@ def test_benchmark_end_to_end(tmp_path, capsys):
         assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 
 
+def test_benchmark_dp_plans_no_method_left_out_of_the_table(tmp_path, monkeypatch):
+    """The DP (added for the optimiser's start) polishes the best plan of the methods run,
+    so a planner left out of ``--methods`` is never planned inside it (the receding
+    horizon cost 681 ms a decision on ``mixed`` that way), and it still beats each one."""
+    from agents.receding import RecedingHorizonPlanner
+    from cable_envs.trajectories import make_trajectory
+    from training.evaluation.benchmark import run_benchmark
+
+    def refuse(*a, **k):
+        raise AssertionError("the receding horizon ran")
+
+    monkeypatch.setattr(RecedingHorizonPlanner, "reset", refuse)
+    traj = tmp_path / "short.npy"
+    np.save(traj, make_trajectory("sprint_eight", 10))
+    run_benchmark(tmp_path / "res", [str(traj)], seeds=1, methods=["static", "greedy"],
+                  policies={}, dp_points=21, log=lambda *a: None)
+    rows = [r.split(",") for r in (tmp_path / "res" / "benchmark.csv").read_text().splitlines()]
+    col = rows[0].index
+    tf = {r[col("method")]: float(r[col("mean_tf")]) for r in rows[1:]}
+    assert set(tf) == {"static", "greedy", "dp", "trajopt", "ceiling"}
+    assert tf["dp"] >= max(tf["static"], tf["greedy"]) - 1e-12
+
+
 def test_benchmark_names_a_policy_folder_that_does_not_exist(tmp_path, capsys):
     from cable_cli.main import main
 

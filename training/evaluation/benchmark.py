@@ -31,6 +31,7 @@ import numpy as np
 
 from agents import Planner, Result, Task, make_planner, make_planner_on_grid, rollout
 from agents.ceiling import velocity_free_ceiling
+from agents.dp import RIVALS as DP_RIVALS
 from agents.task import OBJECTIVES, default_objective
 from cable_envs.envs.config import EnvConfig
 from cable_envs.io import atomic_write_text, save_figure, write_csv
@@ -154,6 +155,9 @@ def _planners(methods, dp_points: int, policies: dict[str, Path]) -> dict[str, P
         elif m == BEST:  # it starts from the plans of the methods run here, nothing else
             out[m] = make_planner(BEST, points=dp_points, rivals=tuple(
                 x for x in methods if x in PLANNER_METHODS and x != BEST))
+        elif m == "dp":  # likewise: a planner left out of the table is not planned inside it
+            out[m] = make_planner("dp", points=dp_points,
+                                  rivals=tuple(x for x in DP_RIVALS if x in methods))
         else:
             out[m] = make_planner_on_grid(m, dp_points)
     return out
