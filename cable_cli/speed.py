@@ -217,69 +217,95 @@ def bench_planners(n: int) -> list[tuple[str, str, str]]:
         ms = _decision_ms(name, task)
         rows.append((f"{name}: time per decision, 'paper'", f"{ms.mean():.2f} ms",
                      f"median {np.median(ms):.2f} ms, max {ms.max():.2f} ms"))
+    # the continuous trajectory optimiser on eight variables (the bar: <= 1 s a pose),
+    # started from cheap plans: the optimiser's own time is what is timed
+    T = 20 if quick else 60
+    opt = make_planner("trajopt", rivals=("best_static", "static"))
+    rollout(opt, make_task("paper", scenario="mobile", T=T))
+    rows.append((f"trajopt's optimiser, 'mobile' (8 variables), 'paper' {T} poses",
+                 f"{opt.info['optimiser_seconds_per_pose']:.3f} s a pose",
+                 f"{opt.info['evaluations']:,} TF evaluations, {opt.info['seconds']:.1f} s in all"))
     return rows
 
 
 def _decision_ms(planner: str, task) -> NDArray:
-    """Milliseconds per decision of a planner over ``task`` (after a compile run)."""
-    from agents import make_planner, make_task, rollout
+    """Milliseconds per decision of a planner over ``task`` (after a compile run on a short
+    path of the same team)."""
+    from agents import Task, make_planner, rollout
 
-    rollout(make_planner(planner), make_task("line", T=5))  # compile
+    rollout(make_planner(planner), Task(task.scenario, task.trajectory[:5], task.dt, task.v_max))
     return rollout(make_planner(planner), task).plan.decision_seconds * 1e3
 
 
+def _cascaded_reference(team: str, T: int) -> tuple[float, str]:
+    """The cascaded optimiser's mean seconds per decision on ``team`` (its 'paper' path, or
+    the spatial helix), and a note saying where it was timed."""
+    from agents import make_task
+
+    spatial = load_scenario(team).pose_dim == 6
+    traj = "helix" if spatial else "paper"
+    ms = _decision_ms("cascaded", make_task(traj, scenario=team, T=T))
+    return float(ms.mean()) * 1e-3, (f"cascaded on {team!r} ({traj!r}, {T} poses): "
+                                     f"{ms.mean() * 1e3:.0f} us a decision")
+
+
 def bench_decisions(n: int) -> list[tuple[str, str, str]]:
-    """Each shipped policy's decision against the cascaded optimiser's, in this process.
+    """Each shipped policy's decision against the cascaded optimiser's on the policy's own
+    team, in this process (the issue's bar: a policy decides >= 100x faster).
 
     A policy decision is its actor's forward pass from an observation (the compiled
-    kernel, and for comparison the float64 numpy reference), one observation at a time
-    and for 1024 at once; a cascaded decision is one call of its ``act`` on 'paper'.
+    kernel, and for comparison the float64 numpy reference) for the whole team: a
+    decentralised policy runs once per robot (shared: one call on every robot's local
+    observation; independent: one call per robot's actor). A cascaded decision is one call
+    of its ``act``; a policy for any team is timed on 'paper', where cascaded is cheapest.
     """
-    from agents import make_task
     from training.base.policy_file import POLICY_DIR
 
-    ms = _decision_ms("cascaded", make_task("paper"))
-    casc = float(ms.mean()) * 1e-3
-    rows = [("cascaded optimiser: time per decision, 'paper'", f"{casc * 1e6:.1f} us",
-             f"the reference (1x): the mean over the path (median {np.median(ms) * 1e3:.1f} us;"
-             " its first steps are global searches)")]
+    T = 12 if n < 1_000_000 else 60  # quick: the first steps' global searches weigh more
+    refs: dict[str, tuple[float, str]] = {}
+    rows = []
     for path in sorted(POLICY_DIR.glob("*.zip")):
-        rows += _policy_decision_rows(path, casc)
+        rows += _policy_decision_rows(path, refs, T)
     return rows
 
 
-def _policy_decision_rows(path, casc: float) -> list[tuple[str, str, str]]:
+def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]]:
+    from cable_envs.multi import transport_v0
     from training.base.policy_file import PolicyFileError, load_bundle
 
     try:
         bundle = load_bundle(path)
     except PolicyFileError as exc:
         return [(path.stem, "unreadable", str(exc))]
+    env = bundle.meta.get("env", {})
+    team = "paper" if env.get("describe") else str(env.get("scenario", "paper"))
+    if team not in refs:
+        refs[team] = _cascaded_reference(team, T)
+    casc, where = refs[team]
     actors = list(bundle.actors.values())
     d = actors[0].packed.obs_dim
     width = "x".join(str(w) for w in actors[0].packed.dims[1:-1])
-    # a decision sets every gantry: decentralised policies run once per gantry (shared:
-    # one call on the 4 local observations; independent: one call per gantry's actor)
-    per_call = 4 if bundle.mode == "shared" else 1
+    robots = 1 if bundle.mode == "single" else \
+        len(transport_v0.parallel_env(scenario=team).possible_agents)
+    per_call = robots if bundle.mode == "shared" else 1
     obs1 = np.zeros((per_call, d), np.float32)
     if actors[0].obs_mean is not None:
         obs1[:] = actors[0].obs_mean
+    kernels = [a.packed for a in actors]  # what LearnedPlanner calls (independent: one a robot)
 
     def decide(forwards: list[Callable]) -> None:
         for _ in range(1000):
             for f in forwards:
                 f(obs1)
 
-    kernels = [a.packed for a in actors]  # what LearnedPlanner calls
     one = _best(lambda: decide(kernels), 5) / 1000
     ref = _best(lambda: decide([a.reference for a in actors]), 3) / 1000
     obs_n = np.repeat(obs1[:1], 1024, axis=0)
-    gantry_calls = 4 if bundle.mode != "single" else 1
-    batch = _best(lambda: kernels[0](obs_n), 5) / 1024 * gantry_calls
-    label = f"{path.stem} ({bundle.mode}, {width})"
+    batch = _best(lambda: kernels[0](obs_n), 5) / 1024 * robots
+    label = f"{path.stem} ({bundle.mode}, {width}, {team!r})"
     return [(f"{label}: one decision", f"{one * 1e6:.2f} us",
              f"{casc / one:.0f}x faster than cascaded (numpy actor: {ref * 1e6:.1f} us, "
-             f"{casc / ref:.0f}x)"),
+             f"{casc / ref:.0f}x; {where})"),
             (f"{label}: 1024 decisions per call", f"{batch * 1e6:.2f} us each",
              f"{casc / batch:.0f}x faster than cascaded")]
 
