@@ -307,8 +307,10 @@ def test_a_teams_run_gives_one_policy_that_acts_for_teams_it_never_saw(tmp_path)
     from training.evaluation.any_team import any_team_report, expand_teams
 
     assert expand_teams(["paper", "random:3-5"]) == ["paper", "random:3", "random:4", "random:5"]
+    said: list[str] = []
     text = any_team_report(tmp_path / "policy.zip", ["mixed"], ["line"], out=tmp_path / "rep",
-                           log=lambda *a: None)
+                           log=said.append)
+    assert any(x.startswith("  case 1/1 line seed 0: policy ") for x in said)  # progress
     rows = list(csv.DictReader(open(tmp_path / "rep" / "any_team.csv")))
     tf = {r["method"]: float(r["mean_tf"]) for r in rows}
     assert set(tf) == {"policy", "cascaded", "mixed_ppo_bc", "mixed_ma_shared_bc", "trajopt"}

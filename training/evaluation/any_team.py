@@ -75,13 +75,17 @@ def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str
         log(f"[{k}/{len(teams)}] {team}: {name}, {' '.join(methods)}"
             + (f", its own {' '.join(own)}" if own else ""))
         score: dict[str, list[float]] = {m: [] for m in run}
-        for case in make_cases(trajectories, seeds, scen):
+        cases = make_cases(trajectories, seeds, scen)
+        for i, case in enumerate(cases, 1):
             res = _run_methods(_planners(run, 21, pol), run, case.task, ceiling=False)
             for m in run:
                 mt = res[m].metrics
                 score[m].append(mt.mean_tf)
                 rows.append([team, case.trajectory, case.seed, m, mt.mean_tf,
                              mt.closure_fraction, mt.ms_per_decision])
+            log(f"  case {i}/{len(cases)} {case.trajectory} seed {case.seed}: {name} "
+                f"{score[name][-1]:.3f}, best plan {score[BEST][-1]:.3f} "
+                f"({time.perf_counter() - t0:.0f} s)")
         means = {m: float(np.mean(v)) for m, v in score.items()}
         table.append((team, means, list(own)))
         log(f"  {name} {means[name]:.3f}, "
