@@ -46,8 +46,13 @@ def cells_per_step(vstep: NDArray, spacing: NDArray) -> NDArray[np.int64]:
     return np.floor(np.asarray(vstep) / np.asarray(spacing) + 1e-9).astype(np.int64)
 
 
-@nb.njit(cache=True, parallel=True)
-def _running_max_axis(src, dst, r, shift):
+#: below this many elements a running maximum runs on one thread: the threads' start-up
+#: costs more than the pass itself, and on a busy machine (training runs beside it) far more
+#: (the receding horizon's decision took 470 ms with two threads, 61 ms with one)
+PARALLEL_MIN_ELEMENTS = 2_000_000
+
+
+def _running_max_axis_impl(src, dst, r, shift):
     """``dst[o, i, c] = max_k src[o, k, c]`` over ``|k - i - shift| <= r``, the window
     clipped to the axis (``-inf`` where nothing is left of it)."""
     n_out, n, n_in = src.shape
@@ -73,14 +78,19 @@ def _running_max_axis(src, dst, r, shift):
                             dst[o, i, c] = v
 
 
+# one body, two compilations (prange is range in the serial one): the same maxima either way
+_running_max_axis_parallel = nb.njit(cache=True, parallel=True)(_running_max_axis_impl)
+_running_max_axis_serial = nb.njit(cache=True)(_running_max_axis_impl)
+
+
 def _axis_max(cur: NDArray, j: int, r: int, sh: int) -> NDArray:
     shape = cur.shape
     if sh == 0 and (r == 0 or shape[j] == 1):
         return cur
     outer, inner = int(np.prod(shape[:j])), int(np.prod(shape[j + 1:]))
     out = np.empty_like(cur)
-    _running_max_axis(cur.reshape(outer, shape[j], inner), out.reshape(outer, shape[j], inner),
-                      int(r), int(sh))
+    run = _running_max_axis_parallel if cur.size >= PARALLEL_MIN_ELEMENTS else _running_max_axis_serial
+    run(cur.reshape(outer, shape[j], inner), out.reshape(outer, shape[j], inner), int(r), int(sh))
     return out
 
 

@@ -32,6 +32,24 @@ def test_running_box_max_matches_brute_force(shift):
     np.testing.assert_array_equal(got, want)
 
 
+@pytest.mark.parametrize("threads", ["serial", "parallel"])
+def test_running_box_max_is_the_same_on_one_thread_and_many(threads, monkeypatch):
+    """Small arrays take the serial compilation, large ones the parallel one: both are the
+    brute-force maximum (forced either way here by moving the threshold)."""
+    import agents.lattice as lattice
+
+    monkeypatch.setattr(lattice, "PARALLEL_MIN_ELEMENTS", 0 if threads == "parallel" else 10**12)
+    rng = np.random.default_rng(2)
+    V = rng.random((9, 8, 7, 6))
+    r = np.array([2, 1, 3, 1])
+    got = running_box_max(V, r)
+    want = np.full(V.shape, -np.inf)
+    for s in itertools.product(*[range(n) for n in V.shape]):
+        lo, hi = np.maximum(np.array(s) - r, 0), np.minimum(np.array(s) + r, np.array(V.shape) - 1)
+        want[s] = V[tuple(slice(a, b + 1) for a, b in zip(lo, hi))].max()
+    np.testing.assert_array_equal(got, want)
+
+
 def _brute_force(task, grid):
     """Enumerate every feasible lattice path from the start: the best TF sum."""
     states = np.array(list(itertools.product(*[range(n) for n in grid.shape])))

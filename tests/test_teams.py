@@ -388,3 +388,25 @@ def test_the_shipped_mobile_policies_load_and_keep_every_base_in_its_disc(name):
     np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
     cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
     assert res.metrics.mean_tf > cascaded  # on a fast path it moves ahead of the paper's method
+
+
+@pytest.mark.parametrize("name", ["paper6_ppo_bc", "paper6_ma_shared_bc"])
+def test_the_shipped_paper6_policies_move_the_six_gantries_within_their_limits(name):
+    from agents import make_planner, make_task, rollout
+    from cable_envs.model import load_scenario
+    from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
+
+    path = POLICY_DIR / f"{name}.zip"
+    assert load_bundle(path).env_config.problem.load_scenario().fingerprint() == \
+        load_scenario("paper6").fingerprint()
+    task = make_task("fast_eight", "paper6", T=30)
+    res = rollout(planner_from_file(path, name), task)
+    q = res.plan.q
+    assert q.shape == (30, 6) and res.metrics.velocity_violations == 0
+    lo, hi = task.bounds
+    assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() <= task.vstep.max() + 1e-9
+    tf = task.scenario.tension_factor(task.trajectory, q)  # the exact LP, recomputed
+    np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
+    cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
+    assert res.metrics.mean_tf > cascaded + 0.1  # the one-step method falls behind here
