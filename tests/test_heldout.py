@@ -29,12 +29,25 @@ def test_the_family_is_what_the_protocol_says():
 
 
 def test_its_seeds_are_apart_from_every_other_stream():
-    from training.protocol.seeds import DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, MAX_DEMOS
+    from training.protocol.seeds import (
+        DEMO_SEED_BASE,
+        FAMILY_DEMO_SEED_BASE,
+        HARD_DEMO_SEED_BASE,
+        MAX_DEMOS,
+    )
 
-    others = [DEMO_SEED_BASE, HARD_DEMO_SEED_BASE] + [v for k, v in SEED_BASES.items() if k != "heldout"]
+    others = [DEMO_SEED_BASE, HARD_DEMO_SEED_BASE, FAMILY_DEMO_SEED_BASE] + [
+        v for k, v in SEED_BASES.items() if k != "heldout"]
     assert SEED_BASES["heldout"] == HELDOUT_SEED_BASE
     for base in others:  # every stream holds under 10,000 * run seeds + MAX_DEMOS
         assert base + 10_000 * 50 + MAX_DEMOS < HELDOUT_SEED_BASE or base > HELDOUT_SEED_BASE + 1_000_000
+    # the hard and family streams share each run seed's block of 10,000, in halves
+    for run_seed in (0, 1, 49):
+        hard = range(HARD_DEMO_SEED_BASE + 10_000 * run_seed,
+                     HARD_DEMO_SEED_BASE + 10_000 * run_seed + MAX_DEMOS)
+        fam = range(FAMILY_DEMO_SEED_BASE + 10_000 * run_seed,
+                    FAMILY_DEMO_SEED_BASE + 10_000 * run_seed + MAX_DEMOS)
+        assert hard.stop <= fam.start and fam.stop <= HARD_DEMO_SEED_BASE + 10_000 * (run_seed + 1)
 
 
 @pytest.mark.parametrize("spec", ["heldout:3", "test:0"])

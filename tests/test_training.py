@@ -725,6 +725,46 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     assert max(v for k, v in SEED_BASES.items() if k != "heldout") + 100_000 < im.HARD_DEMO_SEED_BASE
 
 
+def test_family_demos_are_the_experts_plans_on_paths_of_the_held_out_familys_kinds(tmp_path):
+    from agents import make_planner_on_grid
+    from agents.drive import action_for, task_of_core
+    from cable_envs.envs import GantryTransportEnv
+    from training.protocol.heldout import HELDOUT_KINDS, family_path, heldout_path
+    from training.protocol.seeds import FAMILY_DEMO_SEED_BASE
+    from training.runs import imitation as im
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.family_demos, cfg.pretrain.expert = 1, 4, "greedy"
+    cfg.seed = 3
+    plans: list = []
+    said: list[str] = []
+    obs, act = im.collect_demos(cfg, log=said.append, plans=plans)["shared"]
+    base = FAMILY_DEMO_SEED_BASE + 10_000 * 3
+    paths = [family_path(k, base) for k in range(4)]  # one of each kind, in HELDOUT_KINDS order
+    assert len(HELDOUT_KINDS) == 4 and any(s.startswith("  family demonstrations: 4/4") for s in said)
+    assert [len(p) for p in paths] != [len(p) for p in paths[:1]] * 4  # lengths of their own
+    assert len(plans) == 5 and len(obs) == len(act) == 11 + sum(len(p) - 1 for p in paths)
+    for j, path in enumerate(paths):  # the seeded family path, the expert's moves along it
+        np.testing.assert_array_equal(plans[j + 1][0], path)
+        assert not np.array_equal(path[:40], heldout_path(j)[:40])  # not the held-out draw
+    env = GantryTransportEnv(**cfg.env)
+    core, k, path = env.core, 11 + len(paths[0]) - 1, paths[1]
+    o, _ = env.reset(seed=base + 1, options={"trajectory": path})
+    expert = make_planner_on_grid("greedy", cfg.pretrain.dp_points)  # the expert, as configured
+    expert.reset(task_of_core(core))
+    for t_ in range(len(path) - 1):
+        want = action_for(core, expert.act(t_, core.q[0].copy()))
+        np.testing.assert_allclose(obs[k], o, atol=1e-6)
+        np.testing.assert_allclose(act[k], want, atol=1e-6)
+        o, *_ = env.step(want)
+        k += 1
+    for bad in (-1, 5_001):
+        with pytest.raises(ConfigError, match="pretrain.family_demos"):
+            load_config("ppo_bc", pretrain={"demos": 10, "family_demos": bad})
+    with pytest.raises(ConfigError, match="family_demos.*needs pretrain.demos > 0"):
+        load_config("ppo", pretrain={"family_demos": 2})
+
+
 def test_hard_demos_skip_paths_near_the_benchmarks():
     from cable_envs.trajectories import make_trajectory, random_hard
     from training.protocol.seeds import DEFAULT_TRAJECTORIES

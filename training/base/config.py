@@ -85,6 +85,11 @@ class PretrainConfig:
     #: paths, even the fastest, never lose closure, so without these a cloned policy never
     #: sees the moves the DP starts ahead of a closure loss; DAgger drives them too; 0: none
     hard_demos: int = 0
+    #: extra demonstrations on paths of the held-out family's kinds (corners, spirals,
+    #: long raster sweeps, fast; training.protocol.heldout), from their own seed stream:
+    #: the random smooth paths never sweep the arena's edges at a constant pace, and the
+    #: shipped policies lost to cascaded on exactly those sweeps; 0: none
+    family_demos: int = 0
 
 
 @dataclass
@@ -252,12 +257,15 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         raise bad("pretrain.dagger_rounds", "needs mode = 'single' and pretrain.demos > 0")
     sp = cfg.pretrain
 
-    for key in ("demos", "hard_demos"):
+    for key in ("demos", "hard_demos", "family_demos"):
         if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories
             raise bad(f"pretrain.{key}", f"must be <= {MAX_DEMOS}, got {getattr(sp, key)}")
     if sp.hard_demos < 0 or (sp.hard_demos and sp.demos == 0):
         raise bad("pretrain.hard_demos", f"must be >= 0 and needs pretrain.demos > 0, got "
                   f"{sp.hard_demos} with demos {sp.demos}")
+    if sp.family_demos < 0 or (sp.family_demos and sp.demos == 0):
+        raise bad("pretrain.family_demos", f"must be >= 0 and needs pretrain.demos > 0, got "
+                  f"{sp.family_demos} with demos {sp.demos}")
     so = cfg.soup
     if so.runs < 1 or not 0.0 <= so.clone_weight < 1.0:
         raise bad("soup", f"needs runs >= 1 and 0 <= clone_weight < 1, got runs {so.runs}, "

@@ -6,7 +6,7 @@ validates or is tested on comes from a seed range named here, and the ranges nev
 from __future__ import annotations
 
 __all__ = ["DEFAULT_SPATIAL_TRAJECTORIES", "DEFAULT_TRAJECTORIES", "DEMO_SEED_BASE",
-           "FAMILY_VALIDATION_SEED_BASE",
+           "FAMILY_DEMO_SEED_BASE", "FAMILY_VALIDATION_SEED_BASE",
            "HARD_DEMO_SEED_BASE", "HELDOUT_SEED_BASE", "MAX_DEMOS", "REPORT_ONLY", "SEED_BASES",
            "SLOW_LENGTH", "SLOW_PACE", "TEAM_SEED_RANGES"]
 
@@ -49,6 +49,10 @@ SLOW_PACE, SLOW_LENGTH = (0.15, 0.3, 1.0), 100
 DEMO_SEED_BASE = 3_000_000
 HARD_DEMO_SEED_BASE = 4_000_000
 MAX_DEMOS = 5_000
+#: ``[pretrain] family_demos``: paths of the held-out family's kinds (corners, spirals,
+#: sweeps, fast) from seeds FAMILY_DEMO_SEED_BASE + 10_000 * run seed + k: the second half
+#: of each run seed's block of the hard stream, which uses k < MAX_DEMOS of it
+FAMILY_DEMO_SEED_BASE = HARD_DEMO_SEED_BASE + MAX_DEMOS
 #: the benchmark's default trajectories (named paths and ``test:<k>`` random ones); the
 #: demonstrations keep their distance from them
 DEFAULT_TRAJECTORIES = ("paper", "line", "circle", "figure_eight", "waypoints", "test:0",

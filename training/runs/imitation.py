@@ -33,13 +33,16 @@ from cable_envs.trajectories import (
 )
 from training.base.algos import actor_of, mean_action
 from training.base.policy_file import obs_norm_stats
+from training.protocol.heldout import family_path
 from training.protocol.seeds import (
     DEFAULT_SPATIAL_TRAJECTORIES,
     DEFAULT_TRAJECTORIES,
     DEMO_SEED_BASE,
+    FAMILY_DEMO_SEED_BASE,
     HARD_DEMO_SEED_BASE,
     MAX_DEMOS,
 )
+from training.protocol.spatial_family import spatial_family_path
 from training.runs.plan_cache import PlanCache
 
 __all__ = ["HARD_DEMO_MIN_RMS",
@@ -85,6 +88,12 @@ def _demo_paths(cfg, core, share: tuple[int, int] = (0, 1)) -> list[tuple[str, i
         out.append(("hard ", seed, validate_trajectory(_hard_path(seed, core.spatial),
                                                       core.scenario.arena,
                                                       f"hard demonstration {seed}")))
+    base = FAMILY_DEMO_SEED_BASE + 10_000 * cfg.seed
+    for k in range(i, p.family_demos, n):  # path k of the family's kinds from seed base + k
+        path = (spatial_family_path(k, base, core.scenario.arena, "family demonstration")
+                if core.spatial else family_path(k, base, "family demonstration"))
+        out.append(("family ", base + k, validate_trajectory(path, core.scenario.arena,
+                                                             f"family demonstration {base + k}")))
     return out
 
 

@@ -66,7 +66,7 @@ def init_from(run, path: Path) -> None:
 
 
 def clone_expert(run) -> None:
-    """Behaviour cloning of ``[pretrain] expert`` on ``demos`` (+ ``hard_demos``)
+    """Behaviour cloning of ``[pretrain] expert`` on ``demos`` (+ ``hard_demos``, ``family_demos``)
     demonstrations, then ``dagger_rounds`` DAgger rounds (single mode)."""
     cfg, p = run.cfg, run.cfg.pretrain
     run.log(f"{cfg.name}: behaviour cloning from {p.demos} {p.expert} demonstrations")
