@@ -674,10 +674,26 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
 
 
+def _assert_demonstration(env, expert, seed, path, obs, act, k: int) -> int:
+    """Rows ``k...`` of a demonstration's ``(obs, act)`` are ``expert`` driving ``env`` along
+    ``path`` from its reset with ``seed``; returns the row after them."""
+    from agents.drive import action_for, task_of_core
+
+    core = env.core
+    o, _ = env.reset(seed=seed, options={"trajectory": path})
+    expert.reset(task_of_core(core))
+    for t_ in range(len(path) - 1):
+        want = action_for(core, expert.act(t_, core.q[0].copy()))
+        np.testing.assert_allclose(obs[k], o, atol=1e-6)
+        np.testing.assert_allclose(act[k], want, atol=1e-6)
+        o, *_ = env.step(want)
+        k += 1
+    return k
+
+
 def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_lengths(
         tmp_path, monkeypatch):
     from agents import make_planner
-    from agents.drive import action_for, task_of_core
     from cable_envs.envs import GantryTransportEnv
     from cable_envs.trajectories import random_hard
     from training.protocol.seeds import SEED_BASES
@@ -696,18 +712,10 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
     assert len(plans) == 3 and len(obs) == len(act) == T - 1 + sum(len(h) - 1 for h in hard)
     # each hard demonstration: the seeded hard path, and the expert's moves along it
     env = GantryTransportEnv(**cfg.env)
-    core, k = env.core, T - 1
+    k = T - 1
     for j, path in enumerate(hard):
         np.testing.assert_array_equal(plans[j + 1][0], path)
-        o, _ = env.reset(seed=seeds[j], options={"trajectory": path})
-        expert = make_planner("cascaded")
-        expert.reset(task_of_core(core))
-        for t_ in range(len(path) - 1):
-            want = action_for(core, expert.act(t_, core.q[0].copy()))
-            np.testing.assert_allclose(obs[k], o, atol=1e-6)
-            np.testing.assert_allclose(act[k], want, atol=1e-6)
-            o, *_ = env.step(want)
-            k += 1
+        k = _assert_demonstration(env, make_planner("cascaded"), seeds[j], path, obs, act, k)
     # the cache holds both lengths, and a rerun replays them without planning
     cache = PlanCache(cfg.pretrain.plan_cache, cfg)
     assert cache.loaded == 3
@@ -727,7 +735,6 @@ def test_hard_demos_are_the_experts_plans_on_random_hard_paths_cached_at_their_l
 
 def test_family_demos_are_the_experts_plans_on_paths_of_the_held_out_familys_kinds(tmp_path):
     from agents import make_planner_on_grid
-    from agents.drive import action_for, task_of_core
     from cable_envs.envs import GantryTransportEnv
     from training.protocol.heldout import HELDOUT_KINDS, family_path, heldout_path
     from training.protocol.seeds import FAMILY_DEMO_SEED_BASE
@@ -748,16 +755,9 @@ def test_family_demos_are_the_experts_plans_on_paths_of_the_held_out_familys_kin
         np.testing.assert_array_equal(plans[j + 1][0], path)
         assert not np.array_equal(path[:40], heldout_path(j)[:40])  # not the held-out draw
     env = GantryTransportEnv(**cfg.env)
-    core, k, path = env.core, 11 + len(paths[0]) - 1, paths[1]
-    o, _ = env.reset(seed=base + 1, options={"trajectory": path})
+    k, path = 11 + len(paths[0]) - 1, paths[1]
     expert = make_planner_on_grid("greedy", cfg.pretrain.dp_points)  # the expert, as configured
-    expert.reset(task_of_core(core))
-    for t_ in range(len(path) - 1):
-        want = action_for(core, expert.act(t_, core.q[0].copy()))
-        np.testing.assert_allclose(obs[k], o, atol=1e-6)
-        np.testing.assert_allclose(act[k], want, atol=1e-6)
-        o, *_ = env.step(want)
-        k += 1
+    _assert_demonstration(env, expert, base + 1, path, obs, act, k)
     for bad in (-1, 5_001):
         with pytest.raises(ConfigError, match="pretrain.family_demos"):
             load_config("ppo_bc", pretrain={"demos": 10, "family_demos": bad})
