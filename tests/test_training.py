@@ -166,6 +166,13 @@ def test_benchmark_end_to_end(tmp_path, capsys):
             if r[col("method")] != "ceiling":
                 assert float(r[col("mean_tf")]) <= best_tf + 1e-12
     assert "| ceiling |" in md and "95% CI" in md and "full closure" in md
+    overall = md.split("## Overall")[1].split("##")[0].strip().splitlines()
+    worst = overall[0].split(" | ").index("worst case")
+    for line in overall[2:]:  # the least case's fraction of the best plan, from the CSV
+        cells = line.strip("| ").split(" | ")
+        fr = [float(r[col("best_fraction")]) for r in table if r[col("method")] == cells[0]]
+        fr = [f for f in fr if np.isfinite(f)]
+        assert cells[worst] == (f"{min(fr):.1%}" if fr else "n/a"), cells
     for png in ("tf_short.png", "positions_short.png", "overall_fraction_of_best.png"):
         assert (tmp_path / "res" / "plots" / png).read_bytes()[:4] == b"\x89PNG"
 

@@ -196,6 +196,8 @@ def _summary(rows: list[dict], methods: list[str], key_rows, objective: str = "t
         table.append([m, *extra, "-" if no_tf else f"{tf.mean():.4f} ± {ci95(tf):.4f}",
                       f"{np.nanmean(ratio):.1%}" if np.isfinite(ratio).any() else "n/a",
                       f"{np.nanmean(cratio):.1%}" if np.isfinite(cratio).any() else "n/a",
+                      # issue 27's bar is per case too: the least fraction of the best plan
+                      f"{np.nanmin(ratio):.1%}" if np.isfinite(ratio).any() else "n/a",
                       "-" if no_tf else f"{np.mean([x['closure_fraction'] for x in r]):.1%}",
                       "-" if no_tf else f"{np.mean([x['closure_fraction'] == 1.0 for x in r]):.0%}",
                       "-" if m == CEILING else str(int(np.sum(viol))),
@@ -228,8 +230,8 @@ def _kind_table(rows: list[dict], methods: list[str], objective: str = "tf") -> 
 
 
 def _md_table(rows: list[list], objective: str = "tf") -> str:
-    head = ["method", "mean TF (± 95% CI)", "of best plan", "of ceiling", "closure", "full closure",
-            "velocity violations", "ms / decision"]
+    head = ["method", "mean TF (± 95% CI)", "of best plan", "of ceiling", "worst case", "closure",
+            "full closure", "velocity violations", "ms / decision"]
     if objective == "margin":
         head = ["method", "mean margin (± 95% CI)", "feasible poses", *head[1:]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -515,7 +517,8 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
              "on every method. Mean TF counts "
              "-1 for every step outside wrench closure, ± a 95% confidence interval over cases; "
              "'of best plan' / 'of ceiling': the mean over cases of mean TF / theirs (cases "
-             "where theirs > 0); 'full closure': the share of cases with closure at every step. "
+             "where theirs > 0); 'worst case': the least case's mean TF / the best plan's; "
+             "'full closure': the share of cases with closure at every step. "
              "ms / decision: wall time of one decision on one core (plan-ahead methods: "
              "their planning time spread over the steps; policies: the forward pass of "
              "their compiled actor, every robot together). Per-trajectory tables: std over "
