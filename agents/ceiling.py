@@ -17,11 +17,22 @@ never falls. With more than four variables the lattices are coarse (5 points per
 eight) and can stay apart; the last level's sweeps are then repeated until one gains less
 than ``tol / 2`` (each repeat is listed in ``levels`` again), so ``converged`` there says
 the search is stationary, a weaker statement than lattices that agree.
+
+A TF with more cables costs more (its kernel visits C(cables, wrench dimension) subsets:
+20 for ``paper6``'s six planar cables, against 4 for four): the lattice budget is divided
+by that ratio, down to 5 points per axis at the least, and the searches then also climb
+from the lattice's next-best points. On ``paper6`` (T = 20) that ran 4-5x faster and
+found as much or more (0.6643 against 0.6625 on ``fast_eight``, 0.6017 against 0.6009 on
+``sprint_eight``, 0.8273 against 0.8269 on ``figure_eight``). Other methods' plans
+(``starts``; the benchmark passes every method's) are candidates at every pose, so the
+ceiling is at least each of them, pose by pose.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from math import comb
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,10 +40,18 @@ from numpy.typing import NDArray
 from .search import lattice_points, maximise_in_box
 from .task import Task
 
-__all__ = ["CEILING_LEVELS", "Ceiling", "velocity_free_ceiling"]
+__all__ = ["CEILING_LEVELS", "MAX_CANDIDATES", "TOP_STARTS", "Ceiling", "velocity_free_ceiling"]
 
 #: lattice points per axis of the successive searches
 CEILING_LEVELS = (7, 13, 19, 25)
+#: candidates a pose and lattice, at most, where a TF costs what four planar cables' does;
+#: with more cables it costs about C(cables, wrench dimension) / 4 times more (the subsets
+#: its kernel visits), and the budget is divided by that
+MAX_CANDIDATES = 4e5
+#: where that makes the lattice coarser, the searches also climb from this many more of the
+#: lattice's best points (the best basin may not hold its best point), if a climb's own
+#: 2-point lattice is small (up to 8 variables)
+TOP_STARTS = 3
 
 
 @dataclass
@@ -51,12 +70,20 @@ class Ceiling:
 
 
 def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
-                          tol: float = 2e-3) -> Ceiling:
-    """The ceiling of ``task`` (see the module docstring)."""
+                          tol: float = 2e-3, starts: Sequence[NDArray] = ()) -> Ceiling:
+    """The ceiling of ``task`` (see the module docstring). ``starts``: plans ``(T, m)`` of
+    other methods, whose configurations are candidates at every pose too (so the ceiling
+    is at least each of them, pose by pose, by construction)."""
     lo, hi = task.bounds
     T = task.T
-    # at most ~4e5 candidates a pose and lattice: fewer points per axis for more variables
-    cap = int(np.floor(4e5 ** (1 / len(lo))))
+    # at most MAX_CANDIDATES a pose and lattice, in four-cable TFs: fewer points per axis
+    # for more variables (paper6, six cables: 8 to 6 points, the search from more starts)
+    # (never below 5 points: on gantry8, 8 variables, 3 points lost 0.7% of the ceiling)
+    sc = task.scenario
+    cost = max(1.0, comb(sc.num_cables, sc.wrench_dim) / 4)
+    full = max(2, int(np.floor(MAX_CANDIDATES ** (1 / len(lo)))))
+    cap = max(min(full, 5), int(np.floor((MAX_CANDIDATES / cost) ** (1 / len(lo)))))
+    tops = TOP_STARTS if cap < full and len(lo) <= 8 else 0
     levels = tuple(dict.fromkeys(min(n, cap) for n in levels))
     if len(levels) < 2:  # many variables: two lattices still, so convergence can show
         levels = tuple(range(max(2, cap - 2), cap + 1))
@@ -65,6 +92,18 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
     best = np.full(T, -1.0)
     best[0] = float(task.score(0, task.q_start[None])[0])
     arg = np.tile(task.q_start, (T, 1))
+    plans = [np.asarray(q, dtype=float) for q in starts]
+    for q in plans:
+        if q.shape != (T, len(lo)):
+            raise ValueError(f"velocity_free_ceiling: a start plan must have shape "
+                             f"({T}, {len(lo)}), got {q.shape}")
+    for t in range(1, T):
+        if plans:
+            cand = np.stack([q[t] for q in plans])
+            vals = task.score(t, cand)
+            k = int(np.argmax(vals))
+            if vals[k] > best[t]:
+                best[t], arg[t] = float(vals[k]), cand[k]
     means = []
     many = len(lo) > 4 or not task.box_moves  # (a mobile base: a narrow, long region)
     for n in levels:
@@ -84,6 +123,11 @@ def velocity_free_ceiling(task: Task, levels: tuple[int, ...] = CEILING_LEVELS,
                 x, v, _ = maximise_in_box(f, lo, hi, x0=arg[t - 1], per_axis=2, tol=1e-5)
                 if v > best[t]:
                     best[t], arg[t] = v, x
+            if tops:  # and from the lattice's next best points (other basins)
+                for j in np.argsort(vals)[::-1][1:1 + tops]:
+                    x, v, _ = maximise_in_box(f, lo, hi, x0=cand[j], per_axis=2, tol=1e-5)
+                    if v > best[t]:
+                        best[t], arg[t] = v, x
         if many:  # and back along the path, from the next pose's best
             for t in range(T - 2, 0, -1):
                 x, v, _ = maximise_in_box(lambda c, t=t: task.score(t, c), lo, hi, x0=arg[t + 1],

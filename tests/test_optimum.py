@@ -88,3 +88,34 @@ def test_an_offered_plan_of_another_method_is_a_start_the_dp_never_falls_below()
     best_start = max(plan_value(task, other), alone * (task.T - 1))
     assert offered.metrics.mean_tf * (task.T - 1) >= best_start - 1e-9
     assert offered.metrics.velocity_violations == 0
+
+
+def test_the_ceilings_lattice_follows_what_a_tf_costs():
+    """Six planar cables cost C(6, 3) / 4 = 5 four-cable TFs: paper6's lattices go from
+    (7, 8) to (4, 5, 6) points per axis (never below 5 at the top), and the searches climb
+    from more starts; four-cable teams keep theirs, gantry8 (8 spatial cables, 8 variables)
+    keeps 5 points. Each level still never falls."""
+    from agents.ceiling import velocity_free_ceiling
+
+    levels = {}
+    for team, path in (("paper", "line"), ("mobile", "line"), ("paper6", "line"),
+                       ("gantry8", "lift")):
+        task = make_task(path, scenario=team, T=3)
+        c = velocity_free_ceiling(task)
+        levels[team] = c.levels
+        assert np.all(np.diff(c.level_means) >= 0) and c.mean_tf <= 1.0
+    assert levels["paper"][:4] == (7, 13, 19, 25)
+    assert levels["mobile"][:3] == (3, 4, 5) and levels["gantry8"][:3] == (3, 4, 5)
+    assert levels["paper6"][:3] == (4, 5, 6)
+
+
+def test_the_ceiling_is_at_least_every_plan_offered_pose_by_pose():
+    from agents.ceiling import velocity_free_ceiling
+
+    task = make_task("fast_eight", scenario="mobile", T=8)
+    plan = rollout(make_planner_on_grid("cascaded", 11), task).plan.q
+    c = velocity_free_ceiling(task, starts=[plan])
+    for t in range(1, task.T):
+        assert c.tf[t] >= float(task.score(t, plan[t][None])[0]) - 1e-12
+    with pytest.raises(ValueError, match=r"a start plan must have shape \(8, 8\), got \(7, 8\)"):
+        velocity_free_ceiling(task, starts=[plan[1:]])

@@ -405,7 +405,8 @@ def _run_methods(planners: dict[str, Planner], methods: list[str], task: Task,
         res[m] = rollout(p, task)
     out = {m: res[m] for m in methods}
     if ceiling:
-        out["ceiling"] = velocity_free_ceiling(task)
+        # every method's configurations are candidates too: the bound holds pose by pose
+        out["ceiling"] = velocity_free_ceiling(task, starts=[r.plan.q for r in res.values()])
     return out
 
 
