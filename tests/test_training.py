@@ -21,7 +21,7 @@ def tiny(name: str, **over):
     cfg.eval.every = cfg.checkpoint.every = 200
     cfg.eval.trajectories = ["validation:0"]
     cfg.policy.net_arch = [16, 16]
-    cfg.pretrain.hard_demos = 0  # the tests that want them ask for a few
+    cfg.pretrain.hard_demos = cfg.pretrain.family_demos = 0  # the tests that want them ask for a few
     cfg.pretrain.plan_cache = ""  # the shipped configs' results/plan_cache: not in the tests' cwd
     if cfg.algo == "ppo":
         cfg.algo_kwargs.update(n_steps=16, batch_size=32, n_epochs=2)
