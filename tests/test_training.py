@@ -241,7 +241,14 @@ def test_config_round_trip(tmp_path):
     ('[env]\ntrajectory = "circle"', "env.trajectory must be unset"),
     ('[eval]\ntrajectories = ["spiral"]', "unknown evaluation trajectory 'spiral'"),
     ('mode = "shared"\nalgo = "sac"', r"the multi-agent modes train \[.ppo., .a2c.\] only"),
-    ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs mode = 'single' and pretrain.demos"),
+    ('[pretrain]\ndagger_rounds = 2', "dagger_rounds needs pretrain.demos > 0"),
+    ('mode = "shared"\n[pretrain]\ndemos = 2\ndagger_rounds = 1',
+     "mode = 'single' unless the expert is a pretrain.teacher"),
+    ('[pretrain]\ndemos = 2\nteacher = "no_such_policy"', r"pretrain.teacher is not a policy "
+     r"file: no policy file 'no_such_policy' \(a path, or one of the shipped policies: .*'ppo_bc'"),
+    ('[pretrain]\ndemos = 2\nteacher = "ppo_bc"\ninit_from = "x.zip"',
+     "set neither expert_rivals nor init_from with it"),
+    ('[pretrain]\nteacher = "ppo_bc"', r"pretrain.teacher needs pretrain.demos > 0"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ('[pretrain]\nexpert_rivals = ["static"]', r"expert_rivals are the trajopt expert's starts "
      r"only, got \['static'\] with expert 'dp'"),

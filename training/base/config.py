@@ -23,6 +23,7 @@ else:  # pragma: no cover
 from cable_envs.envs.config import EnvConfig
 from training.base.algos import ALGORITHMS, check_algo_kwargs
 from training.base.errors import ConfigError
+from training.base.paths import resolve_policy_file
 from training.protocol.eval_sets import parse_eval_trajectory
 from training.protocol.seeds import MAX_DEMOS, REPORT_ONLY, TEAM_SEED_RANGES
 
@@ -90,6 +91,10 @@ class PretrainConfig:
     #: the random smooth paths never sweep the arena's edges at a constant pace, and the
     #: shipped policies lost to cascaded on exactly those sweeps; 0: none
     family_demos: int = 0
+    #: a policy file whose actions this run's network learns instead of a planner's moves
+    #: (distillation: training/runs/distil.py): the teacher drives the demonstration paths,
+    #: then the student does in each DAgger round, every mode; "": clone ``expert``
+    teacher: str = ""
 
 
 @dataclass
@@ -253,9 +258,19 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
                   f"{sorted(set(PLANNERS) - {'trajopt'})}, got {rivals!r}")
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
-    if cfg.pretrain.dagger_rounds and (cfg.mode != "single" or cfg.pretrain.demos == 0):
-        raise bad("pretrain.dagger_rounds", "needs mode = 'single' and pretrain.demos > 0")
     sp = cfg.pretrain
+    if sp.dagger_rounds and (sp.demos == 0 or (cfg.mode != "single" and not sp.teacher)):
+        raise bad("pretrain.dagger_rounds", "needs pretrain.demos > 0, and mode = 'single' "
+                  "unless the expert is a pretrain.teacher")
+    if sp.teacher:
+        try:
+            resolve_policy_file(sp.teacher)
+        except (FileNotFoundError, TypeError) as exc:
+            raise bad("pretrain.teacher", f"is not a policy file: {exc}") from None
+        if sp.demos == 0 or sp.init_from or sp.expert_rivals:
+            raise bad("pretrain.teacher", "needs pretrain.demos > 0 (the paths it drives), "
+                      "and replaces the planner expert and init_from: set neither "
+                      "expert_rivals nor init_from with it")
 
     for key in ("demos", "hard_demos", "family_demos"):
         if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories

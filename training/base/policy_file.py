@@ -27,14 +27,13 @@ from cable_envs.io import atomic_write_bytes
 from training.base.algos import _RESERVED, actor_of, algo_class
 from training.base.config import TrainConfig, dump_config
 from training.base.errors import PolicyFileError
+from training.base.paths import POLICY_DIR
 
 __all__ = ["BUNDLE_FORMAT", "POLICY_DIR", "PolicyBundle", "PolicyFileError", "effective_algo_kwargs",
            "in_memory_bundle", "load_bundle", "load_checkpoint", "planner_from_file", "save_bundle",
            "save_checkpoint"]
 
 BUNDLE_FORMAT = 1
-#: the shipped policies (what ``cable-envs benchmark`` runs by default)
-POLICY_DIR = Path(__file__).parent.parent / "policies"
 
 
 @dataclass

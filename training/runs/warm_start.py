@@ -1,5 +1,6 @@
-"""Warm starts composed before RL: a policy file's weights (``[pretrain] init_from``) or
-behaviour cloning of an expert planner with DAgger rounds (``[pretrain] demos``).
+"""Warm starts composed before RL: a policy file's weights (``[pretrain] init_from``),
+behaviour cloning of an expert planner with DAgger rounds (``[pretrain] demos``), or
+distillation of a policy file's actions into this run's network (``[pretrain] teacher``).
 
 Both act on a :class:`training.runs.run.Run` whose fresh models exist, and mark it to log the
 warm-started policy as ``eval.csv``'s first row.
@@ -14,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from training.base.policy_file import load_bundle
+from training.runs.distil import check_same_observation, distil
 from training.runs.imitation import collect_demos, dagger_round, pretrain_policy
 
 __all__ = ["clone_expert", "init_from", "warm_start"]
@@ -31,14 +33,7 @@ def init_from(run, path: Path) -> None:
     if sorted(meta["models"]) != sorted(run.models):
         raise ValueError(f"pretrain.init_from: {path} holds models {meta['models']}, "
                          f"the config trains {sorted(run.models)}")
-    theirs, ours = bundle.env_config, cfg.env_config
-    # what the network reads and writes (ahead_steps only where the "ahead" part is seen)
-    keys = ("obs_include", "horizon", "action_mode") + (
-        ("ahead_steps",) if "ahead" in ours.obs_include else ())
-    for k in keys:
-        if getattr(theirs, k) != getattr(ours, k):
-            raise ValueError(f"pretrain.init_from: {path} was trained with env {k} = "
-                             f"{getattr(theirs, k)!r}, the config has {getattr(ours, k)!r}")
+    check_same_observation(bundle, cfg, path, "pretrain.init_from")
     with zipfile.ZipFile(path) as z:
         for key, model in run.models.items():
             want = model.observation_space.shape
@@ -107,5 +102,7 @@ def warm_start(run) -> None:
     p = run.cfg.pretrain
     if p.init_from:
         init_from(run, Path(p.init_from))
-    if p.demos > 0:
+    if p.demos > 0 and p.teacher:
+        distil(run)
+    elif p.demos > 0:
         clone_expert(run)
