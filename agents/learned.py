@@ -168,6 +168,8 @@ class LearnedPlanner(Planner):
             if self.mode == "shared":  # every agent's padded observation, one batch
                 width = self._policies["shared"].packed.obs_dim
                 self._batch = np.zeros((n, width), np.float32)
+                # the env's own batch of them, where it is as wide as the policy's input
+                self._env_batch = self.env.observation_batch.shape[1] == width
         self._t = 0
         self._decisions: list[float] = []
         for actor in self._policies.values():  # compile the kernel now, not in a timed decision
@@ -194,7 +196,9 @@ class LearnedPlanner(Planner):
         else:
             agents = self.env.possible_agents
             t0 = time.perf_counter()
-            if self.mode == "shared":  # one policy for every size: padded (multi.sb3.pad)
+            if self.mode == "shared" and self._env_batch:  # every agent's row, zero-padded
+                acts = self._policies["shared"].packed(self.env.observation_batch)
+            elif self.mode == "shared":  # one policy for every size: padded (multi.sb3.pad)
                 batch = self._batch  # zeros beyond each agent's width stay zero
                 for i, a in enumerate(agents):
                     o = self._obs[a]

@@ -255,6 +255,31 @@ def test_local_observations_are_local():
     assert obs["gantry_0"].shape == p.observation_space("gantry_0").shape
 
 
+@pytest.mark.parametrize("kw", [{"scenario": "mixed"}, {"scenario": "mixed", "describe": True},
+                                {"scenario": "paper", "obs_mode": "global"}])
+def test_observation_batch_holds_each_agents_observation_padded_and_is_new_each_step(kw):
+    from cable_envs.multi import transport_v0
+
+    p = transport_v0.parallel_env(trajectory_length=8, **kw)
+    obs, _ = p.reset(seed=1)
+    widths = {p.observation_space(a).shape[0] for a in p.possible_agents}
+    assert len(widths) > 1 or len(kw) > 1  # rows of different widths (describe pads them)
+    for _ in range(3):
+        batch = p.observation_batch
+        assert batch.shape == (len(p.possible_agents), p.padded_sizes[0])
+        for i, a in enumerate(p.possible_agents):
+            w = obs[a].shape[0]
+            assert obs[a] in p.observation_space(a)
+            np.testing.assert_array_equal(batch[i, :w], obs[a])
+            assert not batch[i, w:].any()
+        kept = {a: o.copy() for a, o in obs.items()}
+        obs, *_ = p.step({a: p.action_space(a).sample() for a in p.agents})
+        assert p.observation_batch is not batch  # what a caller kept is not overwritten
+        assert all(np.array_equal(kept[a], o) for a, o in obs.items()) is False
+        assert all(np.array_equal(batch[i, :len(kept[a])], kept[a])
+                   for i, a in enumerate(p.possible_agents))
+
+
 def test_multi_agent_bad_input():
     p = gantry_v0.parallel_env()
     p.reset(seed=0)

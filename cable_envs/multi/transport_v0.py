@@ -182,6 +182,7 @@ class TransportParallelEnv(ParallelEnv):
         self.padded_sizes = (max(sp.shape[0] for sp in self._obs_spaces.values()),
                              MAX_COORDS if self.describe else
                              max(sp.shape[0] for sp in self._act_spaces.values()))
+        self._build_gather()
         #: PettingZoo's dicts of every agent's spaces (MARL libraries read these)
         self.observation_spaces = dict(self._obs_spaces)
         self.action_spaces = dict(self._act_spaces)
@@ -257,16 +258,38 @@ class TransportParallelEnv(ParallelEnv):
         sp = self.state_space
         return observation(self.core.features, 0, self.core.obs_index, sp.low, sp.high)
 
-    def _observations(self) -> dict[str, np.ndarray]:
-        f = self.core.features[0]
-        out = {}
+    def _build_gather(self) -> None:
+        """Every agent's observation as one row of one gather: agent ``i``'s row reads its
+        core features, then its constant tail, then zeros up to the longest observation.
+        The source is ``[features, every tail, 0]``, so one fancy index, one cast and one
+        clip make every observation (agent by agent, they cost 30 us each)."""
+        m, n_feat = len(self.possible_agents), self.core.features.shape[1]
+        width, extra = self.padded_sizes[0], self._tail.shape[1]
+        zero = n_feat + m * extra  # the source's last entry
+        gather = np.full((m, width), zero, dtype=np.intp)
+        low = np.zeros((m, width), np.float32)
+        high = np.zeros((m, width), np.float32)
+        self._widths = []
         for i, a in enumerate(self.possible_agents):
-            o = f[self._index[i]].astype(np.float32)
-            if self.obs_mode == "local":
-                o = np.concatenate([o, self._tail[i]])
+            c = len(self._index[i])
+            gather[i, :c] = self._index[i]
+            gather[i, c:c + extra] = n_feat + i * extra + np.arange(extra)
             sp = self._obs_spaces[a]
-            out[a] = np.clip(o, sp.low, sp.high)
-        return out
+            low[i, : c + extra], high[i, : c + extra] = sp.low, sp.high
+            self._widths.append(c + extra)
+        self._gather, self._obs_low, self._obs_high = gather, low, high
+        self._source = np.zeros(zero + 1)
+        self._source[n_feat:zero] = self._tail.ravel()
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        src = self._source
+        src[: self.core.features.shape[1]] = self.core.features[0]
+        batch = src[self._gather].astype(np.float32)
+        np.clip(batch, self._obs_low, self._obs_high, out=batch)
+        #: every agent's last observation, one row each, zero-padded to the longest (what
+        #: one policy shared by every agent reads in one call); a new array every step
+        self.observation_batch = batch
+        return {a: batch[i, :w] for i, (a, w) in enumerate(zip(self.possible_agents, self._widths))}
 
     def _infos(self) -> dict[str, dict[str, Any]]:
         c = self.core
