@@ -108,3 +108,11 @@ def test_distillation_fits_the_student_to_the_teacher_with_dagger(tmp_path):
     T = cfg.env["trajectory_length"]
     assert len(rounds) == 2 and f"{3 * (T - 1) * 4} states of its own" in rounds[0]
     assert f"{3 * 3 * (T - 1) * 4} in all" in rounds[1]
+
+
+def test_a_team_describing_teacher_is_checked_by_what_its_robots_see():
+    bundle = load_bundle(POLICY_DIR / "any_team_bc.zip")
+    assert bundle.env_config.horizon == 20  # its env options hold the multi-agent "describe"
+    check_same_observation(bundle, tiny("any_team_bc"), bundle.path, "pretrain.teacher")
+    with pytest.raises(ValueError, match="trained with env describe = True, the config has None"):
+        check_same_observation(bundle, tiny("ma_shared_bc"), bundle.path, "pretrain.teacher")

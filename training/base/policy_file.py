@@ -25,7 +25,7 @@ from cable_envs.envs.config import EnvConfig
 from cable_envs.envs.observations import DEPRECATED_PARTS
 from cable_envs.io import atomic_write_bytes
 from training.base.algos import _RESERVED, actor_of, algo_class
-from training.base.config import TrainConfig, dump_config
+from training.base.config import MULTI_AGENT_ENV_KEYS, TrainConfig, dump_config
 from training.base.errors import PolicyFileError
 from training.base.paths import POLICY_DIR
 
@@ -54,7 +54,9 @@ class PolicyBundle:
         """The env options it was trained with, resolved (once)."""
         cfg = self.__dict__.get("_env_config")
         if cfg is None:
-            cfg = self.__dict__["_env_config"] = EnvConfig.from_kwargs(dict(self.meta.get("env", {})))
+            env = {k: v for k, v in self.meta.get("env", {}).items()
+                   if k not in MULTI_AGENT_ENV_KEYS}  # the multi-agent env's own options
+            cfg = self.__dict__["_env_config"] = EnvConfig.from_kwargs(env)
         return cfg
 
     def sb3_models(self) -> dict[str, Any]:
