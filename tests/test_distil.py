@@ -62,11 +62,28 @@ def test_a_student_equal_to_its_teacher_visits_its_states_and_another_does_not()
     np.testing.assert_allclose(first[: cfg.env["trajectory_length"] - 1], first[0], atol=1e-6)
 
 
-def test_a_teacher_that_sees_another_observation_is_refused():
+def test_a_centralised_teacher_labels_each_robot_with_its_share_of_the_team_action():
+    cfg = tiny("ma_shared_bc")  # the same observation options as ppo_bc
     bundle = load_bundle(POLICY_DIR / "ppo_bc.zip")
-    with pytest.raises(ValueError, match="is a 'single' policy and the config trains mode "
-                                         "'shared': a single-agent policy sees the team's"):
-        check_same_observation(bundle, tiny("ma_shared_bc"), bundle.path, "pretrain.teacher")
+    check_same_observation(bundle, cfg, bundle.path, "pretrain.teacher")
+    obs, act = teacher_rollouts(cfg, bundle, _paths(cfg))["shared"]
+    # the same paths in the single-agent env, driven by the same teacher: its observations
+    # are the team's, its actions every robot's at once
+    single = tiny("ppo_bc")
+    single.env.update({k: cfg.env[k] for k in ("horizon", "obs_include", "action_mode")})
+    team_obs, team_act = teacher_rollouts(single, bundle, _paths(single))["shared"]
+    np.testing.assert_array_equal(act.reshape(-1, 4), team_act)  # robot i: coordinate i
+    np.testing.assert_allclose(team_act, bundle.actors["shared"].reference(team_obs), atol=2e-5)
+    pose = [0, 1, 2]  # every robot's local observation starts with the payload's pose
+    np.testing.assert_array_equal(obs[0::4][:, pose], team_obs[:, pose])
+
+
+def test_a_teacher_that_sees_another_observation_is_refused():
+    bundle = load_bundle(POLICY_DIR / "ma_shared_bc.zip")
+    with pytest.raises(ValueError, match="is a 'shared' policy and the config trains mode "
+                                         "'single': a single-agent policy sees the team's"):
+        check_same_observation(bundle, tiny("ppo_bc"), bundle.path, "pretrain.teacher")
+    bundle = load_bundle(POLICY_DIR / "ppo_bc.zip")
     cfg = tiny("ppo_bc")
     cfg.env["horizon"] = 7
     with pytest.raises(ValueError, match="pretrain.teacher: .*ppo_bc.zip was trained with env "

@@ -1,5 +1,9 @@
 """Distillation: a small actor learns a trained policy's actions (``[pretrain] teacher``).
 
+The teacher may also be centralised where the student is decentralised: it acts on the
+team's observation (the parallel env's ``state()``, the single-agent env's observation)
+and each robot's student learns its own share of that action from its own observation.
+
 A large actor can score well and still decide too slowly (issue 27: a decision of every
 shipped policy >= 100x cheaper than a cascaded one; a 256 x 256 actor for four robots is
 20-30x). Distillation keeps what the large one learned and gives it a small network: the
@@ -34,7 +38,8 @@ def check_same_observation(bundle: PolicyBundle, cfg, path: Path, what: str) -> 
     (one team observation or each robot's own), ``obs_include``, ``horizon``,
     ``action_mode`` (and ``ahead_steps`` where the path ahead is seen)."""
     theirs, ours = bundle.env_config, cfg.env_config
-    if (bundle.mode == "single") != (cfg.mode == "single"):
+    centralised_teacher = what == "pretrain.teacher" and bundle.mode == "single"
+    if (bundle.mode == "single") != (cfg.mode == "single") and not centralised_teacher:
         raise ValueError(f"{what}: {path} is a {bundle.mode!r} policy and the config trains "
                          f"mode {cfg.mode!r}: a single-agent policy sees the team's "
                          "observation, a decentralised one each robot's own")
@@ -44,6 +49,8 @@ def check_same_observation(bundle: PolicyBundle, cfg, path: Path, what: str) -> 
         if getattr(theirs, k) != getattr(ours, k):
             raise ValueError(f"{what}: {path} was trained with env {k} = "
                              f"{getattr(theirs, k)!r}, the config has {getattr(ours, k)!r}")
+    if bundle.mode == "single":  # it sees the team's observation: its own config's
+        return
     for k in ("describe", "neighbours"):  # what a local observation holds beyond the core
         if bool(bundle.meta.get("env", {}).get(k)) != bool(cfg.env.get(k)):
             raise ValueError(f"{what}: {path} was trained with env {k} = "
@@ -54,9 +61,17 @@ def check_same_observation(bundle: PolicyBundle, cfg, path: Path, what: str) -> 
 def _teacher_actions(bundle: PolicyBundle, env, obs) -> dict[str, np.ndarray] | np.ndarray:
     """The teacher's deterministic action: one array (single) or each agent's."""
     actors = bundle.actors
-    if bundle.mode == "single":
+    if bundle.mode == "single" and not isinstance(obs, dict):
         return actors["shared"].packed(obs[None])[0]
     agents = env.possible_agents
+    if bundle.mode == "single":  # a centralised teacher: the team's observation, split
+        state = env.state()
+        kernel = actors["shared"].packed
+        if state.shape != (kernel.obs_dim,):
+            raise ValueError(f"pretrain.teacher: {bundle.path} observes {kernel.obs_dim} "
+                             f"values, this env's team observation {state.shape[0]}")
+        team = kernel(state[None])[0]
+        return {a: np.asarray(team[sl], np.float32) for a, sl in env.agent_slices.items()}
     if bundle.mode == "shared":
         kernel = actors["shared"].packed
         batch = np.stack([pad(obs[a], kernel.obs_dim) for a in agents])
