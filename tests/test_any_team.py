@@ -216,7 +216,7 @@ pytest.importorskip("stable_baselines3")
 def _teams_cfg(**teams):
     from training.base.config import load_config
 
-    cfg = load_config("any_team_bc", total_timesteps=256, n_envs=1)
+    cfg = load_config("teachers/any_team_bc", total_timesteps=256, n_envs=1)  # trajopt clone
     cfg.env["trajectory_length"] = 12
     cfg.eval.every = cfg.checkpoint.every = 128
     cfg.eval.trajectories = ["validation:0"]
@@ -237,7 +237,7 @@ def _teams_cfg(**teams):
 def test_bad_teams_tables_are_named(tmp_path, edit, match):
     from training.base.config import CONFIG_DIR, ConfigError, load_config
 
-    text = (CONFIG_DIR / "any_team_bc.toml").read_text()
+    text = (CONFIG_DIR / "teachers" / "any_team_bc.toml").read_text()
     head, _, tail = text.partition("[teams]")
     tail = tail.split("[checkpoint]", 1)[1]
     path = tmp_path / "bad.toml"
@@ -249,7 +249,7 @@ def test_bad_teams_tables_are_named(tmp_path, edit, match):
 def test_teams_need_the_described_observation_and_no_scenario(tmp_path):
     from training.base.config import CONFIG_DIR, ConfigError, load_config
 
-    text = (CONFIG_DIR / "any_team_bc.toml").read_text()
+    text = (CONFIG_DIR / "teachers" / "any_team_bc.toml").read_text()
     line = "\ndescribe = true"
     for old, new, match in [(line, "\ndescribe = false", "needs env.describe"),
                             (line, line + '\nscenario = "paper"', "env.scenario must be unset"),

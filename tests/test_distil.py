@@ -98,6 +98,23 @@ def test_a_shipped_policy_is_named_by_its_name():
         resolve_policy_file("nope.zip")
 
 
+def test_a_policy_in_a_sub_folder_is_named_by_its_relative_path(tmp_path, monkeypatch):
+    import training.base.paths as paths
+
+    (tmp_path / "teachers").mkdir()
+    (tmp_path / "teachers" / "big.zip").write_bytes(b"")
+    (tmp_path / "top.zip").write_bytes(b"")
+    monkeypatch.setattr(paths, "POLICY_DIR", tmp_path)
+    monkeypatch.chdir(tmp_path.parent)  # no relative path from here names the files
+    assert paths.resolve_policy_file("teachers/big") == tmp_path / "teachers" / "big.zip"
+    assert paths.resolve_policy_file("training/policies/teachers/big.zip") == \
+        tmp_path / "teachers" / "big.zip"
+    assert paths.shipped_policy_names() == ["teachers/big", "top"]
+    for bad in ("big", "../teachers/big", "teachers/../../x"):  # never outside the folder
+        with pytest.raises(FileNotFoundError, match=r"'teachers/big', 'top'\]"):
+            paths.resolve_policy_file(bad)
+
+
 def test_distillation_fits_the_student_to_the_teacher_with_dagger(tmp_path):
     from training.base.algos import actor_of
     from training.base.policy_file import obs_norm_stats

@@ -2,6 +2,7 @@
 
 import json
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +24,8 @@ def tiny(name: str, **over):
     cfg.policy.net_arch = [16, 16]
     cfg.pretrain.hard_demos = cfg.pretrain.family_demos = 0  # the tests that want them ask for a few
     cfg.pretrain.plan_cache = ""  # the shipped configs' results/plan_cache: not in the tests' cwd
+    if cfg.pretrain.teacher:  # a distilled config: a few of the teacher's paths, one round
+        cfg.pretrain.demos, cfg.pretrain.dagger_rounds = 4, min(cfg.pretrain.dagger_rounds, 1)
     if cfg.algo == "ppo":
         cfg.algo_kwargs.update(n_steps=16, batch_size=32, n_epochs=2)
     else:
@@ -224,7 +227,7 @@ def test_config_round_trip(tmp_path):
 
     for name in SHIPPED_CONFIGS:
         cfg = load_config(name)
-        p = tmp_path / f"{name}.toml"
+        p = tmp_path / f"{name.replace('/', '_')}.toml"
         p.write_text(dump_config(cfg))
         assert load_config(p).as_dict() == cfg.as_dict()
 
@@ -1122,3 +1125,47 @@ def test_remote_demonstrations_come_in_batches_each_cached_before_the_next(tmp_p
     imitation.collect_demos(cfg, lines.append, None, Pool())
     assert any("planning 2 demonstrations as pool tasks" in m for m in lines)
     assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 4
+
+
+def test_retrain_distils_a_student_from_its_teacher_as_retrained(tmp_path, monkeypatch):
+    import types
+
+    import training.runs.retrain as retrain_mod
+
+    seen = {}
+
+    def fake_train(cfg, run_dir):  # records what each run was given; trains nothing
+        seen[cfg.name, str(run_dir)] = cfg.pretrain.teacher
+        return Path(run_dir) / "policy.zip"
+
+    monkeypatch.setattr(retrain_mod, "train", fake_train)
+    monkeypatch.setattr(retrain_mod, "load_bundle",
+                        lambda p: types.SimpleNamespace(meta={"name": Path(p).parent.name}))
+    out = retrain_mod.retrain(("teachers/ma_independent", "ma_independent"), runs=tmp_path,
+                              log=lambda *a: None)
+    teacher_run = tmp_path / "teachers" / "ma_independent"
+    assert seen == {("ma_independent", str(teacher_run)): "",
+                    ("ma_independent", str(tmp_path / "ma_independent")):
+                        str(teacher_run / "policy.zip")}
+    assert out == {"ma_independent": tmp_path / "ma_independent" / "policy.zip"}  # no teacher
+
+
+def test_benchmarl_run_passes_its_network_sizes_and_task_options_on(monkeypatch, capsys):
+    import types
+
+    import training.runs.benchmarl_run as bm
+
+    got = {}
+
+    def fake_train(algorithm, task, frames, **kw):  # BenchMARL is not needed to check the CLI
+        got.update(kw, algorithm=algorithm, task=task, frames=frames)
+        meta = {"name": "x", "timesteps": frames, "wall_s": 1.0,
+                "validation": {"mean_tf": 0.5, "closure_fraction": 1.0}}
+        return types.SimpleNamespace(meta=meta, path=None)
+
+    monkeypatch.setattr(bm, "train", fake_train)
+    bm.main(["--frames", "600", "--cells", "64", "32"])
+    assert got["cells"] == (64, 32) and got["frames"] == 600 and got["task_config"] is None
+    bm.main(["--frames", "600"])
+    assert got["cells"] == (256, 256)  # BenchMARL's own default MLP
+    assert "x: 600 team steps" in capsys.readouterr().out

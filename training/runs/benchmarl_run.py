@@ -178,6 +178,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--minibatch-size", type=int, default=400)
     p.add_argument("--minibatch-iters", type=int, default=45)
     p.add_argument("--lr", type=float, default=None, help="BenchMARL's default if unset")
+    p.add_argument("--cells", type=int, nargs="+", default=[256, 256],
+                   help="hidden layer sizes of the actor and the critic MLPs")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                    help="task options over the task's YAML (values in YAML: normalize_obs=true)")
     p.add_argument("--name", default=None)
@@ -198,7 +200,8 @@ def main(argv: list[str] | None = None) -> None:
     bundle = train(a.algorithm, a.task, a.frames, name=a.name, out=a.out, seed=a.seed,
                    task_config=task_config,
                    frames_per_batch=a.frames_per_batch, n_envs=a.n_envs,
-                   minibatch_size=a.minibatch_size, minibatch_iters=a.minibatch_iters, lr=a.lr)
+                   minibatch_size=a.minibatch_size, minibatch_iters=a.minibatch_iters, lr=a.lr,
+                   cells=tuple(a.cells))
     v = bundle.meta["validation"]
     print(f"{bundle.meta['name']}: {bundle.meta['timesteps']:,} team steps in "
           f"{bundle.meta['wall_s']:.0f} s; validation mean TF {v['mean_tf']:.3f}, closure "
