@@ -19,7 +19,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACTIVATIONS", "PackedMLP", "fast_tanh"]
+__all__ = ["ACTIVATIONS", "PackedMLP", "PackedMLPStack", "fast_tanh"]
 
 #: activation codes after each linear layer
 ACTIVATIONS = {"none": 0, "tanh": 1, "relu": 2}
@@ -205,4 +205,63 @@ class PackedMLP:
         if not ok:
             raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
                              f"got {obs.shape}")
+        return out
+
+
+@nb.njit(nb.boolean(nb.float32[:, ::1], nb.float32[::1], nb.int64[::1], nb.int64[::1],
+                    nb.float32[:, ::1]), cache=True, fastmath=True, error_model="numpy")
+def _forward_each(obs, floats, ints, offsets, out):
+    """Row ``n`` through MLP ``n`` (parameters ``floats[offsets[n]:offsets[n + 1]]``, one
+    architecture ``ints`` for all): :func:`_forward` on each row, in one call."""
+    if obs.shape[0] != offsets.shape[0] - 1:
+        return False
+    ok = True
+    for n in range(obs.shape[0]):
+        ok &= _forward(obs[n:n + 1], floats[offsets[n]:offsets[n + 1]], ints, out[n:n + 1])
+    return ok
+
+
+class PackedMLPStack:
+    """Several :class:`PackedMLP` of one architecture, one for each row of a batch: the
+    independent actors of a team (one per robot) in one compiled call.
+
+    ``stack(obs)[n]`` equals ``mlps[n](obs[n:n + 1])[0]`` bit for bit (the same kernel runs
+    each row); one call instead of one per robot saves the per-call overhead, which is most
+    of a small actor's decision.
+
+    Parameters
+    ----------
+    mlps : list of PackedMLP
+        The actors, in the rows' order; all with the same layer sizes, activations and
+        squash (else a ValueError naming the first that differs).
+    """
+
+    def __init__(self, mlps: list[PackedMLP]) -> None:
+        if not mlps:
+            raise ValueError("PackedMLPStack: no MLPs")
+        first = mlps[0]
+        for k, m in enumerate(mlps):
+            if not np.array_equal(m.ints, first.ints):
+                raise ValueError(f"PackedMLPStack: MLP {k} has another architecture (dims "
+                                 f"{m.dims}) than MLP 0 (dims {first.dims})")
+        self.dims, self.ints = first.dims, first.ints
+        self.floats = np.concatenate([m.floats for m in mlps])
+        self.offsets = np.cumsum([0] + [m.floats.size for m in mlps]).astype(np.int64)
+
+    @staticmethod
+    def fits(mlps: list[PackedMLP]) -> bool:
+        """Whether ``mlps`` share one architecture (so that they can be stacked)."""
+        return bool(mlps) and all(np.array_equal(m.ints, mlps[0].ints) for m in mlps)
+
+    @property
+    def obs_dim(self) -> int:
+        return self.dims[0]
+
+    def __call__(self, obs: NDArray) -> NDArray[np.float32]:
+        """Actions ``(n, a)`` for observations ``(n, d)``, row ``n`` by MLP ``n``."""
+        obs = np.ascontiguousarray(obs, dtype=np.float32)
+        out = np.empty((len(obs), self.dims[-1]), np.float32)
+        if obs.ndim != 2 or not _forward_each(obs, self.floats, self.ints, self.offsets, out):
+            raise ValueError(f"observations must have shape ({len(self.offsets) - 1}, "
+                             f"{self.dims[0]}), got {obs.shape}")
         return out

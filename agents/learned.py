@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .actor_kernel import PackedMLP
+from .actor_kernel import PackedMLP, PackedMLPStack
 from .base import Plan, Planner
 from .task import Task
 
@@ -165,6 +165,13 @@ class LearnedPlanner(Planner):
             self._sizes = [sl.stop - sl.start for sl in self.env.agent_slices.values()]
             if self.mode == "independent" and len(self._policies) != n:
                 raise ValueError(f"{self.name}: {len(self._policies)} actors for {n} agents")
+            self._stack = None
+            if self.mode == "independent":  # every robot's actor in one call, where they fit
+                mlps = [actor.packed for actor in self._policies.values()]
+                if PackedMLPStack.fits(mlps) and \
+                        self.env.observation_batch.shape[1] == mlps[0].obs_dim:
+                    self._stack = PackedMLPStack(mlps)
+                    self._stack(self.env.observation_batch)  # compiled now, not in a decision
             if self.mode == "shared":  # every agent's padded observation, one batch
                 width = self._policies["shared"].packed.obs_dim
                 self._batch = np.zeros((n, width), np.float32)
@@ -204,6 +211,8 @@ class LearnedPlanner(Planner):
                     o = self._obs[a]
                     batch[i, : o.shape[0]] = o
                 acts = self._policies["shared"].packed(batch)
+            elif self._stack is not None:  # row i of the batch is agent i's observation
+                acts = self._stack(self.env.observation_batch)
             else:  # one actor per agent, in the agents' order (files name them as trained)
                 acts = [actor.packed(self._obs[a][None])[0]
                         for actor, a in zip(self._policies.values(), agents)]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agents.actor_kernel import PackedMLP, fast_tanh
+from agents.actor_kernel import PackedMLP, PackedMLPStack, fast_tanh
 from agents.learned import NumpyPolicy
 
 
@@ -69,3 +69,43 @@ def test_kernel_round_trips_through_npz_and_checks_shapes():
                   ["tanh", "none"], False)
     with pytest.raises(TypeError, match="must follow a linear layer"):
         NumpyPolicy([("tanh", None), ("linear", (np.zeros((2, 2)), np.zeros(2)))], False)
+
+
+def test_a_stack_runs_row_n_through_mlp_n_bit_for_bit_and_refuses_mixed_shapes():
+    rng = np.random.default_rng(5)
+    pols = [_random_policy(rng, [9, 16, 16, 2], "tanh", False, True) for _ in range(4)]
+    stack = PackedMLPStack([p.packed for p in pols])
+    obs = rng.normal(size=(4, 9)) * 2
+    want = np.vstack([p(obs[n:n + 1]) for n, p in enumerate(pols)])
+    np.testing.assert_array_equal(stack(obs), want)  # the same kernel on each row
+    np.testing.assert_allclose(stack(obs), np.vstack([p.reference(obs[n:n + 1])
+                                                      for n, p in enumerate(pols)]), atol=2e-6)
+    with pytest.raises(ValueError, match=r"shape \(4, 9\), got \(3, 9\)"):
+        stack(obs[:3])  # one row per MLP
+    with pytest.raises(ValueError, match=r"shape \(4, 9\), got \(4, 8\)"):
+        stack(obs[:, :8])
+    other = _random_policy(rng, [9, 16, 2], "tanh", False, True)
+    assert not PackedMLPStack.fits([pols[0].packed, other.packed])
+    with pytest.raises(ValueError, match=r"MLP 1 has another architecture \(dims \[9, 16, 2\]\)"):
+        PackedMLPStack([pols[0].packed, other.packed])
+
+
+def test_independent_actors_decide_in_one_call_with_the_same_plan_as_one_call_each():
+    pytest.importorskip("gymnasium")
+    from agents import make_task, rollout
+    from training.base.policy_file import POLICY_DIR, planner_from_file
+
+    task = make_task("fast_eight", scenario="paper", T=60)
+    planner = planner_from_file(POLICY_DIR / "ma_independent.zip")
+    stacked = rollout(planner, task)
+    assert planner._stack is not None  # the shipped actors share one architecture
+    reset = planner.reset
+
+    def one_call_each(t):
+        reset(t)
+        planner._stack = None
+
+    planner.reset = one_call_each
+    each = rollout(planner, task)
+    np.testing.assert_array_equal(stacked.plan.q, each.plan.q)
+    assert stacked.metrics.mean_tf == each.metrics.mean_tf
