@@ -237,15 +237,20 @@ def _decision_ms(planner: str, task) -> NDArray:
     return rollout(make_planner(planner), task).plan.decision_seconds * 1e3
 
 
-def _cascaded_reference(team: str, T: int) -> tuple[float, str]:
-    """The cascaded optimiser's mean seconds per decision on ``team`` (its 'paper' path, or
-    the spatial helix), and a note saying where it was timed."""
+def _reference_task(team: str, T: int):
+    """The path decisions are timed on: the team's 'paper' path (spatial: the helix)."""
     from agents import make_task
 
-    spatial = load_scenario(team).pose_dim == 6
-    traj = "helix" if spatial else "paper"
-    ms = _decision_ms("cascaded", make_task(traj, scenario=team, T=T))
-    return float(ms.mean()) * 1e-3, (f"cascaded on {team!r} ({traj!r}, {T} poses): "
+    traj = "helix" if load_scenario(team).pose_dim == 6 else "paper"
+    return make_task(traj, scenario=team, T=T)
+
+
+def _cascaded_reference(team: str, T: int) -> tuple[float, str]:
+    """The cascaded optimiser's mean seconds per decision on ``team`` (on
+    :func:`_reference_task`), and a note saying where it was timed."""
+    task = _reference_task(team, T)
+    ms = _decision_ms("cascaded", task)
+    return float(ms.mean()) * 1e-3, (f"cascaded on {team!r} ({task.name!r}, {T} poses): "
                                      f"{ms.mean() * 1e3:.0f} us a decision")
 
 
@@ -258,6 +263,10 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
     decentralised policy runs once per robot (shared: one call on every robot's local
     observation; independent: one call per robot's actor). A cascaded decision is one call
     of its ``act``; a policy for any team is timed on 'paper', where cascaded is cheapest.
+
+    Three rows a policy: one decision hot (the same observation again and again), 1024 in
+    one call, and in the env's loop, as ``cable-envs benchmark`` times it (an env step
+    between decisions leaves the actor's weights and code out of cache: the bar's figure).
     """
     from training.base.policy_file import POLICY_DIR
 
@@ -282,6 +291,7 @@ def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]
     if team not in refs:
         refs[team] = _cascaded_reference(team, T)
     casc, where = refs[team]
+    loop = _loop_decision_seconds(bundle, team, T)
     actors = list(bundle.actors.values())
     d = actors[0].packed.obs_dim
     width = "x".join(str(w) for w in actors[0].packed.dims[1:-1])
@@ -307,7 +317,24 @@ def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]
              f"{casc / one:.0f}x faster than cascaded (numpy actor: {ref * 1e6:.1f} us, "
              f"{casc / ref:.0f}x; {where})"),
             (f"{label}: 1024 decisions per call", f"{batch * 1e6:.2f} us each",
-             f"{casc / batch:.0f}x faster than cascaded")]
+             f"{casc / batch:.0f}x faster than cascaded"),
+            (f"{label}: in the env's loop", f"{loop * 1e6:.2f} us",
+             f"{casc / loop:.0f}x faster than cascaded (the benchmark's figure: caches "
+             f"cold from the env step; {one * 1e6:.1f} us hot above)")]
+
+
+def _loop_decision_seconds(bundle, team: str, T: int) -> float:
+    """Mean seconds of a policy's decision as the benchmark times it: driven along the
+    same path as cascaded's reference, an env step between decisions. The best of three
+    runs' means (a path of 12 poses is 11 decisions: one preempted decision would set the
+    mean); a first run compiles everything and is not counted."""
+    from agents import rollout
+    from training.base.policy_file import planner_from_file
+
+    task = _reference_task(team, T)
+    rollout(planner_from_file(bundle), task)
+    return min(float(rollout(planner_from_file(bundle), task).plan.decision_seconds.mean())
+               for _ in range(3))
 
 
 def bench_soak(n: int) -> list[tuple[str, str, str]]:

@@ -27,6 +27,7 @@ def test_speed_prints_a_table(capsys):
     assert "cable-envs speed: model" in out and "cable-envs speed: decisions" in out
     assert "configs -> TF" in out and "solves/s" in out and "x plain numpy" in out
     assert "x faster than cascaded" in out  # every shipped policy against the optimiser
+    assert "in the env's loop" in out  # as the benchmark times a decision
 
 
 def test_bench_is_the_speed_benchmarks_old_name(capsys):
