@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,10 @@ from cable_envs.model.reference import (
     random_configurations,
     ring_scenario,
 )
+
+if TYPE_CHECKING:
+    from agents import Task
+    from training.base.policy_file import PolicyBundle
 
 __all__ = ["SECTIONS", "main"]
 
@@ -237,7 +242,7 @@ def _decision_ms(planner: str, task) -> NDArray:
     return rollout(make_planner(planner), task).plan.decision_seconds * 1e3
 
 
-def _reference_task(team: str, T: int):
+def _reference_task(team: str, T: int) -> Task:
     """The path decisions are timed on: the team's 'paper' path (spatial: the helix)."""
     from agents import make_task
 
@@ -323,7 +328,7 @@ def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]
              f"cold from the env step; {one * 1e6:.1f} us hot above)")]
 
 
-def _loop_decision_seconds(bundle, team: str, T: int) -> float:
+def _loop_decision_seconds(bundle: PolicyBundle, team: str, T: int) -> float:
     """Mean seconds of a policy's decision as the benchmark times it: driven along the
     same path as cascaded's reference, an env step between decisions. The best of three
     runs' means (a path of 12 poses is 11 decisions: one preempted decision would set the
