@@ -317,6 +317,14 @@ def test_a_teams_run_gives_one_policy_that_acts_for_teams_it_never_saw(tmp_path)
     assert tf["trajopt"] >= max(tf.values()) - 1e-12  # it starts from every plan
     line = next(x for x in text.splitlines() if x.startswith("| `mixed`"))
     assert f"| {tf['policy'] / tf['cascaded']:.2f} |" in line
+    assert f"Mean over the 1 teams: `policy` {tf['policy']:.3f}, best plan {tf['trajopt']:.3f}." in text
+    assert f"Above cascaded on {int(tf['policy'] > tf['cascaded'])} of 1 teams." in text
+    # without cascaded: no column of it and no claim about it
+    text = any_team_report(tmp_path / "policy.zip", ["mixed"], ["line"], methods=["static"],
+                           out=tmp_path / "rep2", log=said.append)
+    line = next(x for x in text.splitlines() if x.startswith("| `mixed`"))
+    assert line.split(" | ")[2] == "-" and "Above cascaded" not in text
+    assert "Cascaded was not run" in text
 
 
 def test_teams_of_other_sizes_are_refused_side_by_side():

@@ -100,18 +100,26 @@ def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str
              "variables they take minutes a case).", "",
              f"| team | `{name}` | cascaded | best team policy | best plan | x cascaded | "
              "x team policy | x best plan |", "|---|---|---|---|---|---|---|---|"]
+    ran_cascaded = "cascaded" in methods
     for team, m, own in table:
         mine = m[name]
         best_own = max(own, key=m.get) if own else None
-        casc = m.get("cascaded", float("nan"))
-        lines.append(f"| `{team}` | {mine:.3f} | {casc:.3f} | "
+        casc = f"{m['cascaded']:.3f}" if ran_cascaded else "-"
+        lines.append(f"| `{team}` | {mine:.3f} | {casc} | "
                      + (f"{m[best_own]:.3f} (`{best_own}`)" if best_own else "-")
-                     + f" | {m[BEST]:.3f} | {mine / casc:.2f} | "
+                     + f" | {m[BEST]:.3f} | "
+                     + (f"{mine / m['cascaded']:.2f}" if ran_cascaded else "-") + " | "
                      + (f"{mine / m[best_own]:.2f}" if best_own else "-")
                      + f" | {mine / m[BEST]:.2f} |")
-    beats = sum(m[name] > m.get("cascaded", np.inf) for _, m, _ in table)
-    lines += ["", f"Above cascaded on {beats} of {len(table)} teams. Wall time "
-              f"{time.perf_counter() - t0:.0f} s.", ""]
+    mean = {k: float(np.mean([m[k] for _, m, _ in table])) for k in (name, BEST)}
+    lines += ["", f"Mean over the {len(table)} teams: `{name}` {mean[name]:.3f}, best plan "
+              f"{mean[BEST]:.3f}."]
+    if ran_cascaded:
+        beats = sum(m[name] > m["cascaded"] for _, m, _ in table)
+        lines.append(f"Above cascaded on {beats} of {len(table)} teams.")
+    else:  # no claim about a method that did not run
+        lines.append("Cascaded was not run (it is not among --methods).")
+    lines += [f"Wall time {time.perf_counter() - t0:.0f} s.", ""]
     text = "\n".join(lines)
     atomic_write_text(out / "any_team.md", text)
     log(text)
