@@ -682,6 +682,7 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     mean = (res["cascaded"]["validation:0-1"]["mean_tf"]
             + res["cascaded"]["validation_hard:0"]["mean_tf"]) / 2
     assert "| cascaded | " in table and f"| {mean:.4f} |" in table
+    assert table.startswith("mean TF (closure fraction) per set:")
     # the command line names what is wrong
     assert main(["compare", "no_such_planner", "--sets", "validation:0"]) == 2
     assert "neither a policy file (.zip) nor a planner" in capsys.readouterr().err
@@ -689,6 +690,28 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "'validation:<first>-<last>'" in capsys.readouterr().err
     assert main(["compare", "cascaded", "--sets", "nowhere:1"]) == 2
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
+
+
+def test_compare_reports_the_margin_on_a_loaded_scenario():
+    """On a loaded scenario the table is what runs pick their policies by: the mean clipped
+    capacity margin and the feasible share, recomputed here from the model."""
+    from agents import make_planner
+    from training.evaluation.compare import compare, format_table
+    from training.protocol.eval_sets import make_eval_tasks
+
+    env = {"scenario": "paper_vertical", "trajectory_length": 12}
+    res = compare(["cascaded"], ["validation:0-1"], env, log=lambda *a: None)
+    tasks = make_eval_tasks(["validation:0", "validation:1"], env)
+    plans = [make_planner("cascaded").plan(t).q for t in tasks]
+    score = np.mean([np.clip(t.scenario.capacity_margin(t.trajectory, q, t.wrench) / 100.0,
+                             -1, 1)[1:].mean() for t, q in zip(tasks, plans)])
+    feasible = np.mean([t.scenario.feasible(t.trajectory, q, t.wrench)[1:].mean()
+                        for t, q in zip(tasks, plans)])
+    cell = res["cascaded"]["validation:0-1"]
+    assert cell["score"] == pytest.approx(score, abs=1e-12)
+    table = format_table(res)
+    assert table.startswith("mean clipped capacity margin (feasible poses) per set:")
+    assert f"| cascaded | {score:.4f} ({100 * feasible:.1f}%) | {score:.4f} (TF " in table
 
 
 def _assert_demonstration(env, expert, seed, path, obs, act, k: int) -> int:

@@ -62,20 +62,28 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
     for m, planner in planners.items():
         out[m] = {}
         for s, ts in tasks.items():
-            out[m][s] = evaluate(planner, ts)
-            log(f"  {m} on {s} ({len(ts)} paths): mean TF {out[m][s]['mean_tf']:.4f}")
+            r = out[m][s] = evaluate(planner, ts)
+            what = "mean margin" if "feasible_fraction" in r else "mean TF"
+            log(f"  {m} on {s} ({len(ts)} paths): {what} {r['score']:.4f}")
     return out
 
 
 def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
-    """A markdown table: mean TF (closure fraction) per set, then the mean over sets."""
+    """A markdown table of what the runs pick their policies by, per set, then the mean
+    over sets: the mean TF (closure fraction), or on a loaded scenario the mean clipped
+    capacity margin (feasible poses), the mean TF beside the mean over sets."""
     sets = list(next(iter(results.values())))
-    lines = ["| method | " + " | ".join(sets) + " | mean over sets |",
+    loaded = "feasible_fraction" in next(iter(results.values()))[sets[0]]
+    share = "feasible_fraction" if loaded else "closure_fraction"
+    lines = [("mean clipped capacity margin (feasible poses)" if loaded
+              else "mean TF (closure fraction)") + " per set:", "",
+             "| method | " + " | ".join(sets) + " | mean over sets |",
              "|---|" + "---|" * (len(sets) + 1)]
     for m, row in results.items():
-        cells = [f"{row[s]['mean_tf']:.4f} ({100 * row[s]['closure_fraction']:.1f}%)" for s in sets]
-        mean = sum(row[s]["mean_tf"] for s in sets) / len(sets)
-        lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean:.4f} |")
+        cells = [f"{row[s]['score']:.4f} ({100 * row[s][share]:.1f}%)" for s in sets]
+        mean = sum(row[s]["score"] for s in sets) / len(sets)
+        tf = (f" (TF {sum(row[s]['mean_tf'] for s in sets) / len(sets):.4f})" if loaded else "")
+        lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean:.4f}{tf} |")
     return "\n".join(lines)
 
 
