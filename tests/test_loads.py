@@ -349,6 +349,40 @@ def test_the_planners_and_the_ceiling_plan_for_the_load():
     assert velocity_free_ceiling(task).tf[1:].mean() >= means["dp"] - 1e-9
 
 
+@pytest.mark.parametrize("name", ["paper_vertical_ppo_bc", "paper_vertical_ma_shared_bc"])
+def test_the_shipped_paper_vertical_policies_hold_the_load_where_mid_stroke_does_not(name):
+    """The shipped loaded-team policies: trained on this scenario, every carriage within
+    its stroke and speed, the margin the model's, feasibility as an LP decides it, the
+    payload held on >= 95% of the poses (55% at mid-stroke), a larger mean margin than
+    cascaded's."""
+    from agents import make_planner, make_task, rollout
+    from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
+
+    path = POLICY_DIR / f"{name}.zip"
+    s = load_scenario("paper_vertical")
+    assert load_bundle(path).env_config.problem.load_scenario().fingerprint() == s.fingerprint()
+    task = make_task("fast_eight", T=30, scenario="paper_vertical", objective="margin")
+    res = rollout(planner_from_file(path, name), task)
+    q = res.plan.q
+    assert q.shape == (30, 4) and res.metrics.velocity_violations == 0
+    lo, hi = task.bounds
+    assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() <= task.vstep.max() + 1e-9
+    margin = s.capacity_margin(task.trajectory, q, task.wrench)
+    np.testing.assert_allclose(task.path_score(q), np.clip(margin / 100.0, -1, 1))
+    fmin, fmax = s.tension_limits
+    P = s.pulling_map(task.trajectory, q)
+    by_lp = np.array([lp_feasible(P[t], task.wrench[t], fmin, fmax)
+                      for t in range(task.T)])
+    np.testing.assert_array_equal(s.feasible(task.trajectory, q, task.wrench), by_lp)
+    at_mid = s.feasible(task.trajectory, task.q_start[None], task.wrench)
+    assert by_lp[1:].mean() >= 0.95 > at_mid[1:].mean()
+    # more to spare on the mean than the paper's one-step method (which holds every pose
+    # here; the centralised policy misses one by 0.2 N: docs/loads.md)
+    cascaded = make_planner("cascaded").plan(task).q
+    assert task.path_score(q)[1:].mean() > task.path_score(cascaded)[1:].mean() + 0.03
+
+
 def test_the_margin_objective_needs_limits():
     from agents import make_task
 
