@@ -26,6 +26,25 @@ def random_configs(scenario, n, seed=0, spread=0.5):
     return poses, lo + (hi - lo) * rng.random((n, scenario.base_dim))
 
 
+def shipped_rollout(name, task, scenario):
+    """Roll out the shipped policy ``name`` on ``task``; checks that the file was trained on
+    ``scenario`` (by fingerprint) and that its plan keeps every robot in its stroke and
+    speed. Returns the rollout."""
+    from agents import rollout
+    from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
+
+    path = POLICY_DIR / f"{name}.zip"
+    assert load_bundle(path).env_config.problem.load_scenario().fingerprint() == \
+        scenario.fingerprint()
+    res = rollout(planner_from_file(path, name), task)
+    q = res.plan.q
+    assert q.shape == (task.T, task.m) and res.metrics.velocity_violations == 0
+    lo, hi = task.bounds
+    assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
+    assert np.abs(np.diff(q, axis=0)).max() <= task.vstep.max() + 1e-9
+    return res
+
+
 _ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 _LEFT_BEHIND = ("results", "runs")
 

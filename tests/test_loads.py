@@ -13,6 +13,8 @@ from cable_envs.model import PLANAR_SCENARIOS, Scenario, load_scenario
 from cable_envs.model.loads import FLOOR_GRAVITY, Loads
 from cable_envs.model.scenario_file import BUILTIN_DIR, ScenarioError, scenario_from_dict, tomllib
 
+from .conftest import shipped_rollout
+
 LIMITS = (1.0, 100.0)
 
 
@@ -355,19 +357,11 @@ def test_the_shipped_paper_vertical_policies_hold_the_load_where_mid_stroke_does
     its stroke and speed, the margin the model's, feasibility as an LP decides it, the
     payload held on >= 95% of the poses (55% at mid-stroke), a larger mean margin than
     cascaded's."""
-    from agents import make_planner, make_task, rollout
-    from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
+    from agents import make_planner, make_task
 
-    path = POLICY_DIR / f"{name}.zip"
     s = load_scenario("paper_vertical")
-    assert load_bundle(path).env_config.problem.load_scenario().fingerprint() == s.fingerprint()
     task = make_task("fast_eight", T=30, scenario="paper_vertical", objective="margin")
-    res = rollout(planner_from_file(path, name), task)
-    q = res.plan.q
-    assert q.shape == (30, 4) and res.metrics.velocity_violations == 0
-    lo, hi = task.bounds
-    assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
-    assert np.abs(np.diff(q, axis=0)).max() <= task.vstep.max() + 1e-9
+    q = shipped_rollout(name, task, s).plan.q
     margin = s.capacity_margin(task.trajectory, q, task.wrench)
     np.testing.assert_allclose(task.path_score(q), np.clip(margin / 100.0, -1, 1))
     fmin, fmax = s.tension_limits

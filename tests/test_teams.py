@@ -8,6 +8,8 @@ from cable_envs.model import BUILTIN_SCENARIOS, PLANAR_SCENARIOS, MobileBase, lo
 from cable_envs.model.regions import inside_polygon, project_planar
 from cable_envs.model.scenario_file import ScenarioError, scenario_from_dict
 
+from .conftest import shipped_rollout
+
 #: every built-in team with a robot that moves (planar and spatial: ipanema8 and suspended8,
 #: fixed winches only, have nothing to decide and the envs refuse them)
 TEAMS = [n for n in BUILTIN_SCENARIOS if load_scenario(n).dof > 0]
@@ -394,18 +396,11 @@ def test_the_shipped_mobile_policies_load_and_keep_every_base_in_its_disc(name):
 def test_the_shipped_paper6_policies_move_the_six_gantries_within_their_limits(name):
     from agents import make_planner, make_task, rollout
     from cable_envs.model import load_scenario
-    from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
 
-    path = POLICY_DIR / f"{name}.zip"
-    assert load_bundle(path).env_config.problem.load_scenario().fingerprint() == \
-        load_scenario("paper6").fingerprint()
     task = make_task("fast_eight", "paper6", T=30)
-    res = rollout(planner_from_file(path, name), task)
+    res = shipped_rollout(name, task, load_scenario("paper6"))
     q = res.plan.q
-    assert q.shape == (30, 6) and res.metrics.velocity_violations == 0
-    lo, hi = task.bounds
-    assert np.all(q >= lo - 1e-12) and np.all(q <= hi + 1e-12)
-    assert np.abs(np.diff(q, axis=0)).max() <= task.vstep.max() + 1e-9
+    assert q.shape == (30, 6)
     tf = task.scenario.tension_factor(task.trajectory, q)  # the exact LP, recomputed
     np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
     cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf

@@ -253,6 +253,10 @@ def test_config_round_trip(tmp_path):
      "set neither expert_rivals nor init_from with it"),
     ('[pretrain]\nteacher = "ppo_bc"', r"pretrain.teacher needs pretrain.demos > 0"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
+    ('[pretrain]\ndemos = 2\ndagger_rounds = 1\ndagger_labels = "policy"',
+     r"pretrain.dagger_labels must be one of \['plan', 'refined'\], got 'policy'"),
+    ('[pretrain]\ndemos = 2\ndagger_labels = "refined"',
+     "dagger_labels applies to a planner expert's DAgger rounds: it needs"),
     ('[pretrain]\nexpert_rivals = ["static"]', r"expert_rivals are the trajopt expert's starts "
      r"only, got \['static'\] with expert 'dp'"),
     ('[pretrain]\nexpert = "trajopt"\nexpert_rivals = ["trajopt"]', r"expert_rivals must be a "
@@ -393,6 +397,45 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
             o, *_ = env.step(got_own[k])
             k += 1
     assert strayed > 0.01  # the states are the student's, not the expert's
+
+
+def test_refined_dagger_labels_head_for_the_optimised_version_of_the_policys_own_path():
+    import gymnasium as gym
+
+    from agents.drive import task_of_core
+    from agents.polish import plan_value
+    from agents.trajopt import optimise_plan
+    from training.base.algos import build_model
+    from training.runs.imitation import collect_demos, dagger_round
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.dagger_rounds = 2, "cascaded", 1
+    plans: list = []
+    collect_demos(cfg, log=lambda *a: None, plans=plans)
+    venv = Trainer(cfg, "/nonexistent-unused", progress=False).vec_env("shared")
+    model = build_model(cfg, venv, None)  # untrained: its own paths are poor
+    plan_obs, plan_act, plan_own = dagger_round(cfg, model, venv, plans)
+    cfg.pretrain.dagger_labels = "refined"
+    got_obs, got_act, got_own = dagger_round(cfg, model, venv, plans)
+    np.testing.assert_array_equal(got_obs, plan_obs)  # the same states: the policy's own
+    np.testing.assert_array_equal(got_own, plan_own)
+    assert not np.allclose(got_act, plan_act)  # ... labelled otherwise
+    env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
+    core = env.unwrapped.core
+    T, vstep, k = cfg.env["trajectory_length"], cfg.env["v_max"] * cfg.env["dt"], 0
+    for traj, _, _ in plans:
+        env.reset(options={"trajectory": traj})
+        task = task_of_core(core)
+        path = [core.q[0].copy()]
+        for a in got_own[k: k + T - 1]:
+            env.step(a)
+            path.append(core.q[0].copy())
+        path = np.array(path)
+        better, value, _ = optimise_plan(task, path)
+        assert value > plan_value(task, path) + 1e-3  # the optimiser improved the policy's path
+        want = np.clip((better[1:] - path[:-1]) / vstep, -1, 1)  # velocity mode, from its states
+        np.testing.assert_allclose(got_act[k: k + T - 1], want, atol=1e-6)
+        k += T - 1
 
 
 def test_dagger_run_logs_its_rounds(tmp_path):

@@ -34,6 +34,8 @@ CONFIG_DIR = Path(__file__).parent.parent / "configs"
 MODES = ("single", "shared", "independent")  #: centralised; parameter-shared; one policy each
 #: [env] keys of transport_v0 alone (the single-agent env has no such option)
 MULTI_AGENT_ENV_KEYS = ("describe",)
+#: what DAgger's labels head for ([pretrain] dagger_labels)
+DAGGER_LABELS = ("plan", "refined")
 
 
 @dataclass
@@ -74,6 +76,12 @@ class PretrainConfig:
     #: DAgger rounds after cloning: the policy drives the demo trajectories, every state it
     #: visits is labelled with the move toward the expert's positions, and it is refit
     dagger_rounds: int = 0
+    #: what a DAgger round's labels head for: "plan", the expert's positions at the next pose;
+    #: "refined", the next positions of the policy's own path after the trajectory optimiser
+    #: (agents.trajopt.optimise_plan) has improved it, a plan through the states the policy
+    #: met (where the expert's plan lies far from them, a move toward it is not what an
+    #: expert would do there)
+    dagger_labels: str = "plan"
     #: a folder for the expert's plans, shared between runs (training/runs/plan_cache.py);
     #: "": plan afresh every run
     plan_cache: str = ""
@@ -259,6 +267,12 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
     if cfg.pretrain.dagger_rounds < 0:
         raise bad("pretrain.dagger_rounds", f"must be >= 0, got {cfg.pretrain.dagger_rounds}")
     sp = cfg.pretrain
+    if sp.dagger_labels not in DAGGER_LABELS:
+        raise bad("pretrain.dagger_labels", f"must be one of {list(DAGGER_LABELS)}, got "
+                  f"{sp.dagger_labels!r}")
+    if sp.dagger_labels != "plan" and (sp.teacher or not sp.dagger_rounds):
+        raise bad("pretrain.dagger_labels", "applies to a planner expert's DAgger rounds: it "
+                  "needs pretrain.dagger_rounds > 0 and no pretrain.teacher")
     if sp.dagger_rounds and (sp.demos == 0 or (cfg.mode != "single" and not sp.teacher)):
         raise bad("pretrain.dagger_rounds", "needs pretrain.demos > 0, and mode = 'single' "
                   "unless the expert is a pretrain.teacher")

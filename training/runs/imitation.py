@@ -270,27 +270,55 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
 def dagger_round(cfg, model, vecnorm, plans: list
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The policy drives each ``(trajectory, expert positions, _)`` of ``plans``; returns
-    the raw observations it met, for each the expert's move (toward its next planned
-    positions), and the policy's own action there.
+    the raw observations it met, for each the expert's move, and the policy's own action
+    there.
+
+    The expert's move heads for its planned positions at the next pose, or, with
+    ``[pretrain] dagger_labels = "refined"``, for the next positions of the policy's own
+    path after :func:`agents.trajopt.optimise_plan` has improved it: a plan that passes
+    through the states the policy met, so its moves are ones an expert makes there.
 
     Single-agent runs only (the config check says so)."""
     from cable_envs.envs import CableTransportEnv
 
     env = CableTransportEnv(**dict(cfg.env))
     core = env.core
+    refined = cfg.pretrain.dagger_labels == "refined"
     # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
     actor = actor_of(model, obs_norm_stats(vecnorm)).packed
     obs_all, act_all, own_all = [], [], []
     for traj, track, _ in plans:
         obs, _ = env.reset(seed=0, options={"trajectory": traj})
+        own, path = [], [core.q[0].copy()]
         for t in range(len(traj) - 1):
             obs_all.append(obs)
-            act_all.append(action_for(core, track[t + 1]))
+            if not refined:
+                act_all.append(action_for(core, track[t + 1]))
             a = actor(obs[None])[0]
-            own_all.append(a)
+            own.append(a)
             obs, *_ = env.step(a)
+            path.append(core.q[0].copy())
+        own_all.extend(own)
+        if refined:
+            act_all.extend(_refined_labels(env, traj, own, np.array(path)))
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
             np.asarray(own_all, dtype=np.float32))
+
+
+def _refined_labels(env, traj: np.ndarray, own: list, path: np.ndarray) -> list:
+    """The moves, from each state of the policy's ``path`` (driven by its actions ``own``),
+    toward the next positions of that path after the trajectory optimiser improved it.
+    The environment is deterministic: replaying ``own`` visits the same states again."""
+    from agents.trajopt import optimise_plan
+
+    core = env.core
+    env.reset(seed=0, options={"trajectory": traj})
+    better, _, _ = optimise_plan(task_of_core(core), path)
+    labels = []
+    for t, a in enumerate(own):
+        labels.append(action_for(core, better[t + 1]))
+        env.step(a)
+    return labels
 
 
 def _actor_parameters(model) -> list[Any]:
