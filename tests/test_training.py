@@ -438,6 +438,34 @@ def test_refined_dagger_labels_head_for_the_optimised_version_of_the_policys_own
         k += T - 1
 
 
+def test_a_loaded_policy_improves_on_its_own_optimised_paths_without_an_expert_plan(tmp_path):
+    from training.base.algos import actor_of
+    from training.base.policy_file import load_bundle, obs_norm_stats
+    from training.runs.imitation import dagger_round, demo_paths
+
+    first = Trainer(tiny("ppo"), tmp_path / "a", progress=False, log=lambda *a: None)
+    first.setup(resume=False)
+    start = first.train()
+    cfg = tiny("ppo")  # set up only: the warm start, no RL
+    cfg.pretrain.init_from, cfg.pretrain.demos = str(start), 2
+    cfg.pretrain.dagger_rounds, cfg.pretrain.dagger_labels = 1, "refined"
+    lines: list[str] = []
+    t = Trainer(cfg, tmp_path / "b", progress=False, log=lines.append)
+    t.setup(resume=False)
+    T = cfg.env["trajectory_length"]
+    assert any(f"improving {start} on 2 paths of its own" in x for x in lines)
+    assert not any("behaviour cloning from" in x for x in lines)  # no expert plan is made
+    assert any(f"DAgger round 1/1: {2 * (T - 1)} states of its own" in x for x in lines)
+    # the refit moved the loaded policy toward the labels on the states it met
+    loaded = load_bundle(start).actors["shared"]
+    plans = [(traj, None, None) for _, _, traj in demo_paths(cfg)]
+    model, vn = t.models["shared"], t.vecnorms["shared"]
+    obs, labels, _ = dagger_round(cfg, model, vn, plans)
+    after = actor_of(model, obs_norm_stats(vn)).packed(obs)
+    before = loaded(obs)
+    assert np.mean((after - labels) ** 2) < np.mean((before - labels) ** 2)
+
+
 def test_dagger_run_logs_its_rounds(tmp_path):
     cfg = tiny("ppo_bc")
     cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 3

@@ -46,7 +46,7 @@ from training.protocol.spatial_family import spatial_family_path
 from training.runs.plan_cache import PlanCache
 
 __all__ = ["HARD_DEMO_MIN_RMS",
-           "collect_demos", "dagger_round",
+           "collect_demos", "dagger_round", "demo_paths",
            "hard_demo_seeds", "pretrain_policy", "rms_distance"]
 
 #: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
@@ -66,6 +66,12 @@ def _planner(cfg):
     if p.expert_rivals:
         return make_planner(p.expert, rivals=tuple(p.expert_rivals), points=p.dp_points)
     return make_planner_on_grid(p.expert, p.dp_points)
+
+
+def demo_paths(cfg, share: tuple[int, int] = (0, 1)) -> list[tuple[str, int, np.ndarray]]:
+    """Every demonstration path of ``cfg``'s ``[pretrain]`` streams, as ``(label, seed,
+    trajectory)`` (no plan is made)."""
+    return _demo_paths(cfg, _demo_env(cfg).core, share)
 
 
 def _demo_paths(cfg, core, share: tuple[int, int] = (0, 1)) -> list[tuple[str, int, np.ndarray]]:

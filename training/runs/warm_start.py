@@ -1,6 +1,7 @@
 """Warm starts composed before RL: a policy file's weights (``[pretrain] init_from``),
-behaviour cloning of an expert planner with DAgger rounds (``[pretrain] demos``), or
-distillation of a policy file's actions into this run's network (``[pretrain] teacher``).
+behaviour cloning of an expert planner with DAgger rounds (``[pretrain] demos``), DAgger
+rounds of a loaded policy on its own improved paths (``init_from`` with ``dagger_labels =
+"refined"``), or distillation of a policy file's actions into this run's network (``[pretrain] teacher``).
 
 Both act on a :class:`training.runs.run.Run` whose fresh models exist, and mark it to log the
 warm-started policy as ``eval.csv``'s first row.
@@ -18,7 +19,7 @@ from training.base.policy_file import load_bundle
 from training.runs.distil import check_same_observation, distil
 from training.runs.imitation import collect_demos, dagger_round, pretrain_policy
 
-__all__ = ["clone_expert", "init_from", "warm_start"]
+__all__ = ["clone_expert", "improve_own_paths", "init_from", "warm_start"]
 
 
 def init_from(run, path: Path) -> None:
@@ -83,18 +84,40 @@ def clone_expert(run) -> None:
         loss = pretrain_policy(run.models[key], run.vecnorms[key], obs, act, cfg, run.log)
         run.state.setdefault("pretrain_mse", {})[key] = loss
     if p.dagger_rounds:
-        model, vecnorm = run.models["shared"], run.vecnorms["shared"]
-        obs, act = demos["shared"]
-        for r in range(p.dagger_rounds):
-            new_obs, new_act, own = dagger_round(cfg, model, vecnorm, plans)
-            gap = float(np.mean((new_act - own) ** 2))
-            obs, act = np.concatenate([obs, new_obs]), np.concatenate([act, new_act])
-            run.log(f"  DAgger round {r + 1}/{p.dagger_rounds}: {len(new_obs)} states "
-                    f"of its own (action MSE there before refitting {gap:.5f}), "
-                    f"{len(obs)} in all")
-            loss = pretrain_policy(model, vecnorm, obs, act, cfg, run.log, new_obs)
-        run.state["pretrain_mse"]["shared"] = loss
+        _dagger(run, plans, *demos["shared"])
     run.evaluate_first = True
+
+
+def improve_own_paths(run) -> None:
+    """``init_from`` with ``dagger_labels = "refined"``: the loaded policy's DAgger rounds
+    on the demonstration paths, with no expert plan made. Each round it drives the paths,
+    the trajectory optimiser improves each of its own paths, and it is refit on the moves
+    toward them from the states it met (every round's, aggregated)."""
+    from training.runs.imitation import demo_paths
+
+    cfg = run.cfg
+    paths = demo_paths(cfg)
+    run.log(f"{cfg.name}: improving {cfg.pretrain.init_from} on {len(paths)} paths of its own, "
+            "labelled by their optimised versions")
+    _dagger(run, [(traj, None, None) for _, _, traj in paths], None, None)
+    run.evaluate_first = True
+
+
+def _dagger(run, plans: list, obs: np.ndarray | None, act: np.ndarray | None) -> None:
+    """``dagger_rounds`` rounds on ``plans``, each refitting the policy on ``(obs, act)``
+    (the demonstrations; none: the rounds' own data only) and every round's states."""
+    cfg, p = run.cfg, run.cfg.pretrain
+    model, vecnorm = run.models["shared"], run.vecnorms["shared"]
+    for r in range(p.dagger_rounds):
+        new_obs, new_act, own = dagger_round(cfg, model, vecnorm, plans)
+        gap = float(np.mean((new_act - own) ** 2))
+        obs = new_obs if obs is None else np.concatenate([obs, new_obs])
+        act = new_act if act is None else np.concatenate([act, new_act])
+        run.log(f"  DAgger round {r + 1}/{p.dagger_rounds}: {len(new_obs)} states "
+                f"of its own (action MSE there before refitting {gap:.5f}), "
+                f"{len(obs)} in all")
+        loss = pretrain_policy(model, vecnorm, obs, act, cfg, run.log, new_obs)
+    run.state.setdefault("pretrain_mse", {})["shared"] = loss
 
 
 def warm_start(run) -> None:
@@ -104,5 +127,7 @@ def warm_start(run) -> None:
         init_from(run, Path(p.init_from))
     if p.demos > 0 and p.teacher:
         distil(run)
+    elif p.demos > 0 and p.init_from and p.dagger_labels == "refined":
+        improve_own_paths(run)
     elif p.demos > 0:
         clone_expert(run)
