@@ -1,6 +1,6 @@
 """Ray: a sweep on a local Ray with 2 CPUs and on a simulated two-node cluster, and the
-parallel parts (DP demonstrations, benchmark cases, a soup's fine-tunes) giving exactly
-what a serial run gives."""
+parallel parts (the experts' demonstrations, the refined DAgger rounds' optimisations,
+benchmark cases, a soup's fine-tunes) giving exactly what a serial run gives."""
 
 import numpy as np
 import pytest
@@ -48,6 +48,25 @@ def test_demonstrations_as_ray_tasks_are_the_serial_ones(local_ray, tmp_path):
     from training.runs.plan_cache import PlanCache
 
     assert PlanCache(cfg.pretrain.plan_cache, cfg).loaded == 4  # no trial plans these again
+
+
+def test_refined_dagger_rounds_optimised_as_ray_tasks_are_the_serial_ones(local_ray):
+    from training.base.algos import build_model
+    from training.runs.imitation import collect_demos, dagger_round
+    from training.runs.train import Trainer
+
+    cfg = tiny("ppo")
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.dagger_rounds = 3, "cascaded", 1
+    cfg.pretrain.dagger_labels = "refined"
+    plans: list = []
+    collect_demos(cfg, log=lambda *a: None, plans=plans)
+    venv = Trainer(cfg, "/nonexistent-unused", progress=False).vec_env("shared")
+    model = build_model(cfg, venv, None)
+    serial = dagger_round(cfg, model, venv, plans)
+    remote = dagger_round(cfg, model, venv, plans, local_ray)
+    assert len(serial[0]) == 3 * (cfg.env["trajectory_length"] - 1)
+    for a, b in zip(serial, remote):  # states, labels, own actions
+        np.testing.assert_array_equal(a, b)
 
 
 def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path):

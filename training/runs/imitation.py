@@ -32,6 +32,7 @@ from cable_envs.trajectories import (
     validate_trajectory,
 )
 from training.base.algos import actor_of, mean_action
+from training.base.parallel import SerialExecutor
 from training.base.policy_file import obs_norm_stats
 from training.protocol.heldout import family_path
 from training.protocol.seeds import (
@@ -47,7 +48,7 @@ from training.runs.plan_cache import PlanCache
 
 __all__ = ["HARD_DEMO_MIN_RMS",
            "collect_demos", "dagger_round", "demo_paths",
-           "hard_demo_seeds", "pretrain_policy", "rms_distance"]
+           "hard_demo_seeds", "optimise_own_path", "pretrain_policy", "rms_distance"]
 
 #: a hard demonstration path this close (RMS, metres) to a benchmark path is skipped
 HARD_DEMO_MIN_RMS = 0.1
@@ -273,7 +274,7 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
         plans.append((traj, np.array(track), None))
 
 
-def dagger_round(cfg, model, vecnorm, plans: list
+def dagger_round(cfg, model, vecnorm, plans: list, executor=None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The policy drives each ``(trajectory, expert positions, _)`` of ``plans``; returns
     the raw observations it met, for each the expert's move, and the policy's own action
@@ -282,7 +283,10 @@ def dagger_round(cfg, model, vecnorm, plans: list
     The expert's move heads for its planned positions at the next pose, or, with
     ``[pretrain] dagger_labels = "refined"``, for the next positions of the policy's own
     path after :func:`agents.trajopt.optimise_plan` has improved it: a plan that passes
-    through the states the policy met, so its moves are ones an expert makes there.
+    through the states the policy met, so its moves are ones an expert makes there. Those
+    optimisations (the slow part: one a path) run on ``executor``
+    (:mod:`training.base.parallel`; default here, one after another), with the same
+    labels either way: each is a pure function of its path.
 
     Single-agent runs only (the config check says so)."""
     from cable_envs.envs import CableTransportEnv
@@ -292,7 +296,7 @@ def dagger_round(cfg, model, vecnorm, plans: list
     refined = cfg.pretrain.dagger_labels == "refined"
     # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
     actor = actor_of(model, obs_norm_stats(vecnorm)).packed
-    obs_all, act_all, own_all = [], [], []
+    obs_all, act_all, own_all, driven = [], [], [], []
     for traj, track, _ in plans:
         obs, _ = env.reset(seed=0, options={"trajectory": traj})
         own, path = [], [core.q[0].copy()]
@@ -305,24 +309,40 @@ def dagger_round(cfg, model, vecnorm, plans: list
             obs, *_ = env.step(a)
             path.append(core.q[0].copy())
         own_all.extend(own)
-        if refined:
-            act_all.extend(_refined_labels(env, traj, own, np.array(path)))
+        driven.append((traj, own, np.array(path)))
+    if refined:
+        executor = executor if executor is not None else SerialExecutor()
+        env_kw = dict(cfg.env)
+        better = executor.map(optimise_own_path, [(env_kw, traj, path) for traj, _, path in driven])
+        for (traj, own, _), plan in zip(driven, better):
+            act_all.extend(_labels_toward(env, traj, own, plan))
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
             np.asarray(own_all, dtype=np.float32))
 
 
-def _refined_labels(env, traj: np.ndarray, own: list, path: np.ndarray) -> list:
-    """The moves, from each state of the policy's ``path`` (driven by its actions ``own``),
-    toward the next positions of that path after the trajectory optimiser improved it.
-    The environment is deterministic: replaying ``own`` visits the same states again."""
+def optimise_own_path(job: tuple) -> np.ndarray:
+    """``(env options, trajectory, path)`` -> the path after
+    :func:`agents.trajopt.optimise_plan` improved it (its start kept): one task of a
+    refined DAgger round, self-contained so that it runs anywhere."""
     from agents.trajopt import optimise_plan
+    from cable_envs.envs import CableTransportEnv
 
+    env_kw, traj, path = job
+    env = CableTransportEnv(**env_kw)
+    env.reset(seed=0, options={"trajectory": traj})
+    better, _, _ = optimise_plan(task_of_core(env.core), path)
+    return better
+
+
+def _labels_toward(env, traj: np.ndarray, own: list, plan: np.ndarray) -> list:
+    """The moves, from each state of the policy's path (driven by its actions ``own``),
+    toward the next positions of ``plan``. The environment is deterministic: replaying
+    ``own`` visits the same states again."""
     core = env.core
     env.reset(seed=0, options={"trajectory": traj})
-    better, _, _ = optimise_plan(task_of_core(core), path)
     labels = []
     for t, a in enumerate(own):
-        labels.append(action_for(core, better[t + 1]))
+        labels.append(action_for(core, plan[t + 1]))
         env.step(a)
     return labels
 

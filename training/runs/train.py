@@ -114,7 +114,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="override the config")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--ray", action="store_true",
-                   help="the DP demonstrations and a soup's fine-tunes as Ray tasks (local Ray)")
+                   help="the expert's demonstrations, refined DAgger rounds' optimisations and a "
+                   "soup's fine-tunes as Ray tasks (local Ray)")
     p.add_argument("--address", default=None,
                    help="with --ray: an existing Ray cluster ('auto' or host:port)")
     p.set_defaults(func=_run)
