@@ -405,3 +405,25 @@ def test_the_shipped_paper6_policies_move_the_six_gantries_within_their_limits(n
     np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
     cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
     assert res.metrics.mean_tf > cascaded + 0.1  # the one-step method falls behind here
+
+
+@pytest.mark.parametrize("name", ["arms_ppo_bc", "arms_ma_shared_bc"])
+def test_the_shipped_arms_policies_turn_each_arm_within_its_tip_speed(name):
+    """Both keep the arms' tips within their speed; on this fast path only the centralised
+    one is ahead of cascaded (the student is 0.93x it on validation: docs/experiments.md)."""
+    from agents import make_planner, make_task, rollout
+    from cable_envs.model import load_scenario
+
+    task = make_task("fast_eight", "arms", T=30)
+    res = shipped_rollout(name, task, load_scenario("arms"))
+    q = res.plan.q
+    # an arm's tip (its winch) moves at most v_max dt a step: L |dtheta| <= v_max dt
+    s = task.scenario
+    for i in (1, 3):  # B and D, the arms: 0.5 m links
+        assert s.robots[i].kind == "arm"
+        assert (0.5 * np.abs(np.diff(q[:, i]))).max() <= task.v_max * task.dt + 1e-9
+    tf = s.tension_factor(task.trajectory, q)
+    np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
+    if name == "arms_ppo_bc":
+        cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
+        assert res.metrics.mean_tf > cascaded  # it moves the arms ahead of the fast path
