@@ -409,8 +409,8 @@ def test_the_shipped_paper6_policies_move_the_six_gantries_within_their_limits(n
 
 @pytest.mark.parametrize("name", ["arms_ppo_bc", "arms_ma_shared_bc"])
 def test_the_shipped_arms_policies_turn_each_arm_within_its_tip_speed(name):
-    """Both keep the arms' tips within their speed; on this fast path only the centralised
-    one is ahead of cascaded (the student is 0.93x it on validation: docs/experiments.md)."""
+    """Both keep the arms' tips within their speed and are ahead of cascaded on this fast
+    path (-0.096 and -0.147 against -0.217; the 128 x 128 student of stop 40 was behind)."""
     from agents import make_planner, make_task, rollout
     from cable_envs.model import load_scenario
 
@@ -424,6 +424,5 @@ def test_the_shipped_arms_policies_turn_each_arm_within_its_tip_speed(name):
         assert (0.5 * np.abs(np.diff(q[:, i]))).max() <= task.v_max * task.dt + 1e-9
     tf = s.tension_factor(task.trajectory, q)
     np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
-    if name == "arms_ppo_bc":
-        cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
-        assert res.metrics.mean_tf > cascaded  # it moves the arms ahead of the fast path
+    cascaded = rollout(make_planner("cascaded"), task).metrics.mean_tf
+    assert res.metrics.mean_tf > cascaded + 0.05  # it moves the arms ahead of the fast path
