@@ -26,6 +26,14 @@ def local_ray():
     ray.shutdown()
 
 
+def test_a_ray_map_reports_each_item_as_it_arrives_and_keeps_the_order(local_ray):
+    seen: list[tuple[int, int]] = []
+    out = local_ray.map(lambda x: x * x, list(range(7)), lambda i, k: seen.append((i, k)))
+    assert out == [x * x for x in range(7)]
+    assert sorted(i for i, _ in seen) == list(range(7))  # each item once, any order
+    assert [k for _, k in seen] == list(range(1, 8))  # counted as they arrive
+
+
 def _actor(path):
     return [p for k, p in load_bundle(path).actors["shared"].layers if k == "linear"]
 
@@ -75,7 +83,12 @@ def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path)
     kw = dict(trajectories=["line", "sprint_eight"], seeds=2, methods=["static", "cascaded", "dp"],
               policies={}, dp_points=21, log=lambda *a: None)
     run_benchmark(tmp_path / "s", executor=SerialExecutor(), **kw)
-    run_benchmark(tmp_path / "r", executor=local_ray, **kw)
+    lines: list[str] = []
+    run_benchmark(tmp_path / "r", executor=local_ray, **{**kw, "log": lines.append})
+    # progress as the cases finish, not only once all of them have
+    done = [m for m in lines if " cases done (" in m]
+    assert len(done) == 4 and done[-1].startswith("  4/4 cases done (")
+    assert lines.index(done[-1]) < next(k for k, m in enumerate(lines) if m.startswith("[1/4]"))
 
     def rows(p):
         import csv
@@ -96,6 +109,7 @@ def test_a_soups_fine_tunes_as_ray_tasks_give_the_serial_soup(local_ray, tmp_pat
     lines: list[str] = []
     b = train(cfg, tmp_path / "ray", progress=False, log=lines.append, executor=local_ray)
     assert any("2 fine-tunes as ray tasks" in m for m in lines)
+    assert any(m.startswith("  2/2 fine-tunes done (") for m in lines)
     for (W1, b1), (W2, b2) in zip(_actor(a), _actor(b)):
         np.testing.assert_array_equal(W1, W2)
         np.testing.assert_array_equal(b1, b2)

@@ -416,7 +416,10 @@ def test_refined_dagger_labels_head_for_the_optimised_version_of_the_policys_own
     model = build_model(cfg, venv, None)  # untrained: its own paths are poor
     plan_obs, plan_act, plan_own = dagger_round(cfg, model, venv, plans)
     cfg.pretrain.dagger_labels = "refined"
-    got_obs, got_act, got_own = dagger_round(cfg, model, venv, plans)
+    lines: list[str] = []
+    got_obs, got_act, got_own = dagger_round(cfg, model, venv, plans, log=lines.append)
+    assert [m.split(" (")[0] for m in lines] == ["  1/2 own paths optimised done",
+                                                 "  2/2 own paths optimised done"]
     np.testing.assert_array_equal(got_obs, plan_obs)  # the same states: the policy's own
     np.testing.assert_array_equal(got_own, plan_own)
     assert not np.allclose(got_act, plan_act)  # ... labelled otherwise
@@ -1263,3 +1266,21 @@ def test_benchmarl_run_passes_its_network_sizes_and_task_options_on(monkeypatch,
     bm.main(["--frames", "600"])
     assert got["cells"] == (256, 256)  # BenchMARL's own default MLP
     assert "x: 600 team steps" in capsys.readouterr().out
+
+
+def test_a_serial_map_reports_each_item_in_order_and_progress_logs_about_ten_times():
+    from training.base.parallel import SerialExecutor, progress_log
+
+    seen: list[tuple[int, int]] = []
+    assert SerialExecutor().map(str, [3, 1, 2], lambda i, k: seen.append((i, k))) == \
+        ["3", "1", "2"]
+    assert seen == [(0, 1), (1, 2), (2, 3)]
+    lines: list[str] = []
+    SerialExecutor().map(abs, list(range(-25, 0)), progress_log(lines.append, "paths", 25))
+    # every 25 // 10 = 2 items, and the last
+    assert [m.split(" (")[0] for m in lines] == \
+        [f"  {k}/25 paths done" for k in (*range(2, 25, 2), 25)]
+    lines.clear()
+    done = progress_log(lines.append, "cases", 2, steps=2, label=lambda i: f"case {i}")
+    done(1, 1)
+    assert lines[0].startswith("  1/2 cases done (") and lines[0].endswith(" s, last case 1)")

@@ -15,24 +15,52 @@ Ray is optional: ``pip install -e ".[ray]"``.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["Executor", "RayExecutor", "SerialExecutor", "make_executor"]
+__all__ = ["Executor", "RayExecutor", "SerialExecutor", "make_executor", "progress_log"]
+
+#: ``done(i, finished)``: item ``i``'s result has arrived, the ``finished``-th to do so
+Done = Callable[[int, int], None]
 
 
 class Executor:
     """Maps a function over items (see the module docstring)."""
     name = "serial"
 
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any],
+            done: Done | None = None) -> list[Any]:
+        """``[fn(x) for x in items]``, in the items' order; ``done(i, finished)`` is called
+        as each result arrives (in the order they finish), to report progress."""
         raise NotImplementedError
 
 
 class SerialExecutor(Executor):
     """In this process, in order."""
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
-        return [fn(x) for x in items]
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any],
+            done: Done | None = None) -> list[Any]:
+        out = []
+        for i, x in enumerate(items):
+            out.append(fn(x))
+            if done is not None:
+                done(i, i + 1)
+        return out
+
+
+def progress_log(log: Callable[[str], Any], what: str, n: int, steps: int = 10,
+                 label: Callable[[int], str] | None = None) -> Done:
+    """A ``done`` callback for :meth:`Executor.map` that logs ``"  3/24 cases done (41 s)"``
+    about ``steps`` times over ``n`` items (every item where ``n <= steps``), and at the
+    last; ``label(i)`` names the item just finished (say, its trajectory)."""
+    t0 = time.perf_counter()
+    every = max(1, n // max(steps, 1))
+
+    def done(i: int, finished: int) -> None:
+        if finished % every == 0 or finished == n:
+            name = f", last {label(i)}" if label is not None else ""
+            log(f"  {finished}/{n} {what} done ({time.perf_counter() - t0:.0f} s{name})")
+    return done
 
 
 def ray_init(address: str | None = None, num_cpus: int | None = None) -> None:
@@ -59,13 +87,27 @@ class RayExecutor(Executor):
     def __init__(self, address: str | None = None, num_cpus: int | None = None) -> None:
         ray_init(address, num_cpus)
 
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any],
+            done: Done | None = None) -> list[Any]:
         import ray
 
         if not items:
             return []
         task = ray.remote(num_cpus=1)(fn)
-        return ray.get([task.remote(x) for x in items])
+        refs = [task.remote(x) for x in items]
+        if done is None:
+            return ray.get(refs)
+        index = {ref: i for i, ref in enumerate(refs)}
+        out: list[Any] = [None] * len(refs)
+        pending, finished = list(refs), 0
+        while pending:  # as they finish: a long map reports progress, not one silence
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                i = index[ref]
+                out[i] = ray.get(ref)
+                finished += 1
+                done(i, finished)
+        return out
 
 
 def make_executor(use_ray: bool = False, address: str | None = None,

@@ -36,7 +36,7 @@ from agents.task import OBJECTIVES, default_objective
 from cable_envs.envs.config import EnvConfig
 from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
-from training.base.parallel import make_executor
+from training.base.parallel import make_executor, progress_log
 from training.base.policy_file import POLICY_DIR, PolicyFileError, load_bundle, planner_from_file
 from training.protocol.eval_sets import make_eval_tasks
 from training.protocol.seeds import DEFAULT_SPATIAL_TRAJECTORIES, DEFAULT_TRAJECTORIES
@@ -454,7 +454,10 @@ def run_benchmark(out: str | Path = "results", trajectories=None, seeds: int = 3
     parallel = executor is not None and executor.name != "serial"
     if parallel:
         log(f"  {len(cases)} cases as {executor.name} tasks")
-        every = executor.map(run_case, [(c, methods, dp_points, pol) for c in cases])
+        every = executor.map(run_case, [(c, methods, dp_points, pol) for c in cases],
+                             progress_log(log, "cases", len(cases), steps=len(cases),
+                                          label=lambda i: f"{cases[i].trajectory} seed "
+                                                          f"{cases[i].seed}"))
     for k, case in enumerate(cases, 1):
         t0 = time.perf_counter()
         if parallel:

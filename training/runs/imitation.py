@@ -32,7 +32,7 @@ from cable_envs.trajectories import (
     validate_trajectory,
 )
 from training.base.algos import actor_of, mean_action
-from training.base.parallel import SerialExecutor
+from training.base.parallel import SerialExecutor, progress_log
 from training.base.policy_file import obs_norm_stats
 from training.protocol.heldout import family_path
 from training.protocol.seeds import (
@@ -274,7 +274,7 @@ def _demonstrate(cfg, env, planner, cache, seed: int, traj: np.ndarray, cached,
         plans.append((traj, np.array(track), None))
 
 
-def dagger_round(cfg, model, vecnorm, plans: list, executor=None
+def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The policy drives each ``(trajectory, expert positions, _)`` of ``plans``; returns
     the raw observations it met, for each the expert's move, and the policy's own action
@@ -286,7 +286,8 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None
     through the states the policy met, so its moves are ones an expert makes there. Those
     optimisations (the slow part: one a path) run on ``executor``
     (:mod:`training.base.parallel`; default here, one after another), with the same
-    labels either way: each is a pure function of its path.
+    labels either way: each is a pure function of its path; ``log`` (a callable taking a
+    line) hears their progress, about ten times a round.
 
     Single-agent runs only (the config check says so)."""
     from cable_envs.envs import CableTransportEnv
@@ -313,7 +314,9 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None
     if refined:
         executor = executor if executor is not None else SerialExecutor()
         env_kw = dict(cfg.env)
-        better = executor.map(optimise_own_path, [(env_kw, traj, path) for traj, _, path in driven])
+        done = progress_log(log, "own paths optimised", len(driven)) if log else None
+        better = executor.map(optimise_own_path,
+                              [(env_kw, traj, path) for traj, _, path in driven], done)
         for (traj, own, _), plan in zip(driven, better):
             act_all.extend(_labels_toward(env, traj, own, plan))
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),

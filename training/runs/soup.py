@@ -29,6 +29,7 @@ import numpy as np
 
 from training.base.algos import build_model
 from training.base.config import SoupConfig, dump_config, load_config, tomllib
+from training.base.parallel import progress_log
 from training.base.policy_file import (
     PolicyFileError,
     load_bundle,
@@ -262,7 +263,9 @@ class SoupRun:
         if not todo:
             return
         run.log(f"{run.cfg.name}: {len(todo)} fine-tunes as {run.executor.name} tasks")
-        run.executor.map(fine_tune_task, [(run.cfg, str(run.run), i) for i in todo])
+        run.executor.map(fine_tune_task, [(run.cfg, str(run.run), i) for i in todo],
+                         progress_log(run.log, "fine-tunes", len(todo), steps=len(todo),
+                                      label=lambda k: f"soup_{todo[k]}"))
         for i in todo:
             rows = run.run / f"eval_soup_{i}.csv"
             if rows.exists():

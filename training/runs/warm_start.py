@@ -109,7 +109,7 @@ def _dagger(run, plans: list, obs: np.ndarray | None, act: np.ndarray | None) ->
     cfg, p = run.cfg, run.cfg.pretrain
     model, vecnorm = run.models["shared"], run.vecnorms["shared"]
     for r in range(p.dagger_rounds):
-        new_obs, new_act, own = dagger_round(cfg, model, vecnorm, plans, run.executor)
+        new_obs, new_act, own = dagger_round(cfg, model, vecnorm, plans, run.executor, run.log)
         gap = float(np.mean((new_act - own) ** 2))
         obs = new_obs if obs is None else np.concatenate([obs, new_obs])
         act = new_act if act is None else np.concatenate([act, new_act])
