@@ -456,7 +456,8 @@ def test_best_dagger_labels_head_for_the_expert_plan_where_it_beats_the_improved
     cfg.pretrain.dagger_labels = "refined"
     ref_obs, ref_act, ref_own = dagger_round(cfg, model, venv, plans)
     cfg.pretrain.dagger_labels = "best"
-    obs, act, own = dagger_round(cfg, model, venv, plans)
+    lines: list[str] = []
+    obs, act, own = dagger_round(cfg, model, venv, plans, log=lines.append)
     np.testing.assert_array_equal(obs, ref_obs)  # the same states: the policy's own
     np.testing.assert_array_equal(own, ref_own)
     import gymnasium as gym
@@ -482,6 +483,7 @@ def test_best_dagger_labels_head_for_the_expert_plan_where_it_beats_the_improved
             np.testing.assert_array_equal(act[k: k + T - 1], ref_act[k: k + T - 1])
         k += T - 1
     assert any(chosen) and not all(chosen)  # both kinds of path: the DP's plan wins on one
+    assert lines[-1] == f"  the expert's plan beat the improved own path on {sum(chosen)}/3 paths"
 
 
 def test_a_loaded_policy_improves_on_its_own_optimised_paths_without_an_expert_plan(tmp_path):

@@ -323,6 +323,9 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
                                for (traj, _, path), track in zip(driven, tracks)], done)
         for (traj, own, _), plan in zip(driven, better):
             act_all.extend(_labels_toward(env, traj, own, plan))
+        if rival and log:
+            won = sum(t is not None and np.array_equal(b, t) for b, t in zip(better, tracks))
+            log(f"  the expert's plan beat the improved own path on {won}/{len(driven)} paths")
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
             np.asarray(own_all, dtype=np.float32))
 
