@@ -254,7 +254,7 @@ def test_config_round_trip(tmp_path):
     ('[pretrain]\nteacher = "ppo_bc"', r"pretrain.teacher needs pretrain.demos > 0"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = 1\ndagger_labels = "policy"',
-     r"pretrain.dagger_labels must be one of \['plan', 'refined', 'best'\], got 'policy'"),
+     r"pretrain.dagger_labels must be one of \['plan', 'refined'\], got 'policy'"),
     ('[pretrain]\ndemos = 2\ndagger_labels = "refined"',
      "dagger_labels applies to a planner expert's DAgger rounds: it needs"),
     ('[pretrain]\nexpert_rivals = ["static"]', r"expert_rivals are the trajopt expert's starts "
@@ -439,51 +439,6 @@ def test_refined_dagger_labels_head_for_the_optimised_version_of_the_policys_own
         want = np.clip((better[1:] - path[:-1]) / vstep, -1, 1)  # velocity mode, from its states
         np.testing.assert_allclose(got_act[k: k + T - 1], want, atol=1e-6)
         k += T - 1
-
-
-def test_best_dagger_labels_head_for_the_expert_plan_where_it_beats_the_improved_own_path():
-    from agents.drive import task_of_core
-    from agents.trajopt import optimise_plan
-    from training.base.algos import build_model
-    from training.runs.imitation import collect_demos, dagger_round
-
-    cfg = tiny("ppo")
-    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.dagger_rounds = 3, "dp", 1
-    plans: list = []
-    collect_demos(cfg, log=lambda *a: None, plans=plans)
-    venv = Trainer(cfg, "/nonexistent-unused", progress=False).vec_env("shared")
-    model = build_model(cfg, venv, None)  # untrained: the DP's plans beat its own paths
-    cfg.pretrain.dagger_labels = "refined"
-    ref_obs, ref_act, ref_own = dagger_round(cfg, model, venv, plans)
-    cfg.pretrain.dagger_labels = "best"
-    lines: list[str] = []
-    obs, act, own = dagger_round(cfg, model, venv, plans, log=lines.append)
-    np.testing.assert_array_equal(obs, ref_obs)  # the same states: the policy's own
-    np.testing.assert_array_equal(own, ref_own)
-    import gymnasium as gym
-
-    env = gym.make("cable_envs/GantryTransport-v0", **cfg.env)
-    core = env.unwrapped.core
-    T, vstep, k, chosen = cfg.env["trajectory_length"], cfg.env["v_max"] * cfg.env["dt"], 0, []
-    for traj, track, _ in plans:
-        env.reset(options={"trajectory": traj})
-        task = task_of_core(core)
-        path = [core.q[0].copy()]
-        for a in own[k: k + T - 1]:
-            env.step(a)
-            path.append(core.q[0].copy())
-        path = np.array(path)
-        better, value, _ = optimise_plan(task, path)
-        theirs = task.path_score(track)[1:].sum()  # the expert's plan's own value
-        target = track if theirs > value else better
-        chosen.append(theirs > value)
-        want = np.clip((target[1:] - path[:-1]) / vstep, -1, 1)  # velocity mode, from its states
-        np.testing.assert_allclose(act[k: k + T - 1], want, atol=1e-6)
-        if not chosen[-1]:  # where the improved own path wins, the labels are "refined"'s
-            np.testing.assert_array_equal(act[k: k + T - 1], ref_act[k: k + T - 1])
-        k += T - 1
-    assert any(chosen) and not all(chosen)  # both kinds of path: the DP's plan wins on one
-    assert lines[-1] == f"  the expert's plan beat the improved own path on {sum(chosen)}/3 paths"
 
 
 def test_a_loaded_policy_improves_on_its_own_optimised_paths_without_an_expert_plan(tmp_path):

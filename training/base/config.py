@@ -35,7 +35,7 @@ MODES = ("single", "shared", "independent")  #: centralised; parameter-shared; o
 #: [env] keys of transport_v0 alone (the single-agent env has no such option)
 MULTI_AGENT_ENV_KEYS = ("describe",)
 #: what DAgger's labels head for ([pretrain] dagger_labels)
-DAGGER_LABELS = ("plan", "refined", "best")
+DAGGER_LABELS = ("plan", "refined")
 
 
 @dataclass
@@ -80,9 +80,7 @@ class PretrainConfig:
     #: "refined", the next positions of the policy's own path after the trajectory optimiser
     #: (agents.trajopt.optimise_plan) has improved it, a plan through the states the policy
     #: met (where the expert's plan lies far from them, a move toward it is not what an
-    #: expert would do there); "best", toward whichever of the two scores higher on the
-    #: path (the improved own path, or the expert's plan where the policy strayed into
-    #: states the optimiser cannot climb out of: no closure has no gradient)
+    #: expert would do there)
     dagger_labels: str = "plan"
     #: a folder for the expert's plans, shared between runs (training/runs/plan_cache.py);
     #: "": plan afresh every run

@@ -283,8 +283,7 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
     The expert's move heads for its planned positions at the next pose, or, with
     ``[pretrain] dagger_labels = "refined"``, for the next positions of the policy's own
     path after :func:`agents.trajopt.optimise_plan` has improved it: a plan that passes
-    through the states the policy met, so its moves are ones an expert makes there; with
-    ``"best"``, for whichever of that and the expert's plan scores higher. Those
+    through the states the policy met, so its moves are ones an expert makes there. Those
     optimisations (the slow part: one a path) run on ``executor``
     (:mod:`training.base.parallel`; default here, one after another), with the same
     labels either way: each is a pure function of its path; ``log`` (a callable taking a
@@ -295,8 +294,7 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
 
     env = CableTransportEnv(**dict(cfg.env))
     core = env.core
-    refined = cfg.pretrain.dagger_labels in ("refined", "best")
-    rival = cfg.pretrain.dagger_labels == "best"  # the expert's plan competes
+    refined = cfg.pretrain.dagger_labels == "refined"
     # the compiled copy of the actor (what the benchmark runs), ~50x faster than predict
     actor = actor_of(model, obs_norm_stats(vecnorm)).packed
     obs_all, act_all, own_all, driven = [], [], [], []
@@ -317,38 +315,25 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
         executor = executor if executor is not None else SerialExecutor()
         env_kw = dict(cfg.env)
         done = progress_log(log, "own paths optimised", len(driven)) if log else None
-        tracks = [track if rival else None for _, track, _ in plans]
         better = executor.map(optimise_own_path,
-                              [(env_kw, traj, path, track)
-                               for (traj, _, path), track in zip(driven, tracks)], done)
+                              [(env_kw, traj, path) for traj, _, path in driven], done)
         for (traj, own, _), plan in zip(driven, better):
             act_all.extend(_labels_toward(env, traj, own, plan))
-        if rival and log:
-            won = sum(t is not None and np.array_equal(b, t) for b, t in zip(better, tracks))
-            log(f"  the expert's plan beat the improved own path on {won}/{len(driven)} paths")
     return (np.asarray(obs_all, dtype=np.float32), np.asarray(act_all, dtype=np.float32),
             np.asarray(own_all, dtype=np.float32))
 
 
 def optimise_own_path(job: tuple) -> np.ndarray:
-    """``(env options, trajectory, path, rival)`` -> the path after
-    :func:`agents.trajopt.optimise_plan` improved it (its start kept), or ``rival`` (the
-    expert's plan; ``None``: no rival) where that scores higher on the optimiser's
-    objective: one task of a refined DAgger round, self-contained so that it runs
-    anywhere."""
+    """``(env options, trajectory, path)`` -> the path after
+    :func:`agents.trajopt.optimise_plan` improved it (its start kept): one task of a
+    refined DAgger round, self-contained so that it runs anywhere."""
     from agents.trajopt import optimise_plan
     from cable_envs.envs import CableTransportEnv
 
-    env_kw, traj, path, rival = job
+    env_kw, traj, path = job
     env = CableTransportEnv(**env_kw)
     env.reset(seed=0, options={"trajectory": traj})
-    task = task_of_core(env.core)
-    better, value, _ = optimise_plan(task, path)
-    if rival is not None:
-        # no iterations: the plan's own value (a plan off the limits is projected first)
-        theirs, their_value, _ = optimise_plan(task, rival, iterations=0)
-        if their_value > value:
-            return theirs
+    better, _, _ = optimise_plan(task_of_core(env.core), path)
     return better
 
 
