@@ -735,7 +735,7 @@ def test_slow_validation_paths_are_as_slow_as_the_named_ones_whatever_the_env_pa
 def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     from agents import make_planner
     from cable_cli.main import main
-    from training.evaluation.compare import compare, expand_set, format_table
+    from training.evaluation.compare import compare, expand_set, format_table, paired_difference
     from training.protocol.eval_sets import make_eval_tasks
 
     assert expand_set("validation:2-4") == ["validation:2", "validation:3", "validation:4"]
@@ -757,6 +757,16 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
             + res["cascaded"]["validation_hard:0"]["mean_tf"]) / 2
     assert "| cascaded | " in table and f"| {mean:.4f} |" in table
     assert table.startswith("mean TF (closure fraction) per set:")
+    # the paired table: cascaded against the policy, path by path
+    per_path = [rollout(make_planner("cascaded"), t).metrics.mean_tf for t in tasks]
+    assert res["cascaded"]["validation:0-1"]["scores"] == pytest.approx(per_path, abs=1e-12)
+    diff, half, up, n = paired_difference(
+        {s: res[policy][s]["scores"] for s in res[policy]},
+        {s: res["cascaded"][s]["scores"] for s in res["cascaded"]})
+    assert n == 3 and diff == pytest.approx(
+        mean - sum(res[policy][s]["score"] for s in res[policy]) / 2, abs=1e-12)
+    assert f"against {policy}, paired on each path" in table
+    assert f"| cascaded | {diff:+.4f} ± {half:.4f} | {up} of 3 paths |" in table
     # the command line names what is wrong
     assert main(["compare", "no_such_planner", "--sets", "validation:0"]) == 2
     assert "neither a policy file (.zip) nor a planner" in capsys.readouterr().err
@@ -764,6 +774,30 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "'validation:<first>-<last>'" in capsys.readouterr().err
     assert main(["compare", "cascaded", "--sets", "nowhere:1"]) == 2
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
+
+
+def test_a_paired_difference_is_the_paired_t_tests_on_one_set_and_weighs_sets_equally():
+    from scipy.stats import t as student
+    from scipy.stats import ttest_rel
+
+    from training.evaluation.compare import paired_difference
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(0.6, 0.1, 12)
+    b = a + rng.normal(0.01, 0.02, 12)
+    diff, half, up, n = paired_difference({"s": list(a)}, {"s": list(b)})
+    lo, hi = ttest_rel(b, a).confidence_interval(0.95)
+    assert diff == pytest.approx((lo + hi) / 2, abs=1e-12)
+    assert half == pytest.approx((hi - lo) / 2, abs=1e-12)
+    assert (up, n) == (int((b > a).sum()), 12)
+    # two sets: each set's mean difference counts once, whatever its size
+    diff, half, up, n = paired_difference({"x": [0.0, 0.0, 0.0], "y": [0.0, 0.0]},
+                                          {"x": [1.0, 2.0, 3.0], "y": [1.0, 1.0]})
+    assert diff == pytest.approx((2.0 + 1.0) / 2)
+    # variance of the mean over sets: (var_x / 3 + var_y / 2) / 4 = (1 / 3 + 0) / 4
+    assert half == pytest.approx(student.ppf(0.975, 5 - 2) * np.sqrt(1 / 12))
+    assert (up, n) == (5, 5)
+    assert paired_difference({"x": [0.5]}, {"x": [0.7]})[:2] == pytest.approx((0.2, 0.0))
 
 
 def test_compare_reports_the_margin_on_a_loaded_scenario():

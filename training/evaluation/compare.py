@@ -15,13 +15,15 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from agents import PLANNERS, Planner, make_planner_on_grid
 from cable_envs.envs.config import EnvConfig
 from training.base.config import load_config
 from training.base.policy_file import PolicyFileError, planner_from_file
 from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory
 
-__all__ = ["add_parser", "compare", "expand_set", "format_table"]
+__all__ = ["add_parser", "compare", "expand_set", "format_table", "paired_difference"]
 
 
 def expand_set(spec: str) -> list[str]:
@@ -62,7 +64,7 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
     for m, planner in planners.items():
         out[m] = {}
         for s, ts in tasks.items():
-            r = out[m][s] = evaluate(planner, ts)
+            r = out[m][s] = evaluate(planner, ts, per_task=True)
             what = "mean margin" if "feasible_fraction" in r else "mean TF"
             log(f"  {m} on {s} ({len(ts)} paths): {what} {r['score']:.4f}")
     return out
@@ -84,7 +86,45 @@ def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
         mean = sum(row[s]["score"] for s in sets) / len(sets)
         tf = (f" (TF {sum(row[s]['mean_tf'] for s in sets) / len(sets):.4f})" if loaded else "")
         lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean:.4f}{tf} |")
+    if len(results) > 1 and all("scores" in results[m][s] for m in results for s in sets):
+        lines += ["", *_paired_table(results, sets)]
     return "\n".join(lines)
+
+
+def paired_difference(base: dict[str, list[float]], other: dict[str, list[float]]
+                      ) -> tuple[float, float, int, int]:
+    """``other``'s mean over sets minus ``base``'s, paired path by path: ``(difference,
+    half-width of its 95% confidence interval, paths where other is higher, paths)``.
+
+    Each argument maps a set to its paths' scores, in one order. The mean over sets weighs
+    each set's mean equally, so the difference is ``mean_s mean_i d_si`` and its variance
+    ``sum_s var_s(d) / n_s / S^2`` (the sets' paths are independent draws); the interval is
+    Student's t with ``N - S`` degrees of freedom (``N`` paths in ``S`` sets), the paired
+    t-test's own on one set, and 0 where every set has one path."""
+    from scipy.stats import t as student
+
+    sets = list(base)
+    d = [np.asarray(other[s], dtype=float) - np.asarray(base[s], dtype=float) for s in sets]
+    diff = float(np.mean([x.mean() for x in d]))
+    n = sum(len(x) for x in d)
+    dof = n - len(sets)
+    var = sum(x.var(ddof=1) / len(x) for x in d if len(x) > 1) / len(sets) ** 2
+    half = float(student.ppf(0.975, dof) * np.sqrt(var)) if dof > 0 else 0.0
+    return diff, half, int(sum((x > 0).sum() for x in d)), n
+
+
+def _paired_table(results: dict, sets: list[str]) -> list[str]:
+    """Every method against the first, paired on each path (what tells two recipes apart
+    where their means are close: a difference inside its interval is not one)."""
+    names = list(results)
+    base = {s: results[names[0]][s]["scores"] for s in sets}
+    lines = [f"against {names[0]}, paired on each path (the mean over sets; ± a 95% "
+             "confidence interval):", "",
+             "| method | difference | higher on |", "|---|---|---|"]
+    for m in names[1:]:
+        diff, half, up, n = paired_difference(base, {s: results[m][s]["scores"] for s in sets})
+        lines.append(f"| {m} | {diff:+.4f} ± {half:.4f} | {up} of {n} paths |")
+    return lines
 
 
 def add_parser(sub) -> argparse.ArgumentParser:

@@ -109,11 +109,12 @@ def _spatial_path(spec: str, kind: str, k: int | None, problem: Problem) -> NDAr
                                  arena, pace[0], pace[1], tempo=pace[2])
 
 
-def evaluate(planner: Planner, tasks: list[Task]) -> dict[str, float]:
+def evaluate(planner: Planner, tasks: list[Task], per_task: bool = False) -> dict:
     """Mean TF and closure fraction of ``planner`` over ``tasks`` (averaged per task), and
     ``score``, the mean of the tasks' objective over their decided poses (what runs pick
     their best policy by: the mean TF on TF tasks, the mean clipped capacity margin on a
-    loaded scenario's, with ``feasible_fraction`` then)."""
+    loaded scenario's, with ``feasible_fraction`` then). With ``per_task``, ``scores`` too:
+    each task's own score, in the tasks' order (what paired comparisons need)."""
     results = [rollout(planner, t) for t in tasks]
     ms = [r.metrics for r in results]
     out = {"mean_tf": float(np.mean([m.mean_tf for m in ms])),
@@ -121,9 +122,12 @@ def evaluate(planner: Planner, tasks: list[Task]) -> dict[str, float]:
            "min_tf": float(np.min([m.min_tf for m in ms]))}
     if any(t.objective != "tf" for t in tasks):
         q = [t.admissible(r.plan.q) for t, r in zip(tasks, results)]
-        out["score"] = float(np.mean([t.path_score(x)[1:].mean() for t, x in zip(tasks, q)]))
+        scores = [float(t.path_score(x)[1:].mean()) for t, x in zip(tasks, q)]
         out["feasible_fraction"] = float(np.mean([
             t.scenario.feasible(t.trajectory, x, t.wrench)[1:].mean() for t, x in zip(tasks, q)]))
     else:
-        out["score"] = out["mean_tf"]
+        scores = [m.mean_tf for m in ms]
+    out["score"] = float(np.mean(scores))
+    if per_task:
+        out["scores"] = scores
     return out
