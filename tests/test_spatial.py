@@ -494,22 +494,27 @@ def test_arms_in_space_turn_their_winch_and_keep_the_exact_tf():
     assert np.all(step <= 0.5 * 0.1 + 1e-9)
 
 
-@pytest.mark.parametrize("name", ["masts8_ppo_bc", "masts8_ma_shared_bc"])
+@pytest.mark.parametrize("name", ["masts8_ppo_bc", "masts8_ma_shared_bc", "gantry8_ppo_bc",
+                                  "gantry8_ma_shared_bc"])
 def test_the_shipped_spatial_policies_load_and_act_within_the_limits(name):
     from agents import make_planner, make_task, rollout
     from training.base.policy_file import POLICY_DIR, load_bundle, planner_from_file
 
+    team = name.split("_")[0]
     path = POLICY_DIR / f"{name}.zip"
     bundle = load_bundle(path)
     trained_on = bundle.env_config.problem.load_scenario()
-    assert trained_on.fingerprint() == load_scenario("masts8").fingerprint()
-    task = make_task("lift", "masts8", T=40)
+    assert trained_on.fingerprint() == load_scenario(team).fingerprint()
+    task = make_task("lift", team, T=40)
     res = rollout(planner_from_file(path, name), task)
     q = res.plan.q
     lo, hi = task.bounds
     assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
-    assert np.linalg.norm(np.diff(q, axis=0).reshape(39, 8, 2), axis=2).max() <= 0.05 + 1e-9
+    # a mast moves at most v_max dt in the plane, a gantry's carriage along its rail
+    moves = np.diff(q, axis=0).reshape(39, 8, -1)
+    assert np.linalg.norm(moves, axis=2).max() <= 0.05 + 1e-9
     tf = task.scenario.tension_factor(task.trajectory, q)
     np.testing.assert_allclose(res.metrics.mean_tf, tf[1:].mean(), atol=1e-12)
     static = rollout(make_planner("static"), task).metrics.mean_tf
-    assert res.metrics.mean_tf > static + 0.1  # it moves the masts for the path (0.355)
+    # it moves the robots for the path (masts8: 0.355)
+    assert res.metrics.mean_tf > static + 0.1
