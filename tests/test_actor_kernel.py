@@ -109,3 +109,26 @@ def test_independent_actors_decide_in_one_call_with_the_same_plan_as_one_call_ea
     each = rollout(planner, task)
     np.testing.assert_array_equal(stacked.plan.q, each.plan.q)
     assert stacked.metrics.mean_tf == each.metrics.mean_tf
+
+
+@pytest.mark.parametrize("name", ["ppo_bc", "ma_shared"])
+def test_a_learned_planner_refuses_a_state_not_its_own_and_keeps_its_env(name):
+    pytest.importorskip("gymnasium")
+    from agents import make_task, rollout
+    from training.base.policy_file import POLICY_DIR, planner_from_file
+
+    task = make_task("fast_eight", scenario="paper", T=12)
+    planner = planner_from_file(POLICY_DIR / f"{name}.zip")
+    want = rollout(planner, task).plan.q
+    planner.reset(task)
+    q1 = planner.act(0, task.q_start.copy())
+    np.testing.assert_array_equal(q1, want[1])
+    with pytest.raises(RuntimeError, match="step by step"):
+        planner.act(2, q1)  # a skipped step
+    with pytest.raises(RuntimeError, match="step by step"):
+        planner.act(1, q1 + 1e-6)  # not where its env stands
+    with pytest.raises(RuntimeError, match="step by step"):
+        planner.act(1, np.full_like(q1, np.nan))
+    # the refused calls neither stepped its env nor counted as decisions
+    np.testing.assert_array_equal(planner.act(1, q1), want[2])
+    assert len(planner._decisions) == 2
