@@ -185,24 +185,39 @@ class PackedMLP:
     def obs_dim(self) -> int:
         return self.dims[0]
 
-    def __call__(self, obs: NDArray) -> NDArray[np.float32]:
+    def __call__(self, obs: NDArray, out: NDArray[np.float32] | None = None) -> NDArray[np.float32]:
         """Actions ``(N, a)`` for observations ``(N, d)``; a wrong shape is a ValueError.
+
+        ``out``: a C-contiguous float32 ``(N, a)`` array to write them into and return (a
+        caller deciding every step keeps one: a fresh array costs ~0.3 us, a tenth of a
+        small actor's decision); None: a new array.
 
         Kept to the fewest Python operations: on one observation the call costs about as
         much as the network itself. The kernel has one signature, so numba rejects any
         other array type at the call (a TypeError, no compilation) and the fast path needs
         no type checks here; the kernel checks the widths itself."""
         try:
-            out = np.empty((len(obs), self.dims[-1]), np.float32)
+            if out is None:
+                out = np.empty((len(obs), self.dims[-1]), np.float32)
             ok = _forward(obs, self.floats, self.ints, out)
         except TypeError:  # not a C-contiguous 2-D float32 array: convert once
             obs = np.ascontiguousarray(obs, dtype=np.float32)
             if obs.ndim != 2:
                 raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
                                  f"got {obs.shape}") from None
-            out = np.empty((len(obs), self.dims[-1]), np.float32)
+            if out is None:
+                out = np.empty((len(obs), self.dims[-1]), np.float32)
+            elif not (type(out) is np.ndarray and out.dtype == np.float32 and out.ndim == 2
+                      and out.flags.c_contiguous):
+                raise ValueError(f"out must be a C-contiguous float32 array of shape "
+                                 f"({len(obs)}, {self.dims[-1]}), got "
+                                 f"{getattr(out, 'dtype', type(out).__name__)} "
+                                 f"{getattr(out, 'shape', '')}") from None
             ok = _forward(obs, self.floats, self.ints, out)
         if not ok:
+            if out.shape != (len(obs), self.dims[-1]):
+                raise ValueError(f"out must have shape ({len(obs)}, {self.dims[-1]}), "
+                                 f"got {out.shape}")
             raise ValueError(f"observations must have shape (N, {self.dims[0]}), "
                              f"got {obs.shape}")
         return out
@@ -257,10 +272,18 @@ class PackedMLPStack:
     def obs_dim(self) -> int:
         return self.dims[0]
 
-    def __call__(self, obs: NDArray) -> NDArray[np.float32]:
-        """Actions ``(n, a)`` for observations ``(n, d)``, row ``n`` by MLP ``n``."""
+    def __call__(self, obs: NDArray, out: NDArray[np.float32] | None = None) -> NDArray[np.float32]:
+        """Actions ``(n, a)`` for observations ``(n, d)``, row ``n`` by MLP ``n``; ``out``
+        as in :meth:`PackedMLP.__call__`."""
         obs = np.ascontiguousarray(obs, dtype=np.float32)
-        out = np.empty((len(obs), self.dims[-1]), np.float32)
+        shape = (len(self.offsets) - 1, self.dims[-1])
+        if out is None:
+            out = np.empty((len(obs), self.dims[-1]), np.float32)
+        elif not (type(out) is np.ndarray and out.dtype == np.float32 and out.flags.c_contiguous
+                  and out.shape == shape):
+            raise ValueError(f"out must be a C-contiguous float32 array of shape {shape}, got "
+                             f"{getattr(out, 'dtype', type(out).__name__)} "
+                             f"{getattr(out, 'shape', '')}")
         if obs.ndim != 2 or not _forward_each(obs, self.floats, self.ints, self.offsets, out):
             raise ValueError(f"observations must have shape ({len(self.offsets) - 1}, "
                              f"{self.dims[0]}), got {obs.shape}")

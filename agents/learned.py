@@ -156,6 +156,7 @@ class LearnedPlanner(Planner):
 
             self.env = CableTransportEnv(**self._env_kwargs(task))
             self._obs, _ = self.env.reset(seed=0, options=options)
+            self._out = np.empty((1, self._policies["shared"].packed.dims[-1]), np.float32)
         else:
             from cable_envs.multi import transport_v0
 
@@ -172,9 +173,11 @@ class LearnedPlanner(Planner):
                         self.env.observation_batch.shape[1] == mlps[0].obs_dim:
                     self._stack = PackedMLPStack(mlps)
                     self._stack(self.env.observation_batch)  # compiled now, not in a decision
+                    self._out = np.empty((n, mlps[0].dims[-1]), np.float32)
             if self.mode == "shared":  # every agent's padded observation, one batch
                 width = self._policies["shared"].packed.obs_dim
                 self._batch = np.zeros((n, width), np.float32)
+                self._out = np.empty((n, self._policies["shared"].packed.dims[-1]), np.float32)
                 # the env's own batch of them, where it is as wide as the policy's input
                 self._env_batch = self.env.observation_batch.shape[1] == width
         self._t = 0
@@ -197,7 +200,7 @@ class LearnedPlanner(Planner):
         if self.mode == "single":
             act = self._policies["shared"].packed  # the kernel itself: one call frame less
             t0 = time.perf_counter()
-            a = act(self._obs[None])[0]
+            a = act(self._obs[None], self._out)[0]  # the env copies it before the next call
             seconds = time.perf_counter() - t0
             self._check_state(t, q)
             self._decisions.append(seconds)
@@ -206,15 +209,15 @@ class LearnedPlanner(Planner):
             agents = self.env.possible_agents
             t0 = time.perf_counter()
             if self.mode == "shared" and self._env_batch:  # every agent's row, zero-padded
-                acts = self._policies["shared"].packed(self.env.observation_batch)
+                acts = self._policies["shared"].packed(self.env.observation_batch, self._out)
             elif self.mode == "shared":  # one policy for every size: padded (multi.sb3.pad)
                 batch = self._batch  # zeros beyond each agent's width stay zero
                 for i, a in enumerate(agents):
                     o = self._obs[a]
                     batch[i, : o.shape[0]] = o
-                acts = self._policies["shared"].packed(batch)
+                acts = self._policies["shared"].packed(batch, self._out)
             elif self._stack is not None:  # row i of the batch is agent i's observation
-                acts = self._stack(self.env.observation_batch)
+                acts = self._stack(self.env.observation_batch, self._out)
             else:  # one actor per agent, in the agents' order (files name them as trained)
                 acts = [actor.packed(self._obs[a][None])[0]
                         for actor, a in zip(self._policies.values(), agents)]

@@ -71,6 +71,35 @@ def test_kernel_round_trips_through_npz_and_checks_shapes():
         NumpyPolicy([("tanh", None), ("linear", (np.zeros((2, 2)), np.zeros(2)))], False)
 
 
+def test_the_kernel_writes_into_a_callers_buffer_bit_for_bit_and_names_a_bad_one():
+    rng = np.random.default_rng(3)
+    pol = _random_policy(rng, [9, 32, 32, 3], "tanh", False, True)
+    kernel = pol.packed
+    obs = rng.normal(size=(4, 9)).astype(np.float32)
+    want = kernel(obs)
+    out = np.full((4, 3), np.nan, np.float32)
+    got = kernel(obs, out)
+    assert got is out  # written in place, not a copy
+    np.testing.assert_array_equal(out, want)
+    np.testing.assert_array_equal(kernel(obs.astype(np.float64), out), want)  # converted obs
+    with pytest.raises(ValueError, match=r"out must have shape \(4, 3\), got \(4, 2\)"):
+        kernel(obs, np.zeros((4, 2), np.float32))
+    with pytest.raises(ValueError, match=r"out must be a C-contiguous float32 array.*float64"):
+        kernel(obs, np.zeros((4, 3)))
+    with pytest.raises(ValueError, match=r"out must be a C-contiguous float32"):
+        kernel(obs, np.zeros((3, 4), np.float32).T)
+    with pytest.raises(ValueError, match=r"shape \(N, 9\)"):  # the obs's error first
+        kernel(np.zeros((4, 8), np.float32), out)
+    # a stack of them writes into one too, row n by MLP n
+    other = _random_policy(rng, [9, 32, 32, 3], "tanh", False, True).packed
+    stack = PackedMLPStack([kernel, other])
+    two = np.empty((2, 3), np.float32)
+    assert stack(obs[:2], two) is two
+    np.testing.assert_array_equal(two, np.vstack([kernel(obs[:1]), other(obs[1:2])]))
+    with pytest.raises(ValueError, match=r"out must be a C-contiguous float32 array of shape \(2, 3\)"):
+        stack(obs[:2], np.zeros((2, 2), np.float32))
+
+
 def test_a_stack_runs_row_n_through_mlp_n_bit_for_bit_and_refuses_mixed_shapes():
     rng = np.random.default_rng(5)
     pols = [_random_policy(rng, [9, 16, 16, 2], "tanh", False, True) for _ in range(4)]
