@@ -638,6 +638,17 @@ def test_init_from_starts_where_a_policy_file_left_off(tmp_path):
     # and the statistics weigh exactly as many observations as the run that wrote the file
     count = load_bundle(path).meta["obs_count"]["shared"]
     assert count > 1 and t.vecnorms["shared"].obs_rms.count == count
+    # RL keeps the loaded statistics (the actor was fit to them), resumed runs too
+    vn = t.vecnorms["shared"]
+    mean0, var0 = vn.obs_rms.mean.copy(), vn.obs_rms.var.copy()
+    t.train()
+    assert t.models["shared"].num_timesteps >= 100
+    np.testing.assert_array_equal(vn.obs_rms.mean, mean0)
+    np.testing.assert_array_equal(vn.obs_rms.var, var0)
+    assert vn.obs_rms.count == count
+    from training.base.policy_file import load_checkpoint
+
+    assert load_checkpoint(tmp_path / "b" / "checkpoint.zip")[1]["shared"].training is False
     # exploration is the new run's own: PPO's action std restarts at its log_std_init
     assert second.policy.log_std_init == first.policy.log_std_init == 0.0
     other = tiny("ppo", total_timesteps=100)

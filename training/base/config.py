@@ -87,7 +87,7 @@ class PretrainConfig:
     plan_cache: str = ""
     #: a policy file to start from (its weights and observation statistics) instead of a
     #: fresh network: fine-tune a cloned or shipped policy under another RL setting (PPO's
-    #: action std restarts at [policy] log_std_init)
+    #: action std restarts at [policy] log_std_init; the statistics stay as loaded in RL)
     init_from: str = ""
     #: extra demonstrations by the same expert on random paths of the hard kind
     #: (:func:`cable_envs.trajectories.random_hard`, their own seed stream): random smooth

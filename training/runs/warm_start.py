@@ -24,7 +24,8 @@ __all__ = ["clone_expert", "improve_own_paths", "init_from", "warm_start"]
 
 def init_from(run, path: Path) -> None:
     """Load a policy file's SB3 weights and observation statistics into the run's fresh
-    models; a file of another algorithm, mode or observation is an error naming it."""
+    models; a file of another algorithm, mode or observation is an error naming it. The
+    statistics stay as loaded during RL (a DAgger refit still updates them from its data)."""
     cfg = run.cfg
     bundle = load_bundle(path)
     meta = bundle.meta
@@ -56,8 +57,12 @@ def init_from(run, path: Path) -> None:
                 # files from before obs_count: a count that lets the stats move slowly
                 vn.obs_rms.count = float(meta.get("obs_count", {}).get(
                     key, max(meta.get("timesteps", 0), 10_000)))
+                # and kept through RL: the loaded actor was fit to them, so statistics that
+                # moved with the fine-tune's states would shift its inputs (gantry8_ppo_bc,
+                # its actor frozen: validation TF 0.242 -> 0.212 in 100k steps; kept: level)
+                vn.training = False
     run.log(f"{cfg.name}: starting from {path} ({meta.get('name')}, "
-            f"{meta.get('timesteps', 0):,} timesteps)")
+            f"{meta.get('timesteps', 0):,} timesteps; its observation statistics kept)")
     run.evaluate_first = True
 
 
