@@ -306,17 +306,23 @@ def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]
     obs1 = np.zeros((per_call, d), np.float32)
     if actors[0].obs_mean is not None:
         obs1[:] = actors[0].obs_mean
-    kernels = [a.packed for a in actors]  # what LearnedPlanner calls (independent: one a robot)
+    # what LearnedPlanner calls (independent: one a robot), into the buffers it keeps
+    calls = [(a.packed, np.empty((per_call, a.packed.dims[-1]), np.float32)) for a in actors]
 
-    def decide(forwards: list[Callable]) -> None:
+    def decide() -> None:
         for _ in range(1000):
-            for f in forwards:
-                f(obs1)
+            for kernel, out in calls:
+                kernel(obs1, out)
 
-    one = _best(lambda: decide(kernels), 5) / 1000
-    ref = _best(lambda: decide([a.reference for a in actors]), 3) / 1000
+    def decide_numpy() -> None:
+        for _ in range(1000):
+            for a in actors:
+                a.reference(obs1)
+
+    one = _best(decide, 5) / 1000
+    ref = _best(decide_numpy, 3) / 1000
     obs_n = np.repeat(obs1[:1], 1024, axis=0)
-    batch = _best(lambda: kernels[0](obs_n), 5) / 1024 * robots
+    batch = _best(lambda: actors[0].packed(obs_n), 5) / 1024 * robots
     label = f"{path.stem} ({bundle.mode}, {width}, {team!r})"
     return [(f"{label}: one decision", f"{one * 1e6:.2f} us",
              f"{casc / one:.0f}x faster than cascaded (numpy actor: {ref * 1e6:.1f} us, "
