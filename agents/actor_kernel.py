@@ -15,11 +15,13 @@ guards every float division against zero, which stops LLVM from vectorising the 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ACTIVATIONS", "PackedMLP", "PackedMLPStack", "fast_tanh"]
+__all__ = ["ACTIVATIONS", "PackedMLP", "PackedMLPStack", "fast_tanh", "is_kernel_array"]
 
 #: activation codes after each linear layer
 ACTIVATIONS = {"none": 0, "tanh": 1, "relu": 2}
@@ -62,6 +64,24 @@ def fast_tanh(x: NDArray) -> NDArray[np.float32]:
     return out
 
 
+def is_kernel_array(a: object) -> bool:
+    """Whether ``a`` is what the kernels' entry points (:attr:`PackedMLP.entry`) may be
+    given: a C-contiguous 2-D float32 numpy array."""
+    return (type(a) is np.ndarray and a.dtype == np.float32 and a.ndim == 2
+            and a.flags.c_contiguous)
+
+
+def _entry_point(kernel) -> Callable[..., bool]:
+    """The compiled entry point of a kernel compiled for one signature.
+
+    Called directly it skips the dispatcher's matching of argument types: 0.6-0.8 us of a
+    three-robot decision in the env's loop (4.3 -> 3.7 us), where a call's code is out of
+    cache. It checks the arrays' dtypes but neither their dimensions nor their layout: a
+    transposed array is read as if it were C-contiguous and a 1-D one as 2-D (out of
+    bounds), so a caller passes only arrays :func:`is_kernel_array` accepts."""
+    return kernel.overloads[kernel.signatures[0]].entry_point
+
+
 @nb.njit(cache=True, fastmath=True, error_model="numpy")
 def _matvec(W, x, b, y):
     """``y = W x + b``, four rows at a time: each load of ``x[i]`` feeds four dot products
@@ -89,10 +109,47 @@ def _matvec(W, x, b, y):
         j += 1
 
 
+@nb.njit(cache=True, fastmath=True, error_model="numpy")
+def _matvec_rows(W, X, b, Y, din):
+    """:func:`_matvec` on every row ``n`` of a batch: ``Y[n] = W X[n, :din] + b``.
+
+    The batch's rows run inside each four-row block of ``W``, so that a block is read from
+    memory once for the whole batch (a shared policy's robots), not once per row: 7-25%
+    off three to six rows, hot. Each dot product is still its own loop over ``i``, as in
+    :func:`_matvec`, so every row's result is the same bit for bit (fused into one loop
+    over ``i`` the rows ran 10-30% faster, but LLVM summed them in another order: other
+    actions than the shipped policies were benchmarked with). One row goes to
+    :func:`_matvec` itself: through this loop it ran 10-15% slower."""
+    dout = W.shape[0]
+    j = 0
+    while j + 4 <= dout:
+        for n in range(X.shape[0]):
+            a0 = a1 = a2 = a3 = np.float32(0.0)
+            for i in range(din):
+                xi = X[n, i]
+                a0 += W[j, i] * xi
+                a1 += W[j + 1, i] * xi
+                a2 += W[j + 2, i] * xi
+                a3 += W[j + 3, i] * xi
+            Y[n, j] = a0 + b[j]
+            Y[n, j + 1] = a1 + b[j + 1]
+            Y[n, j + 2] = a2 + b[j + 2]
+            Y[n, j + 3] = a3 + b[j + 3]
+        j += 4
+    while j < dout:
+        for n in range(X.shape[0]):
+            acc = np.float32(0.0)
+            for i in range(din):
+                acc += W[j, i] * X[n, i]
+            Y[n, j] = acc + b[j]
+        j += 1
+
+
 @nb.njit(nb.boolean(nb.float32[:, ::1], nb.float32[::1], nb.int64[::1], nb.float32[:, ::1]),
           cache=True, fastmath=True, error_model="numpy")
 def _forward(obs, floats, ints, out):
-    """``out[n] = MLP(clip((obs[n] - shift) * scale))`` for every row ``n``.
+    """``out[n] = MLP(clip((obs[n] - shift) * scale))`` for every row ``n``, layer by layer
+    over the whole batch (:func:`_matvec_rows`).
 
     Four arguments, not a dozen: unboxing each one costs ~0.1 us, as much as a layer.
     ``ints = [n_layers, squash, dims (n_layers + 1), activations (n_layers)]``;
@@ -101,7 +158,8 @@ def _forward(obs, floats, ints, out):
     """
     n_layers, squash = ints[0], ints[1]
     dims = ints[2:3 + n_layers]
-    if obs.shape[1] != dims[0] or out.shape[1] != dims[n_layers] or out.shape[0] != obs.shape[0]:
+    rows = obs.shape[0]
+    if obs.shape[1] != dims[0] or out.shape[1] != dims[n_layers] or out.shape[0] != rows:
         return False
     acts = ints[3 + n_layers:3 + 2 * n_layers]
     clip = floats[0]
@@ -109,34 +167,38 @@ def _forward(obs, floats, ints, out):
     width = 0
     for k in range(n_layers + 1):
         width = max(width, dims[k])
-    bufs = np.empty((2, width), np.float32)
-    for n in range(obs.shape[0]):
-        x = bufs[0]
+    bufs = np.empty((2, rows, width), np.float32)
+    for n in range(rows):  # row by row on 1-D views: 2-D indexing here cost 10% of a row
+        x = bufs[0, n]
         for i in range(d0):
             z = (obs[n, i] - floats[1 + i]) * floats[1 + d0 + i]
             x[i] = min(max(z, -clip), clip)
-        off = 1 + 2 * d0
-        cur = 0
-        for layer in range(n_layers):
-            din, dout = dims[layer], dims[layer + 1]
-            # 2-D views of the flat parameters: with plain flat indexing LLVM did not
-            # vectorise the dot products (measured 4x slower)
-            W = floats[off:off + din * dout].reshape((dout, din))
-            bias = floats[off + din * dout:off + din * dout + dout]
-            x = bufs[cur, :din]
-            y = bufs[1 - cur, :dout]
-            _matvec(W, x, bias, y)
-            act = acts[layer]
+    off = 1 + 2 * d0
+    cur = 0
+    for layer in range(n_layers):
+        din, dout = dims[layer], dims[layer + 1]
+        # 2-D views of the flat parameters: with plain flat indexing LLVM did not
+        # vectorise the dot products (measured 4x slower)
+        W = floats[off:off + din * dout].reshape((dout, din))
+        bias = floats[off + din * dout:off + din * dout + dout]
+        if rows == 1:
+            _matvec(W, bufs[cur, 0, :din], bias, bufs[1 - cur, 0, :dout])
+        else:
+            _matvec_rows(W, bufs[cur], bias, bufs[1 - cur], din)
+        act = acts[layer]
+        for n in range(rows):
+            y = bufs[1 - cur, n, :dout]
             if act == 1:
                 for j in range(dout):
                     y[j] = _tanh(y[j])
             elif act == 2:
                 for j in range(dout):
                     y[j] = max(y[j], np.float32(0.0))
-            off += din * dout + dout
-            cur = 1 - cur
-        x = bufs[cur]
-        one = np.float32(1.0)
+        off += din * dout + dout
+        cur = 1 - cur
+    one = np.float32(1.0)
+    for n in range(rows):
+        x = bufs[cur, n]
         for j in range(dims[n_layers]):
             v = _tanh(x[j]) if squash else x[j]
             out[n, j] = min(max(v, -one), one)
@@ -180,10 +242,20 @@ class PackedMLP:
         self.floats = np.concatenate(parts).astype(np.float32)
         self.ints = np.array([len(weights), int(bool(squash)), *dims,
                               *[ACTIVATIONS[a] for a in activations]], dtype=np.int64)
+        self.params = (self.floats, self.ints)
 
     @property
     def obs_dim(self) -> int:
         return self.dims[0]
+
+    @property
+    def entry(self) -> Callable[..., bool]:
+        """``entry(obs, *params, out)`` is ``self(obs, out)`` without its checks, for a
+        caller deciding every step: the compiled kernel's own entry point (see
+        :func:`_entry_point`), returning False where a width does not fit. Only for arrays
+        :func:`is_kernel_array` accepts. (A property: a compiled entry point does not
+        pickle, so it is not kept on the object.)"""
+        return _entry_point(_forward)
 
     def __call__(self, obs: NDArray, out: NDArray[np.float32] | None = None) -> NDArray[np.float32]:
         """Actions ``(N, a)`` for observations ``(N, d)``; a wrong shape is a ValueError.
@@ -262,6 +334,12 @@ class PackedMLPStack:
         self.dims, self.ints = first.dims, first.ints
         self.floats = np.concatenate([m.floats for m in mlps])
         self.offsets = np.cumsum([0] + [m.floats.size for m in mlps]).astype(np.int64)
+        self.params = (self.floats, self.ints, self.offsets)
+
+    @property
+    def entry(self) -> Callable[..., bool]:
+        """As :attr:`PackedMLP.entry`: ``entry(obs, *params, out)``, unchecked."""
+        return _entry_point(_forward_each)
 
     @staticmethod
     def fits(mlps: list[PackedMLP]) -> bool:

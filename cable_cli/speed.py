@@ -252,11 +252,21 @@ def _reference_task(team: str, T: int) -> Task:
 
 def _cascaded_reference(team: str, T: int) -> tuple[float, str]:
     """The cascaded optimiser's mean seconds per decision on ``team`` (on
-    :func:`_reference_task`), and a note saying where it was timed."""
+    :func:`_reference_task`), and a note saying where it was timed.
+
+    The best of three runs' means, as a policy's loop figure is
+    (:func:`_loop_decision_seconds`): one run against the best of three overstated every
+    ratio (cascaded's mean moved from 0.42 to 0.71 ms between runs on ``mixed``). Teams
+    where one run takes over 2 s (its decisions are too long for a preemption to matter)
+    are run once."""
     task = _reference_task(team, T)
-    ms = _decision_ms("cascaded", task)
-    return float(ms.mean()) * 1e-3, (f"cascaded on {team!r} ({task.name!r}, {T} poses): "
-                                     f"{ms.mean() * 1e3:.0f} us a decision")
+    means = [float(_decision_ms("cascaded", task).mean())]
+    while len(means) < 3 and means[0] * (T - 1) < 2e3:
+        means.append(float(_decision_ms("cascaded", task).mean()))
+    ms = min(means)
+    runs = f"best of {len(means)} runs" if len(means) > 1 else "one run"
+    return ms * 1e-3, (f"cascaded on {team!r} ({task.name!r}, {T} poses): "
+                       f"{ms * 1e3:.0f} us a decision, {runs}")
 
 
 def bench_decisions(n: int) -> list[tuple[str, str, str]]:
@@ -266,7 +276,8 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
     A policy decision is its actor's forward pass from an observation (the compiled
     kernel, and for comparison the float64 numpy reference) for the whole team: a
     decentralised policy runs once per robot (shared: one call on every robot's local
-    observation; independent: one call per robot's actor). A cascaded decision is one call
+    observation; independent: every robot's actor in one stacked call, as
+    :class:`agents.LearnedPlanner` runs them). A cascaded decision is one call
     of its ``act``; a policy for any team is timed on 'paper', where cascaded is cheapest.
 
     Three rows a policy: one decision hot (the same observation again and again), 1024 in
@@ -284,6 +295,7 @@ def bench_decisions(n: int) -> list[tuple[str, str, str]]:
 
 
 def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]]:
+    from agents.actor_kernel import PackedMLPStack
     from cable_envs.multi import transport_v0
     from training.base.policy_file import PolicyFileError, load_bundle
 
@@ -306,13 +318,25 @@ def _policy_decision_rows(path, refs: dict, T: int) -> list[tuple[str, str, str]
     obs1 = np.zeros((per_call, d), np.float32)
     if actors[0].obs_mean is not None:
         obs1[:] = actors[0].obs_mean
-    # what LearnedPlanner calls (independent: one a robot), into the buffers it keeps
-    calls = [(a.packed, np.empty((per_call, a.packed.dims[-1]), np.float32)) for a in actors]
+    # what LearnedPlanner calls: one kernel for the team (independent: the robots' actors
+    # stacked, where they share an architecture) through its entry point, into a kept
+    # buffer; actors that do not stack are called in turn, checked
+    kernels = [a.packed for a in actors]
+    if bundle.mode != "independent" or PackedMLPStack.fits(kernels):
+        team_obs = obs1  # independent: row i is robot i's observation
+        if bundle.mode == "independent":
+            kernels, team_obs = [PackedMLPStack(kernels)], np.repeat(obs1, len(kernels), axis=0)
+        entry, params = kernels[0].entry, kernels[0].params
+        out = np.empty((len(team_obs), kernels[0].dims[-1]), np.float32)
 
-    def decide() -> None:
-        for _ in range(1000):
-            for kernel, out in calls:
-                kernel(obs1, out)
+        def decide() -> None:
+            for _ in range(1000):
+                entry(team_obs, *params, out)
+    else:
+        def decide() -> None:
+            for _ in range(1000):
+                for kernel in kernels:
+                    kernel(obs1)
 
     def decide_numpy() -> None:
         for _ in range(1000):

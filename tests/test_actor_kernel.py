@@ -1,9 +1,11 @@
 """The compiled actor kernel against float64 numpy (no torch needed)."""
 
+import pickle
+
 import numpy as np
 import pytest
 
-from agents.actor_kernel import PackedMLP, PackedMLPStack, fast_tanh
+from agents.actor_kernel import PackedMLP, PackedMLPStack, fast_tanh, is_kernel_array
 from agents.learned import NumpyPolicy
 
 
@@ -100,6 +102,60 @@ def test_the_kernel_writes_into_a_callers_buffer_bit_for_bit_and_names_a_bad_one
         stack(obs[:2], np.zeros((2, 2), np.float32))
 
 
+def test_the_entry_point_is_the_checked_call_without_its_checks():
+    rng = np.random.default_rng(4)
+    # hidden widths that are not multiples of 4: the blocks' remainder rows too
+    kernel = _random_policy(rng, [13, 30, 30, 5], "tanh", False, True).packed
+    obs = (rng.normal(size=(6, 13)) * 2).astype(np.float32)
+    want = kernel(obs)
+    # a batch's rows run inside each block of W, one row alone through the plain matvec:
+    # every row the same bit for bit either way
+    np.testing.assert_array_equal(np.vstack([kernel(obs[n:n + 1]) for n in range(6)]), want)
+    out = np.full((6, 5), np.nan, np.float32)
+    assert kernel.entry(obs, *kernel.params, out) is True
+    np.testing.assert_array_equal(out, want)
+    assert kernel.entry(np.ascontiguousarray(obs[:, :12]), *kernel.params, out) is False
+    assert kernel.entry(obs, *kernel.params, np.zeros((6, 4), np.float32)) is False
+    # what the entry point may be given, and what it may not (it reads these as C arrays)
+    assert is_kernel_array(obs) and is_kernel_array(out)
+    for bad in (obs.astype(np.float64), np.asfortranarray(obs), obs.T, obs[0], obs.tolist()):
+        assert not is_kernel_array(bad)
+    others = [_random_policy(rng, [13, 30, 30, 5], "tanh", False, True).packed for _ in range(5)]
+    stack = PackedMLPStack([kernel, *others])
+    assert stack.entry(obs, *stack.params, out) is True
+    np.testing.assert_array_equal(out, stack(obs))
+    assert stack.entry(obs[:5], *stack.params, out[:5]) is False  # one row per MLP
+    # the entry point is not kept on the object: a kernel still pickles
+    back = pickle.loads(pickle.dumps(kernel))
+    np.testing.assert_array_equal(back(obs), want)
+
+
+def test_a_shared_policy_wider_than_the_envs_batch_reads_its_own_padded_batch():
+    """A shared actor whose input is wider than the env's observations (padded for a larger
+    team) is given each agent's observation zero-padded to its width: with zero weights on
+    the extra inputs it plans what the original plans."""
+    pytest.importorskip("gymnasium")
+    from agents import make_task, rollout
+    from agents.learned import LearnedPlanner
+    from training.base.policy_file import POLICY_DIR, load_bundle
+
+    bundle = load_bundle(POLICY_DIR / "ma_shared.zip")
+    actor = bundle.actors["shared"]
+    (kind, (w0, b0)), rest = actor.layers[0], actor.layers[1:]
+    extra = 5
+    wide = NumpyPolicy([(kind, (np.vstack([w0, np.zeros((extra, w0.shape[1]))]), b0)), *rest],
+                       actor.squash, np.concatenate([actor.obs_mean, np.zeros(extra)]),
+                       np.concatenate([actor.obs_var, np.ones(extra)]), actor.clip_obs,
+                       actor.epsilon)
+    task = make_task("fast_eight", scenario="paper", T=20)
+    narrow = LearnedPlanner({"shared": actor}, "shared", bundle.meta["env"])
+    padded = LearnedPlanner({"shared": wide}, "shared", bundle.meta["env"])
+    want, got = rollout(narrow, task), rollout(padded, task)
+    assert padded._padded and not narrow._padded
+    np.testing.assert_allclose(got.plan.q, want.plan.q, atol=1e-5)
+    assert len(got.plan.decision_seconds) == task.T - 1
+
+
 def test_a_stack_runs_row_n_through_mlp_n_bit_for_bit_and_refuses_mixed_shapes():
     rng = np.random.default_rng(5)
     pols = [_random_policy(rng, [9, 16, 16, 2], "tanh", False, True) for _ in range(4)]
@@ -127,12 +183,12 @@ def test_independent_actors_decide_in_one_call_with_the_same_plan_as_one_call_ea
     task = make_task("fast_eight", scenario="paper", T=60)
     planner = planner_from_file(POLICY_DIR / "ma_independent.zip")
     stacked = rollout(planner, task)
-    assert planner._stack is not None  # the shipped actors share one architecture
+    assert isinstance(planner._kernel, PackedMLPStack)  # the shipped actors share one architecture
     reset = planner.reset
 
     def one_call_each(t):
         reset(t)
-        planner._stack = None
+        planner._kernel = None
 
     planner.reset = one_call_each
     each = rollout(planner, task)
