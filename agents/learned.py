@@ -177,6 +177,10 @@ class LearnedPlanner(Planner):
                     self._kernel = PackedMLPStack(mlps)  # row i: agent i's observation
             else:  # every agent's row of the env's batch, zero-padded to the longest
                 self._kernel = self._policies["shared"].packed
+                if width > self._kernel.obs_dim:
+                    raise ValueError(f"{self.name}: its actor reads {self._kernel.obs_dim} "
+                                     f"inputs, but this team's longest observation has "
+                                     f"{width} (a policy for another team?)")
                 # one policy for every size (multi.sb3.pad) reads a wider batch of its own
                 self._padded = width != self._kernel.obs_dim
                 self._batch = np.zeros((n, self._kernel.obs_dim), np.float32)

@@ -154,6 +154,13 @@ def test_a_shared_policy_wider_than_the_envs_batch_reads_its_own_padded_batch():
     assert padded._padded and not narrow._padded
     np.testing.assert_allclose(got.plan.q, want.plan.q, atol=1e-5)
     assert len(got.plan.decision_seconds) == task.T - 1
+    # an actor narrower than the team's observations is refused by name
+    d = w0.shape[0]
+    cut = NumpyPolicy([(kind, (w0[:d - 2], b0)), *rest], actor.squash, actor.obs_mean[:d - 2],
+                      actor.obs_var[:d - 2], actor.clip_obs, actor.epsilon)
+    with pytest.raises(ValueError, match=rf"reads {d - 2} inputs, but this team's longest "
+                                         rf"observation has {d}"):
+        rollout(LearnedPlanner({"shared": cut}, "shared", bundle.meta["env"]), task)
 
 
 def test_a_stack_runs_row_n_through_mlp_n_bit_for_bit_and_refuses_mixed_shapes():
