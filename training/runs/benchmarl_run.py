@@ -1,8 +1,8 @@
 """Train a BenchMARL algorithm (MAPPO, IPPO, MASAC) on a cable-transport task and ship it
 as a project policy file.
 
-    python -m training.runs.benchmarl_run --algorithm mappo --task paper --frames 600000 \\
-        --out training/policies/ma_mappo.zip
+    python -m training.runs.benchmarl_run --algorithm mappo --task paper --frames 60000 \\
+        --set normalize_obs=true --cells 64 64 --name ma_mappo --out training/policies/ma_mappo.zip
 
 BenchMARL's own :class:`benchmarl.experiment.Experiment` runs the training (its YAML
 defaults for the algorithm, the MLP models and the experiment, with the overrides below);
@@ -182,7 +182,8 @@ def main(argv: list[str] | None = None) -> None:
                    help="hidden layer sizes of the actor and the critic MLPs")
     p.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                    help="task options over the task's YAML (values in YAML: normalize_obs=true)")
-    p.add_argument("--name", default=None)
+    p.add_argument("--name", default=None,
+                   help="the policy's name in tables (default <task>_<algorithm>)")
     p.add_argument("--out", default=None, help="policy file to write")
     a = p.parse_args(argv)
     task_config = None
