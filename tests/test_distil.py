@@ -124,7 +124,7 @@ def test_distillation_fits_the_student_to_the_teacher_with_dagger(tmp_path):
     cfg = tiny("ma_shared_bc")
     cfg.pretrain.teacher = "ma_shared_bc"
     cfg.pretrain.demos, cfg.pretrain.epochs, cfg.pretrain.dagger_rounds = 3, 40, 2
-    cfg.policy.actor_arch = [32, 32]
+    cfg.policy.actor_arch = [16, 16]  # smaller than the shipped 32 x 32 teacher
     bundle = load_bundle(POLICY_DIR / "ma_shared_bc.zip")
     obs, act = teacher_rollouts(cfg, bundle, _paths(cfg, 3))["shared"]
     lines: list[str] = []
@@ -134,10 +134,10 @@ def test_distillation_fits_the_student_to_the_teacher_with_dagger(tmp_path):
     before = float(np.mean((fresh(obs) - act) ** 2))
     warm_start(t)
     student = actor_of(t.models["shared"], obs_norm_stats(t.vecnorms["shared"]))
-    assert student.packed.dims[1:-1] == [32, 32]
+    assert student.packed.dims[1:-1] == [16, 16]
     after = float(np.mean((student(obs) - act) ** 2))
     assert after < 0.5 * before, (before, after)
-    assert any("distilling" in x and "256x256" in x for x in lines)
+    assert any("distilling" in x and "32x32" in x for x in lines)
     rounds = [x for x in lines if "DAgger round" in x]
     T = cfg.env["trajectory_length"]
     assert len(rounds) == 2 and f"{3 * (T - 1) * 4} states of its own" in rounds[0]
