@@ -50,6 +50,10 @@ class Problem:
         (:func:`cable_envs.trajectories.draw_hard`) instead.
     initial_positions : array or None
         The team's configuration at the first pose; None: the middle of every stroke.
+    random_starts : float
+        The share of episodes (envs only) that start instead from a configuration drawn
+        uniformly in the robots' ranges (:meth:`draw_start`: the benchmark's starts of
+        seed ``s > 0``). A reset given ``initial_positions`` starts there.
     """
 
     scenario: str | Path | Scenario = "paper"
@@ -62,6 +66,7 @@ class Problem:
     payload_tempo: Pace = 1.0
     hard_paths: float = 0.0
     initial_positions: Any = None
+    random_starts: float = 0.0
 
     def __post_init__(self) -> None:
         def bad(field: str, msg: str) -> ValueError:
@@ -85,6 +90,9 @@ class Problem:
         h = self.hard_paths
         if isinstance(h, bool) or not isinstance(h, (int, float)) or not 0.0 <= h <= 1.0:
             raise bad("hard_paths", f"must be a number in [0, 1], got {h!r}")
+        r = self.random_starts
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not 0.0 <= r <= 1.0:
+            raise bad("random_starts", f"must be a number in [0, 1], got {r!r}")
         if self.initial_positions is not None:
             try:
                 start = self.check_start(self.initial_positions)
@@ -129,6 +137,14 @@ class Problem:
         if self.initial_positions is None:
             return self.load_scenario().q_mid
         return np.array(self.initial_positions, dtype=float)
+
+    def draw_start(self, rng: np.random.Generator) -> NDArray[np.float64]:
+        """A start drawn uniformly in the robots' ranges (their bounding box), then
+        projected into a polygon region where a robot has one: the benchmark's starts of
+        seed ``s > 0`` and the envs' ``random_starts``."""
+        scen = self.load_scenario()
+        lo, hi = scen.base_bounds
+        return scen.project(lo + (hi - lo) * rng.random(len(lo)))
 
     def replace(self, **changes: Any) -> Problem:
         """A copy with some fields changed (validated again)."""

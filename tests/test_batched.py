@@ -240,3 +240,38 @@ def test_neighbours_see_the_nearest_robots_cables_and_the_batch_agrees():
         np.testing.assert_array_equal(vobs["mobile"][0, j], obs[a])
     with pytest.raises(ValueError, match="neighbours applies to obs_mode='local'"):
         transport_v0.parallel_env(obs_mode="global", neighbours=1)
+
+
+# ------------------------------------------------------------------ random starts
+def test_random_starts_are_the_benchmarks_draw_seeded_and_absent_by_default():
+    """``random_starts`` starts a share of episodes from a configuration drawn as the
+    benchmark's cases of seed s > 0 are (:meth:`Problem.draw_start`), from the episode's
+    own generator; without it a reset draws nothing, and a reset's ``initial_positions``
+    wins."""
+    import gymnasium as gym
+
+    env = gym.make("cable_envs/GantryTransport-v0", random_starts=1.0).unwrapped
+    env.reset(seed=3)
+    q = env.core.q[0].copy()
+    # the same draw by hand: the reset's generator after its trajectory draw
+    plain = gym.make("cable_envs/GantryTransport-v0").unwrapped
+    plain.reset(seed=3)
+    rng = np.random.default_rng(3)
+    plain.core.draw_trajectories([rng])
+    assert rng.random() < 1.0  # the share's draw
+    np.testing.assert_array_equal(q, plain.core.problem.draw_start(rng))
+    lo, hi = env.core.scenario.base_bounds
+    assert np.all((q >= lo) & (q <= hi)) and not np.allclose(q, plain.core.q[0])
+    np.testing.assert_array_equal(plain.core.q[0], plain.core.scenario.q_mid)
+    env.reset(seed=3)
+    np.testing.assert_array_equal(env.core.q[0], q)  # seeded
+    env.reset(seed=3, options={"initial_positions": np.full(4, 0.25)})
+    np.testing.assert_array_equal(env.core.q[0], np.full(4, 0.25))
+    # a share: some of a batch's episodes start mid-stroke, some elsewhere
+    v = gym.make_vec("cable_envs/GantryTransport-v0", num_envs=16, random_starts=0.5,
+                     vectorization_mode="vector_entry_point")
+    v.reset(seed=0)
+    mid = np.all(v.unwrapped.core.q == v.unwrapped.core.scenario.q_mid, axis=1)
+    assert 0 < mid.sum() < 16
+    with pytest.raises(ValueError, match=r"GantryTransport: random_starts must be a number in \[0, 1\]"):
+        gym.make("cable_envs/GantryTransport-v0", random_starts=1.5)

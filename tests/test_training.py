@@ -787,6 +787,39 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
 
 
+def test_compare_with_starts_scores_the_benchmarks_cases_of_each_seed():
+    """``starts=2`` scores each path from its default start and from the start the
+    benchmark gives its case of seed 1, so that a recipe can be validated on the starts it
+    is held out on."""
+    from agents import make_planner
+    from cable_envs import load_scenario
+    from training.evaluation.benchmark import make_cases
+    from training.evaluation.compare import compare
+    from training.protocol.eval_sets import make_eval_tasks, start_of, with_starts
+
+    env = {"scenario": "paper", "trajectory_length": 12}
+    res = compare(["cascaded"], ["validation:0-1"], env, log=lambda *a: None, starts=2)
+    tasks = make_eval_tasks(["validation:0", "validation:1"], env)
+    started = with_starts(tasks, tasks[0].problem, 2)
+    assert [t.name for t in started] == ["validation:0"] * 2 + ["validation:1"] * 2
+    assert started[0] is tasks[0] and started[2] is tasks[1]
+    # the benchmark's case of seed 1 of a path starts where start_of draws for it
+    scen = load_scenario("paper")
+    for case in make_cases(["validation:0", "heldout:3"], 2, scen):
+        want = case.task.problem.replace(initial_positions=None).start() if case.seed == 0 \
+            else start_of(case.task.problem, case.task.trajectory, 1)
+        np.testing.assert_array_equal(case.task.q_start, want)
+    for k in (1, 3):
+        np.testing.assert_array_equal(started[k].q_start,
+                                      start_of(tasks[0].problem, started[k].trajectory, 1))
+    assert not np.allclose(started[1].q_start, started[3].q_start)  # seeded by the path
+    want = [rollout(make_planner("cascaded"), t).metrics.mean_tf for t in started]
+    assert res["cascaded"]["validation:0-1"]["scores"] == pytest.approx(want, abs=1e-12)
+    assert want[0] != want[1]  # another start, another score
+    with pytest.raises(ValueError, match="starts must be an integer >= 1, got 0"):
+        with_starts(tasks, tasks[0].problem, 0)
+
+
 def test_a_paired_difference_is_the_paired_t_tests_on_one_set_and_weighs_sets_equally():
     from scipy.stats import t as student
     from scipy.stats import ttest_rel

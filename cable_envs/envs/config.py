@@ -39,7 +39,7 @@ class UnknownOptionError(TypeError, ValueError):
 class EnvConfig:
     """Everything that defines an env (the ``make`` keyword arguments).
 
-    The problem's fields (scenario to ``initial_positions``) are :class:`Problem`'s; the
+    The problem's fields (scenario to ``random_starts``) are :class:`Problem`'s; the
     rest choose the observation and the reward. The reward is the sum of
     ``reward_weights[name] * term`` over the terms of :data:`cable_envs.envs.rewards.REWARD_TERMS`
     (default ``{"tf": 1.0}``: the TF, ``closure_reward`` outside wrench closure).
@@ -55,6 +55,7 @@ class EnvConfig:
     payload_tempo: Pace = DEFAULTS["payload_tempo"]
     hard_paths: float = DEFAULTS["hard_paths"]
     initial_positions: Any = DEFAULTS["initial_positions"]
+    random_starts: float = DEFAULTS["random_starts"]
     horizon: int = 5  #: K: poses of the path ahead in the observation
     action_mode: str = "position"
     obs_include: tuple[str, ...] = OBS_PARTS

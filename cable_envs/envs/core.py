@@ -212,7 +212,8 @@ class TransportCore:
               start: NDArray | None = None, rngs: list | None = None) -> None:
         """Start episodes in envs ``idx`` on the given (validated) trajectories, from
         ``start`` (validated; default: the problem's start). ``rngs`` (one per env of
-        ``idx``) draw the robot failures of ``failure_prob`` (none without them)."""
+        ``idx``) draw the ``random_starts`` and the robot failures of ``failure_prob`` (none
+        without them)."""
         if isinstance(trajectories, np.ndarray) and trajectories.shape[1] <= self.traj.shape[1]:
             T = trajectories.shape[1]
             self.traj[idx, :T] = trajectories
@@ -237,6 +238,11 @@ class TransportCore:
                 self.wrench[i, :T] = self.scenario.loads.required_wrench(self.traj[i, :T],
                                                                          self.config.dt)
         self.q_start[idx] = self.q_default if start is None else start
+        if start is None and rngs is not None and self.config.random_starts > 0.0:
+            # no draw at all without it: the generators' streams are what they were
+            for i, r in zip(np.asarray(idx).reshape(-1), rngs):
+                if r.random() < self.config.random_starts:
+                    self.q_start[i] = self.problem.draw_start(r)
         self._draw_failures(np.asarray(idx).reshape(-1), rngs)
         self.q[idx] = self.q_start[idx]
         self.dq_prev[idx] = 0.0

@@ -173,6 +173,8 @@ class CableTransportEnv(gym.Env):
     ``payload_tempo``          1.0           random paths' frequency multiplier (or a range)
     ``hard_paths``             0.0           share of random episodes on a hard path
     ``initial_positions``      the middle    the team's configuration at the first pose
+    ``random_starts``          0.0           share of episodes that start from a random
+                                             configuration instead (the benchmark's s > 0)
     ``horizon``                5             ``K``: poses of the path ahead observed
     ``obs_include``            core parts    observation parts (see above)
     ``ahead_steps``            (5,10,15,20)  poses ahead of the ``ahead`` part

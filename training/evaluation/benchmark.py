@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,7 +37,7 @@ from cable_envs.io import atomic_write_text, save_figure, write_csv
 from cable_envs.model import Scenario, load_scenario
 from training.base.parallel import make_executor, progress_log
 from training.base.policy_file import POLICY_DIR, PolicyFileError, load_bundle, planner_from_file
-from training.protocol.eval_sets import make_eval_tasks
+from training.protocol.eval_sets import make_eval_tasks, start_of
 from training.protocol.seeds import DEFAULT_SPATIAL_TRAJECTORIES, DEFAULT_TRAJECTORIES
 from training.stop import STOP
 
@@ -91,17 +90,10 @@ def make_cases(trajectories, seeds: int, scenario: Scenario, objective: str = "t
     on ``objective`` (:data:`agents.task.OBJECTIVES`)."""
     problem = EnvConfig.from_kwargs({**_ENV, "scenario": scenario}).problem
     base = make_eval_tasks(list(trajectories), problem)
-    lo, hi = scenario.base_bounds
     cases = []
     for spec, task in zip(trajectories, base):
         for s in range(seeds):
-            start = None
-            if s > 0:
-                # seeded by the poses themselves: the same path gives the same starts
-                # wherever its file lies
-                rng = np.random.default_rng([s, zlib.crc32(task.trajectory.tobytes())])
-                # drawn in the bounding box, then into a polygon region where a robot has one
-                start = scenario.project(lo + (hi - lo) * rng.random(len(lo)))
+            start = start_of(problem, task.trajectory, s)
             cases.append(Case(spec, s, Task.of(problem, task.trajectory, spec, start, objective)))
     return cases
 

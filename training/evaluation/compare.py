@@ -21,7 +21,7 @@ from agents import PLANNERS, Planner, make_planner_on_grid
 from cable_envs.envs.config import EnvConfig
 from training.base.config import load_config
 from training.base.policy_file import PolicyFileError, planner_from_file
-from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory
+from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory, with_starts
 
 __all__ = ["add_parser", "compare", "expand_set", "format_table", "paired_difference"]
 
@@ -54,11 +54,14 @@ def _method(name: str, dp_points: int) -> Planner:
 
 
 def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
-            log=print) -> dict[str, dict[str, dict[str, float]]]:
+            log=print, starts: int = 1) -> dict[str, dict[str, dict[str, float]]]:
     """``{method: {set: evaluate() metrics}}``: each method over each set's trajectories
-    with the limits of environment options ``env`` (e.g. a training config's ``[env]``)."""
+    with the limits of environment options ``env`` (e.g. a training config's ``[env]``),
+    each path from ``starts`` starts: the problem's own, then the benchmark's random ones
+    of seeds 1, 2, ... (:func:`training.protocol.eval_sets.start_of`)."""
     problem = EnvConfig.from_kwargs(dict(env)).problem  # resolved once, every set a case of it
-    tasks = {s: make_eval_tasks(expand_set(s), problem) for s in sets}
+    tasks = {s: with_starts(make_eval_tasks(expand_set(s), problem), problem, starts)
+             for s in sets}
     planners = {m: _method(m, dp_points) for m in methods}  # bad names fail before any work
     out: dict[str, dict[str, dict[str, float]]] = {}
     for m, planner in planners.items():
@@ -66,7 +69,8 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
         for s, ts in tasks.items():
             r = out[m][s] = evaluate(planner, ts, per_task=True)
             what = "mean margin" if "feasible_fraction" in r else "mean TF"
-            log(f"  {m} on {s} ({len(ts)} paths): {what} {r['score']:.4f}")
+            cases = f"{len(ts)} paths" if starts == 1 else f"{len(ts) // starts} paths x {starts} starts"
+            log(f"  {m} on {s} ({cases}): {what} {r['score']:.4f}")
     return out
 
 
@@ -135,6 +139,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--config", default="ppo_bc",
                    help="training config whose [env] sets dt, v_max, length and pace")
     p.add_argument("--dp-points", type=int, default=21, help="DP / greedy grid points per stroke")
+    p.add_argument("--starts", type=int, default=1,
+                   help="starts per path: the default one, then the benchmark's random starts "
+                        "of seeds 1, 2, ... (2: as the benchmark's --seeds 2)")
     p.set_defaults(func=_run)
     return p
 
@@ -143,7 +150,8 @@ def _run(args: argparse.Namespace) -> int:
     env = dict(load_config(args.config).env)
     try:
         results = compare(args.methods, args.sets, env, args.dp_points,
-                          log=lambda msg: print(msg, file=sys.stderr, flush=True))
+                          log=lambda msg: print(msg, file=sys.stderr, flush=True),
+                          starts=args.starts)
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     print(format_table(results))

@@ -3,6 +3,8 @@ scoring a planner or policy on them."""
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -23,7 +25,7 @@ from training.protocol.heldout import family_path
 from training.protocol.seeds import SEED_BASES, SLOW_LENGTH, SLOW_PACE
 from training.protocol.spatial_family import spatial_family_path
 
-__all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory"]
+__all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory", "start_of", "with_starts"]
 
 def _fastest(pace):
     """The top of a pace range (a number is its own top)."""
@@ -45,6 +47,31 @@ def parse_eval_trajectory(spec: str) -> tuple[str, int | None]:
                      f"{sorted(NAMED)} (spatial: {sorted(SPATIAL_NAMED)}), "
                      f"{', '.join(repr(k + ':<k>') for k in SEED_BASES)} or a "
                      ".npy/.csv file")
+
+
+def start_of(problem: Problem, trajectory: NDArray, s: int) -> NDArray | None:
+    """The start of a path's case ``s``: None (the problem's start, mid-stroke by default)
+    for ``s = 0``; else a configuration drawn by :meth:`Problem.draw_start` from a
+    generator seeded by ``s`` and the poses themselves (the same path gives the same
+    starts wherever its file lies). The benchmark's cases and ``cable-envs compare
+    --starts`` both start here."""
+    if s == 0:
+        return None
+    return problem.draw_start(np.random.default_rng([s, zlib.crc32(trajectory.tobytes())]))
+
+
+def with_starts(tasks: list[Task], problem: Problem, starts: int) -> list[Task]:
+    """Each task from ``starts`` starts (:func:`start_of`), task by task: ``starts = 1``
+    gives ``tasks`` themselves."""
+    if isinstance(starts, bool) or not isinstance(starts, int) or starts < 1:
+        raise ValueError(f"starts must be an integer >= 1, got {starts!r}")
+    out = []
+    for task in tasks:
+        out.append(task)
+        for s in range(1, starts):
+            out.append(Task.of(problem, task.trajectory, task.name,
+                               start_of(problem, task.trajectory, s), task.objective))
+    return out
 
 
 def make_eval_tasks(specs: list[str], problem: Problem | EnvConfig | dict,

@@ -40,6 +40,8 @@ def _key(cfg) -> dict:
     key.update(expert=cfg.pretrain.expert, dp_points=cfg.pretrain.dp_points)
     if cfg.pretrain.expert_rivals:  # (absent by default: the caches made before it still load)
         key["expert_rivals"] = list(cfg.pretrain.expert_rivals)
+    if env.random_starts:  # a plan starts where its episode does (absent by default, as above)
+        key["random_starts"] = env.random_starts
     return key
 
 
