@@ -252,6 +252,8 @@ def test_config_round_trip(tmp_path):
     ('[pretrain]\ndemos = 2\nteacher = "ppo_bc"\ninit_from = "x.zip"',
      "set neither expert_rivals nor init_from with it"),
     ('[pretrain]\nteacher = "ppo_bc"', r"pretrain.teacher needs pretrain.demos > 0"),
+    ('[pretrain]\ninit_from = "no_such_policy"', r"pretrain.init_from is not a policy "
+     r"file: no policy file 'no_such_policy' \(a path, or one of the shipped policies"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = -1', "dagger_rounds must be >= 0"),
     ('[pretrain]\ndemos = 2\ndagger_rounds = 1\ndagger_labels = "policy"',
      r"pretrain.dagger_labels must be one of \['plan', 'refined'\], got 'policy'"),
@@ -818,6 +820,25 @@ def test_compare_with_starts_scores_the_benchmarks_cases_of_each_seed():
     assert want[0] != want[1]  # another start, another score
     with pytest.raises(ValueError, match="starts must be an integer >= 1, got 0"):
         with_starts(tasks, tasks[0].problem, 0)
+
+
+def test_compare_reads_each_method_as_a_fraction_of_a_reference_case_by_case(capsys):
+    """``--reference``: the mean and the worst of each method's score over the reference's
+    on each case (where the reference scores > 0), and the cases under 90%."""
+    from cable_cli.main import main
+    from training.evaluation.compare import fraction_table
+
+    res = {"a": {"x": {"scores": [0.5, 0.8, -0.2]}, "y": {"scores": [0.9]}},
+           "b": {"x": {"scores": [0.4, 0.8, 0.3]}, "y": {"scores": [0.9]}}}
+    table = fraction_table(res, "a")
+    f = np.array([0.4 / 0.5, 1.0, 1.0])  # the third case is left out (a scores -0.2)
+    assert "of a, case by case (3 cases where it scores > 0):" in table
+    assert f"| b | {100 * f.mean():.1f}% | 80.0% | 1 |" in table
+    assert "| a | 100.0% | 100.0% | 0 |" in table
+    with pytest.raises(ValueError, match="reference 'c' is not one of the methods"):
+        fraction_table(res, "c")
+    assert main(["compare", "cascaded", "--sets", "validation:0", "--reference", "dp"]) == 2
+    assert "--reference 'dp' must be one of the methods ['cascaded']" in capsys.readouterr().err
 
 
 def test_a_paired_difference_is_the_paired_t_tests_on_one_set_and_weighs_sets_equally():

@@ -285,6 +285,11 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
             raise bad("pretrain.teacher", "needs pretrain.demos > 0 (the paths it drives), "
                       "and replaces the planner expert and init_from: set neither "
                       "expert_rivals nor init_from with it")
+    if sp.init_from:
+        try:
+            resolve_policy_file(sp.init_from)
+        except (FileNotFoundError, TypeError) as exc:
+            raise bad("pretrain.init_from", f"is not a policy file: {exc}") from None
 
     for key in ("demos", "hard_demos", "family_demos"):
         if getattr(sp, key) > MAX_DEMOS:  # each seed stream holds MAX_DEMOS trajectories

@@ -23,7 +23,8 @@ from training.base.config import load_config
 from training.base.policy_file import PolicyFileError, planner_from_file
 from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory, with_starts
 
-__all__ = ["add_parser", "compare", "expand_set", "format_table", "paired_difference"]
+__all__ = ["add_parser", "compare", "expand_set", "format_table", "fraction_table",
+           "paired_difference"]
 
 
 def expand_set(spec: str) -> list[str]:
@@ -131,6 +132,27 @@ def _paired_table(results: dict, sets: list[str]) -> list[str]:
     return lines
 
 
+def fraction_table(results: dict[str, dict[str, dict[str, float]]], reference: str,
+                   bar: float = 0.9) -> str:
+    """Each method's score over ``reference``'s, case by case over every set (cases where
+    the reference scores > 0): the mean, the worst case and the cases under ``bar``, as
+    issue 27's bars are read off the benchmark (95% of the best plan on the mean, 90% on
+    every case)."""
+    if reference not in results:
+        raise ValueError(f"compare: reference {reference!r} is not one of the methods "
+                         f"{list(results)}")
+    sets = list(results[reference])
+    ref = np.concatenate([results[reference][s]["scores"] for s in sets])
+    keep = ref > 0
+    lines = [f"of {reference}, case by case ({int(keep.sum())} cases where it scores > 0):", "",
+             f"| method | mean | worst case | cases under {100 * bar:.0f}% |", "|---|---|---|---|"]
+    for m, row in results.items():
+        f = np.concatenate([row[s]["scores"] for s in sets])[keep] / ref[keep]
+        lines.append(f"| {m} | {100 * f.mean():.1f}% | {100 * f.min():.1f}% | "
+                     f"{int((f < bar).sum())} |")
+    return "\n".join(lines)
+
+
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="planners and policy files side by side on validation sets")
     p.add_argument("methods", nargs="+", help="policy .zip files and/or planner names")
@@ -139,6 +161,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--config", default="ppo_bc",
                    help="training config whose [env] sets dt, v_max, length and pace")
     p.add_argument("--dp-points", type=int, default=21, help="DP / greedy grid points per stroke")
+    p.add_argument("--reference", default=None,
+                   help="one of the methods (e.g. trajopt, the best plan): every method's "
+                        "fraction of it, mean and worst case")
     p.add_argument("--starts", type=int, default=1,
                    help="starts per path: the default one, then the benchmark's random starts "
                         "of seeds 1, 2, ... (2: as the benchmark's --seeds 2)")
@@ -147,6 +172,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.reference is not None and args.reference not in args.methods:
+        raise ValueError(f"compare: --reference {args.reference!r} must be one of the methods "
+                         f"{args.methods}")
     env = dict(load_config(args.config).env)
     try:
         results = compare(args.methods, args.sets, env, args.dp_points,
@@ -155,4 +183,6 @@ def _run(args: argparse.Namespace) -> int:
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     print(format_table(results))
+    if args.reference is not None:
+        print("\n" + fraction_table(results, args.reference))
     return 0

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from training.base.paths import resolve_policy_file
 from training.base.policy_file import load_bundle
 from training.runs.distil import check_same_observation, distil
 from training.runs.imitation import collect_demos, dagger_round, pretrain_policy
@@ -129,7 +130,7 @@ def warm_start(run) -> None:
     """The config's warm start on the run's fresh models (none, a file, or cloning)."""
     p = run.cfg.pretrain
     if p.init_from:
-        init_from(run, Path(p.init_from))
+        init_from(run, resolve_policy_file(p.init_from))
     if p.demos > 0 and p.teacher:
         distil(run)
     elif p.demos > 0 and p.init_from and p.dagger_labels == "refined":
