@@ -75,10 +75,11 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
     return out
 
 
-def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
+def format_table(results: dict[str, dict[str, dict[str, float]]], unit: str = "path") -> str:
     """A markdown table of what the runs pick their policies by, per set, then the mean
     over sets: the mean TF (closure fraction), or on a loaded scenario the mean clipped
-    capacity margin (feasible poses), the mean TF beside the mean over sets."""
+    capacity margin (feasible poses), the mean TF beside the mean over sets. ``unit``
+    names what the paired table pairs: a path, or with several starts a case."""
     sets = list(next(iter(results.values())))
     loaded = "feasible_fraction" in next(iter(results.values()))[sets[0]]
     share = "feasible_fraction" if loaded else "closure_fraction"
@@ -92,7 +93,7 @@ def format_table(results: dict[str, dict[str, dict[str, float]]]) -> str:
         tf = (f" (TF {sum(row[s]['mean_tf'] for s in sets) / len(sets):.4f})" if loaded else "")
         lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean:.4f}{tf} |")
     if len(results) > 1 and all("scores" in results[m][s] for m in results for s in sets):
-        lines += ["", *_paired_table(results, sets)]
+        lines += ["", *_paired_table(results, sets, unit)]
     return "\n".join(lines)
 
 
@@ -118,17 +119,17 @@ def paired_difference(base: dict[str, list[float]], other: dict[str, list[float]
     return diff, half, int(sum((x > 0).sum() for x in d)), n
 
 
-def _paired_table(results: dict, sets: list[str]) -> list[str]:
+def _paired_table(results: dict, sets: list[str], unit: str = "path") -> list[str]:
     """Every method against the first, paired on each path (what tells two recipes apart
     where their means are close: a difference inside its interval is not one)."""
     names = list(results)
     base = {s: results[names[0]][s]["scores"] for s in sets}
-    lines = [f"against {names[0]}, paired on each path (the mean over sets; ± a 95% "
+    lines = [f"against {names[0]}, paired on each {unit} (the mean over sets; ± a 95% "
              "confidence interval):", "",
              "| method | difference | higher on |", "|---|---|---|"]
     for m in names[1:]:
         diff, half, up, n = paired_difference(base, {s: results[m][s]["scores"] for s in sets})
-        lines.append(f"| {m} | {diff:+.4f} ± {half:.4f} | {up} of {n} paths |")
+        lines.append(f"| {m} | {diff:+.4f} ± {half:.4f} | {up} of {n} {unit}s |")
     return lines
 
 
@@ -182,7 +183,7 @@ def _run(args: argparse.Namespace) -> int:
                           starts=args.starts)
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
-    print(format_table(results))
+    print(format_table(results, "path" if args.starts == 1 else "case"))
     if args.reference is not None:
         print("\n" + fraction_table(results, args.reference))
     return 0
