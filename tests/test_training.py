@@ -272,6 +272,11 @@ def test_config_round_trip(tmp_path):
     ("[soup]\nruns = 0", "needs runs >= 1"),
     ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nclone_weight = 1.0", "clone_weight < 1"),
     ("[soup]\nruns = 3", "needs pretrain.demos > 0 or pretrain.init_from"),
+    ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nenv = {horizon = 3}",
+     r"soup.env cannot change \['horizon'\]: the fine-tunes' policy reads and writes"),
+    ("[pretrain]\ndemos = 2\n[soup]\nruns = 2\nenv = {hard_paths = 2.0}",
+     r"soup.env is not a valid env: .*hard_paths must be a number in \[0, 1\]"),
+    ("[soup]\nenv = {hard_paths = 0.5}", r"soup.env sets the fine-tunes' env: it needs a soup"),
     # SB3 would fail deep inside on these (a raw TypeError, or nothing at all)
     ('[algo_kwargs]\nbatch_size = "x"', r"\[algo_kwargs\] batch_size must be an integer"),
     ("[algo_kwargs]\nlearning_rate = -0.1", r"\[algo_kwargs\] learning_rate must be in \(0.0, inf\)"),
@@ -1064,6 +1069,28 @@ def test_a_soup_run_averages_its_fine_tunes_and_resumes_the_unfinished_one(tmp_p
     cfg.algo_kwargs["learning_rate"] = 1e-3
     with pytest.raises(ValueError, match="soup_0.zip is a fine-tune of another config"):
         train(cfg, tmp_path, resume=True, progress=False, log=lambda *a: None)
+
+
+def test_a_soups_env_is_its_fine_tunes_own_and_part_of_their_key(tmp_path):
+    """``[soup] env``: the fine-tunes learn on [env] with it over (here every path hard),
+    the warm start and the evaluations keep [env], and finished fine-tunes of another soup
+    env are not reused."""
+    from training.runs.soup import soup_key
+
+    cfg = tiny("ppo", total_timesteps=64)
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.epochs = 2, "cascaded", 2
+    cfg.soup.runs, cfg.soup.clone_weight = 2, 0.5
+    cfg.soup.env = {"hard_paths": 1.0}
+    trainer = Trainer(cfg, tmp_path, progress=False, log=lambda *a: None)
+    trainer.setup(resume=False)
+    trainer.train()
+    fine_tune_env = trainer.models["shared"].get_env().venv.venv.core.config
+    assert fine_tune_env.hard_paths == 1.0 and cfg.env_config.hard_paths == 0.0
+    assert fine_tune_env.trajectory_length == cfg.env_config.trajectory_length
+    assert soup_key(cfg) != soup_key(load_config(dict(cfg.as_dict(), soup={"runs": 2})))
+    again = load_config(dict(cfg.as_dict(), soup={"runs": 3, "env": {"hard_paths": 1.0}}))
+    assert soup_key(cfg) == soup_key(again)  # more runs reuse the finished fine-tunes
+    assert "env = {hard_paths = 1.0}" in dump_config(cfg)
 
 
 def test_a_shared_decentralised_run_clones_hard_demos_and_soups(tmp_path):

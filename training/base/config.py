@@ -115,6 +115,16 @@ class SoupConfig:
     #: the warm-start (cloned) policy's share of that average (WiSE-FT, Wortsman et al.,
     #: 2022): the cloned policy is the more precise on slow paths, RL's on the hard ones
     clone_weight: float = 0.0
+    #: env options the fine-tunes run with, over [env] (e.g. ``{hard_paths = 0.5}``: RL on
+    #: the hard kind of path too, where closure is lost); the warm start and the
+    #: evaluations keep [env]. What the policy reads and writes cannot change here.
+    env: dict[str, Any] = field(default_factory=dict)
+
+
+#: env options a soup's fine-tunes cannot change (``[soup] env``): what the policy reads and
+#: writes, and the team
+SOUP_FIXED_ENV = ("obs_include", "horizon", "action_mode", "ahead_steps", "describe",
+                  "obs_mode", "neighbours")
 
 
 @dataclass
@@ -308,6 +318,21 @@ def _validate(cfg: TrainConfig, where: str) -> TrainConfig:
         if not (sp.demos or sp.init_from) or cfg.mode == "independent":
             raise bad("soup", "averages fine-tunes of one warm start: it needs pretrain.demos "
                       "> 0 or pretrain.init_from, and mode 'single' or 'shared'")
+    if so.env:
+        if not isinstance(so.env, dict):
+            raise bad("soup.env", f"must be a table of env options, got {so.env!r}")
+        if not (so.runs > 1 or so.clone_weight > 0):
+            raise bad("soup.env", "sets the fine-tunes' env: it needs a soup (runs > 1 or "
+                      "clone_weight > 0)")
+        fixed = sorted(set(so.env) & {"scenario", *SOUP_FIXED_ENV})
+        if fixed:
+            raise bad("soup.env", f"cannot change {fixed}: the fine-tunes' policy reads and "
+                      "writes what the warm start's does")
+        try:
+            EnvConfig.from_kwargs({k: v for k, v in {**cfg.env, **so.env}.items()
+                                   if k not in MULTI_AGENT_ENV_KEYS})
+        except (TypeError, ValueError) as exc:
+            raise bad("soup.env", f"is not a valid env: {exc}") from None
     if "trajectory" in cfg.env and cfg.env["trajectory"] is not None:
         raise bad("env.trajectory", "must be unset: policies train on random trajectories so "
                   "that the benchmark's named ones stay held out")
@@ -401,6 +426,8 @@ def _toml_value(v: Any) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):  # an inline table
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
     if v is None:
         raise ValueError("TOML has no null: leave the key out")
     raise TypeError(f"cannot write {type(v).__name__} to TOML")

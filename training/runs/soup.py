@@ -162,9 +162,10 @@ def _run(args: argparse.Namespace) -> int:
 
 # ------------------------------------------------------------ a soup run
 def soup_key(cfg) -> str:
-    """What a fine-tune depends on: the config but its ``[soup]`` table (more runs or
-    another clone weight reuse the finished fine-tunes)."""
-    return dump_config(replace(cfg, soup=SoupConfig()))
+    """What a fine-tune depends on: the config but its ``[soup]`` runs and clone weight
+    (more runs or another clone weight reuse the finished fine-tunes; another ``env`` does
+    not)."""
+    return dump_config(replace(cfg, soup=SoupConfig(env=dict(cfg.soup.env))))
 
 
 class SoupRun:
@@ -212,8 +213,11 @@ class SoupRun:
                 self._clone = (vns, {key: z.read(f"model_{key}.zip") for key in run.keys()})
         vns, model_bytes = self._clone
         seed_cfg = replace(run.cfg, seed=run.cfg.seed + i)
+        # the fine-tunes' env: [env] with [soup] env over it
+        env_cfg = replace(run.cfg, env={**run.cfg.env, **run.cfg.soup.env}) \
+            if run.cfg.soup.env else None
         for key in run.keys():
-            venv = run.vec_env(key)
+            venv = run.vec_env(key, env_cfg)
             model = build_model(seed_cfg, venv, None)
             model.set_parameters(io.BytesIO(model_bytes[key]), exact_match=True, device="cpu")
             if key in vns:
