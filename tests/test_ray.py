@@ -99,6 +99,23 @@ def test_benchmark_cases_as_ray_tasks_give_the_serial_table(local_ray, tmp_path)
     assert rows(tmp_path / "s") == rows(tmp_path / "r") and len(rows(tmp_path / "s")) == 4 * (4 + 1)
 
 
+def test_compare_rollouts_as_ray_tasks_give_the_serial_scores(local_ray):
+    from training.evaluation.compare import compare
+
+    env = {"scenario": "paper", "trajectory_length": 12}
+    methods = ["training/policies/ppo_bc.zip", "cascaded", "trajopt"]
+    sets = ["validation:0-1", "validation_hard:0"]
+    serial = compare(methods, sets, env, log=lambda *a: None, starts=2)
+    lines: list[str] = []
+    remote = compare(methods, sets, env, log=lines.append, starts=2, executor=local_ray)
+    assert lines[0] == "  18 rollouts as ray tasks"  # 3 methods x 3 paths x 2 starts
+    assert any(m.startswith("  18/18 rollouts done (") for m in lines)
+    for m in methods:
+        for s in sets:
+            assert remote[m][s] == serial[m][s]  # every figure, each case's score included
+    assert len(serial["cascaded"]["validation:0-1"]["scores"]) == 4
+
+
 def test_a_soups_fine_tunes_as_ray_tasks_give_the_serial_soup(local_ray, tmp_path):
     from training.runs.train import train
 

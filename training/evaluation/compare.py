@@ -17,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from agents import PLANNERS, Planner, make_planner_on_grid
+from agents import PLANNERS, Planner, Task, make_planner_on_grid, rollout
 from cable_envs.envs.config import EnvConfig
 from training.base.config import load_config
+from training.base.parallel import Executor, make_executor, progress_log
 from training.base.policy_file import PolicyFileError, planner_from_file
-from training.protocol.eval_sets import evaluate, make_eval_tasks, parse_eval_trajectory, with_starts
+from training.protocol.eval_sets import make_eval_tasks, parse_eval_trajectory, summarise, with_starts
 
 __all__ = ["add_parser", "compare", "expand_set", "format_table", "fraction_table",
            "paired_difference"]
@@ -54,21 +55,38 @@ def _method(name: str, dp_points: int) -> Planner:
     return make_planner_on_grid(name, dp_points)
 
 
+def _rollout_case(job: tuple[str, int, Task]):
+    """One method on one case, its planner built afresh (a pure function of the job: a Ray
+    task gives what this process would)."""
+    name, dp_points, task = job
+    return rollout(_method(name, dp_points), task)
+
+
 def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
-            log=print, starts: int = 1) -> dict[str, dict[str, dict[str, float]]]:
+            log=print, starts: int = 1, executor: Executor | None = None
+            ) -> dict[str, dict[str, dict[str, float]]]:
     """``{method: {set: evaluate() metrics}}``: each method over each set's trajectories
     with the limits of environment options ``env`` (e.g. a training config's ``[env]``),
     each path from ``starts`` starts: the problem's own, then the benchmark's random ones
-    of seeds 1, 2, ... (:func:`training.protocol.eval_sets.start_of`)."""
+    of seeds 1, 2, ... (:func:`training.protocol.eval_sets.start_of`). With an
+    ``executor`` (:mod:`training.base.parallel`) every (method, case) is one of its tasks;
+    the numbers are the same."""
     problem = EnvConfig.from_kwargs(dict(env)).problem  # resolved once, every set a case of it
     tasks = {s: with_starts(make_eval_tasks(expand_set(s), problem), problem, starts)
              for s in sets}
     planners = {m: _method(m, dp_points) for m in methods}  # bad names fail before any work
+    executor = executor or make_executor()
+    jobs = [(m, dp_points, t) for m in methods for ts in tasks.values() for t in ts]
+    if executor.name == "serial":  # the planners built once (a policy file loads once)
+        done = iter([rollout(planners[m], t) for m, _, t in jobs])
+    else:
+        log(f"  {len(jobs)} rollouts as {executor.name} tasks")
+        done = iter(executor.map(_rollout_case, jobs, progress_log(log, "rollouts", len(jobs))))
     out: dict[str, dict[str, dict[str, float]]] = {}
-    for m, planner in planners.items():
+    for m in methods:
         out[m] = {}
         for s, ts in tasks.items():
-            r = out[m][s] = evaluate(planner, ts, per_task=True)
+            r = out[m][s] = summarise([next(done) for _ in ts], ts, per_task=True)
             what = "mean margin" if "feasible_fraction" in r else "mean TF"
             cases = f"{len(ts)} paths" if starts == 1 else f"{len(ts) // starts} paths x {starts} starts"
             log(f"  {m} on {s} ({cases}): {what} {r['score']:.4f}")
@@ -168,6 +186,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--starts", type=int, default=1,
                    help="starts per path: the default one, then the benchmark's random starts "
                         "of seeds 1, 2, ... (2: as the benchmark's --seeds 2)")
+    p.add_argument("--ray", action="store_true",
+                   help="each method's rollout of each case as a Ray task (a local Ray)")
+    p.add_argument("--address", default=None,
+                   help="with --ray: an existing Ray cluster ('auto' or host:port)")
     p.set_defaults(func=_run)
     return p
 
@@ -180,7 +202,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
         results = compare(args.methods, args.sets, env, args.dp_points,
                           log=lambda msg: print(msg, file=sys.stderr, flush=True),
-                          starts=args.starts)
+                          starts=args.starts,
+                          executor=make_executor(args.ray, args.address))
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     print(format_table(results, "path" if args.starts == 1 else "case"))

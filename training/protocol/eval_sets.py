@@ -25,7 +25,8 @@ from training.protocol.heldout import family_path
 from training.protocol.seeds import SEED_BASES, SLOW_LENGTH, SLOW_PACE
 from training.protocol.spatial_family import spatial_family_path
 
-__all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory", "start_of", "with_starts"]
+__all__ = ["evaluate", "make_eval_tasks", "parse_eval_trajectory", "start_of", "summarise",
+           "with_starts"]
 
 def _fastest(pace):
     """The top of a pace range (a number is its own top)."""
@@ -142,7 +143,14 @@ def evaluate(planner: Planner, tasks: list[Task], per_task: bool = False) -> dic
     their best policy by: the mean TF on TF tasks, the mean clipped capacity margin on a
     loaded scenario's, with ``feasible_fraction`` then). With ``per_task``, ``scores`` too:
     each task's own score, in the tasks' order (what paired comparisons need)."""
-    results = [rollout(planner, t) for t in tasks]
+    return summarise([rollout(planner, t) for t in tasks], tasks, per_task)
+
+
+def summarise(results: list, tasks: list[Task], per_task: bool = False) -> dict:
+    """:func:`evaluate`'s figures from rollouts made already (``results[i]`` of
+    ``tasks[i]``, e.g. as parallel tasks)."""
+    if len(results) != len(tasks):
+        raise ValueError(f"summarise: {len(results)} rollouts for {len(tasks)} tasks")
     ms = [r.metrics for r in results]
     out = {"mean_tf": float(np.mean([m.mean_tf for m in ms])),
            "closure_fraction": float(np.mean([m.closure_fraction for m in ms])),
