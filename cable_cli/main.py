@@ -66,7 +66,12 @@ def _add_benchmark(sub) -> None:
 def _team(args: argparse.Namespace) -> int:
     """``cable-envs team``: print each team's TOML (a drawn team's as drawn), or draw them."""
     from cable_envs.model import load_scenario
-    from cable_envs.model.random_team import is_random_team, random_team_seed, random_team_toml
+    from cable_envs.model.random_team import (
+        is_random_team,
+        random_team_family,
+        random_team_seed,
+        random_team_toml,
+    )
     from cable_envs.model.scenario_file import BUILTIN_DIR, BUILTIN_SCENARIOS
 
     if args.png:
@@ -76,7 +81,7 @@ def _team(args: argparse.Namespace) -> int:
         return 0
     for name in args.names:
         if is_random_team(name):
-            print(random_team_toml(random_team_seed(name)))
+            print(random_team_toml(random_team_seed(name), random_team_family(name)))
         else:
             load_scenario(name)  # a bad file is named before anything is printed
             path = BUILTIN_DIR / f"{name}.toml" if name in BUILTIN_SCENARIOS else name
@@ -110,8 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--only", nargs="*", choices=list(SECTIONS), help="sections to run")
     b.set_defaults(func=_speed)
     t = sub.add_parser("team", help="a team's scenario file (a drawn team 'random:<seed>' "
-                       "too), or a picture of teams")
-    t.add_argument("names", nargs="+", help="built-in names, random:<seed> or TOML paths")
+                       "or 'random_arms:<seed>' too), or a picture of teams")
+    t.add_argument("names", nargs="+",
+                   help="built-in names, random:<seed>, random_arms:<seed> or TOML paths")
     t.add_argument("--png", default=None, help="draw the teams into this PNG instead")
     t.set_defaults(func=_team)
     add_plan(sub)

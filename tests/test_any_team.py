@@ -95,6 +95,133 @@ def test_a_drawn_teams_tf_agrees_with_highs_and_its_pulling_map_with_the_winches
         np.testing.assert_allclose(P[k, 2], a[:, 0] * u[:, 1] - a[:, 1] * u[:, 0], atol=1e-9)
 
 
+def test_the_first_familys_teams_are_the_ones_any_team_bc_trained_on():
+    """``random:<seed>`` stays bit for bit what the shipped any_team_bc trained and was
+    validated on (its training and validation teams, and two held-out ones), whatever other
+    families are added: the digest of their tables, taken when the arm family came."""
+    import hashlib
+    import json
+
+    seeds = [*range(64), *range(100_000, 100_008), 1_000_000, 1_000_001]
+    text = json.dumps([random_team_table(s) for s in seeds], sort_keys=True)
+    assert hashlib.sha256(text.encode()).hexdigest() == _RANDOM_TABLES_SHA256
+    assert random_team_table(3) == random_team_table(3, "random")
+
+
+_RANDOM_TABLES_SHA256 = "f7c806c9eb8c14742aa61881786270b999557f23b43b434697085adc035225e8"
+
+
+def _tips(s, n=9):
+    """Every arm's winch at n angles across its range, the others mid-range."""
+    lo, hi = s.q_bounds
+    out = []
+    for i, r in enumerate(s.robots):
+        if r.kind == "arm":
+            j = s.robot_slices[i].start
+            for a in np.linspace(lo[j], hi[j], n):
+                q = s.q_mid.copy()
+                q[j] = a
+                out.append(s.winch_positions(q)[i])
+    return np.array(out)
+
+
+def test_the_arm_family_draws_arms_inside_the_frame_as_documented():
+    from cable_envs.model.random_team import RANDOM_FAMILIES
+
+    kinds, with_arm = {}, 0
+    for seed in range(60):
+        s = random_team(seed, "random_arms")
+        assert s.name == f"random_arms{seed}"
+        assert 4 <= s.num_robots <= 6 and sum(r.kind != "fixed" for r in s.robots) >= 2
+        assert s.tension_factor(np.zeros(3), s.q_mid)[0] >= 0.05
+        for r in s.robots:
+            kinds[r.kind] = kinds.get(r.kind, 0) + 1
+        if any(r.kind == "arm" for r in s.robots):
+            with_arm += 1
+            tips = _tips(s)
+            assert np.all(np.abs(tips) <= 1.0 + 1e-9)  # every tip on its arc inside the frame
+            w = s.winch_positions(s.q_mid)
+            for i, r in enumerate(s.robots):
+                if r.kind == "arm":  # mid-range: the link points at the centre
+                    pivot = np.array([r.px, r.py])
+                    assert np.linalg.norm(w[i]) < np.linalg.norm(pivot)
+                    np.testing.assert_allclose(np.linalg.norm(w[i] - pivot), r.length)
+                    assert 0.35 <= r.length <= 0.6
+    assert set(kinds) == set(RANDOM_FAMILIES["random_arms"]) == {"gantry", "mobile", "arm", "fixed"}
+    assert with_arm >= 40  # P(no arm in a team) is 0.75^m before the acceptance test
+    # a team's numbers differ from its namesake in the first family (its own stream)
+    assert random_team_table(5, "random_arms") != random_team_table(5)
+
+
+def test_an_arm_teams_tf_agrees_with_highs_and_its_pulling_map_with_the_winches():
+    """Drawn arm teams (a winch not affine in its variable) through the env kernels, against
+    scipy's HiGHS on the pulling map built from the winch and attachment points."""
+    from cable_envs.model import tension_factor
+
+    from .conftest import random_configs
+
+    for seed in (0, 1, 2):
+        s = random_team(seed, "random_arms")
+        assert any(r.kind == "arm" for r in s.robots)
+        poses, base = random_configs(s, 300, seed=seed, spread=0.3)
+        poses[:, 2] *= 0.3
+        P = s.pulling_map(poses, base)
+        np.testing.assert_allclose(tension_factor(P), tension_factor(P, method="highs"), atol=1e-7)
+        np.testing.assert_allclose(s.tension_factor(poses, base), tension_factor(P), atol=1e-9)
+        k = 7
+        w = s.winch_positions(base[k])
+        c, sn = np.cos(poses[k, 2]), np.sin(poses[k, 2])
+        R = np.array([[c, -sn], [sn, c]])
+        u = (w - (poses[k, :2] + s.attachments @ R.T)) @ R
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        np.testing.assert_allclose(P[k, :2].T, u, atol=1e-9)
+
+
+def test_an_arm_team_loads_by_name_saves_as_toml_and_is_described(tmp_path, capsys):
+    from cable_cli.main import main
+    from training.evaluation.any_team import expand_teams
+
+    a = load_scenario("random_arms:4")
+    assert a.fingerprint() == random_team(4, "random_arms").fingerprint()
+    path = tmp_path / "team.toml"
+    path.write_text(random_team_toml(4, "random_arms"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert load_scenario(path).fingerprint() == a.fingerprint()
+    assert main(["team", "random_arms:4"]) == 0
+    assert tomllib.loads(capsys.readouterr().out) == random_team_table(4, "random_arms")
+    assert expand_teams(["random_arms:3-5", "paper"]) == ["random_arms:3", "random_arms:4",
+                                                          "random_arms:5", "paper"]
+    with pytest.raises(ValueError, match="random_arms:<a>-<b>"):
+        expand_teams(["random_arms:5-3"])
+    # every arm is told as one: the arm one-hot, its winch at both ends of its range
+    seed = next(k for k in range(20) if any(r.kind == "arm" for r in random_team(k, "random_arms").robots))
+    s = random_team(seed, "random_arms")
+    col = {n: i for i, n in enumerate(description_names())}
+    d = robot_descriptions(s, 0.5)
+    movable = [i for i, r in enumerate(s.robots) if r.kind != "fixed"]
+    lo, hi = s.q_bounds
+    for row, i in zip(d, movable):
+        r = s.robots[i]
+        assert row[col["kind_arm"]] == (r.kind == "arm")
+        if r.kind == "arm":
+            j = s.robot_slices[i].start
+            for end, v in (("lo", lo[j]), ("hi", hi[j])):
+                q = s.q_mid.copy()
+                q[j] = v
+                np.testing.assert_allclose(row[[col[f"reach0_{end}_x"], col[f"reach0_{end}_y"]]],
+                                           s.winch_positions(q)[i], atol=1e-6)
+    env = transport_v0.parallel_env(scenario=f"random_arms:{seed}", describe=True, obs_include=OBS)
+    obs, _ = env.reset(seed=0)
+    assert all(env.observation_space(k).contains(o) for k, o in obs.items())
+
+
+@pytest.mark.parametrize("name", ["random_arms:x", "random_arms:", "random_arms:-2"])
+def test_a_bad_arm_team_name_is_named(name):
+    with pytest.raises(ValueError, match="'random_arms:<seed>'"):
+        load_scenario(name)
+
+
 def test_the_team_seed_ranges_never_meet():
     from training.protocol.seeds import TEAM_SEED_RANGES
 
@@ -244,6 +371,23 @@ def test_bad_teams_tables_are_named(tmp_path, edit, match):
     path.write_text(head + edit + "\n[checkpoint]" + tail)
     with pytest.raises(ConfigError, match=match):
         load_config(path)
+
+
+def test_a_teams_family_names_its_teams_and_a_bad_one_is_named(tmp_path):
+    from training.base.config import CONFIG_DIR, ConfigError, load_config
+
+    cfg = load_config("teachers/any_team_bc")
+    assert cfg.teams.family == "random" and cfg.team_names("validation")[0] == "random:100000"
+    text = (CONFIG_DIR / "teachers" / "any_team_bc.toml").read_text()
+    path = tmp_path / "arms.toml"
+    for family, ok in (("random_arms", True), ("arms", False)):
+        path.write_text(text.replace("[teams]\n", f'[teams]\nfamily = "{family}"\n', 1))
+        if ok:
+            names = load_config(path).team_names("train")
+            assert names[:2] == ["random_arms:0", "random_arms:1"] and len(names) == 64
+        else:
+            with pytest.raises(ConfigError, match=r"teams.family .*random_arms.*'arms'"):
+                load_config(path)
 
 
 def test_teams_need_the_described_observation_and_no_scenario(tmp_path):

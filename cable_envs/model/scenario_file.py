@@ -48,7 +48,7 @@ from .fields import MAX_COORD, Fields, ScenarioError, ScenarioWarning
 from .geometry_checks import check_geometry
 from .loads import Loads
 from .payload import Attachment, Payload
-from .random_team import is_random_team, random_team, random_team_seed
+from .random_team import is_random_team, random_team, random_team_family, random_team_seed
 from .robots import ROBOT_KINDS, Robot
 from .scenario import Scenario
 
@@ -246,7 +246,7 @@ def load_scenario(name_or_path: str | Path = "paper") -> Scenario:
         return name_or_path
     text = str(name_or_path)
     if is_random_team(text):  # a drawn team (cable_envs.model.random_team)
-        return random_team(random_team_seed(text))
+        return random_team(random_team_seed(text), random_team_family(text))
     if text in BUILTIN_SCENARIOS:
         path = BUILTIN_DIR / f"{text}.toml"
     else:
@@ -254,7 +254,7 @@ def load_scenario(name_or_path: str | Path = "paper") -> Scenario:
         if not path.exists():
             raise ScenarioError(
                 f"scenario {text!r} is neither a built-in name {list(BUILTIN_SCENARIOS)}, "
-                "a drawn team 'random:<seed>' nor an existing TOML file"
+                "a drawn team 'random:<seed>' / 'random_arms:<seed>' nor an existing TOML file"
             )
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))

@@ -136,6 +136,9 @@ class TeamsConfig:
     train: list[int] = field(default_factory=list)
     #: the teams the best checkpoint is chosen on, each on every [eval] trajectory
     validation: list[int] = field(default_factory=list)
+    #: the family drawn from (:data:`cable_envs.model.random_team.RANDOM_FAMILIES`):
+    #: ``"random_arms"`` draws revolute arms too
+    family: str = "random"
 
 
 @dataclass
@@ -174,7 +177,7 @@ class TrainConfig:
     def team_names(self, use: str) -> list[str]:
         """The drawn teams of ``use`` (``"train"`` or ``"validation"``) as scenario names."""
         r = getattr(self.teams, use)
-        return [f"random:{s}" for s in range(*r)] if r else []
+        return [f"{self.teams.family}:{s}" for s in range(*r)] if r else []
 
     def for_team(self, scenario: str) -> TrainConfig:
         """This config on one team: ``[env] scenario`` set to it (what a team's
@@ -365,6 +368,10 @@ def _validate_teams(cfg: TrainConfig, bad) -> None:
         raise bad("env.describe", f"is the decentralised env's (mode = 'shared'), got mode "
                   f"{cfg.mode!r}")
     t = cfg.teams
+    from cable_envs.model.random_team import RANDOM_FAMILIES
+
+    if t.family not in RANDOM_FAMILIES:
+        raise bad("teams.family", f"must be one of {sorted(RANDOM_FAMILIES)}, got {t.family!r}")
     for use in ("train", "validation"):
         r = getattr(t, use)
         lo, hi = TEAM_SEED_RANGES[use]

@@ -20,6 +20,7 @@ import numpy as np
 
 from cable_envs.io import atomic_write_text, write_csv
 from cable_envs.model import load_scenario
+from cable_envs.model.random_team import random_team_family
 from training.evaluation.benchmark import (
     BEST,
     PLANNER_METHODS,
@@ -35,15 +36,17 @@ __all__ = ["any_team_report", "expand_teams"]
 
 
 def expand_teams(specs: list[str]) -> list[str]:
-    """Team specs with ranges spelt out: ``random:5-7`` is ``random:5 random:6 random:7``."""
+    """Team specs with ranges spelt out: ``random:5-7`` is ``random:5 random:6 random:7``
+    (``random_arms:5-7`` likewise)."""
     out = []
     for spec in specs:
         head, _, tail = spec.rpartition("-")
-        if spec.startswith("random:") and head and tail.isdigit():
-            lo = head.removeprefix("random:")
+        family = random_team_family(spec)
+        if family and head and tail.isdigit():
+            lo = head.removeprefix(f"{family}:")
             if not lo.isdigit() or int(lo) > int(tail):
-                raise ValueError(f"--teams: {spec!r} is not a range random:<a>-<b> with a <= b")
-            out += [f"random:{k}" for k in range(int(lo), int(tail) + 1)]
+                raise ValueError(f"--teams: {spec!r} is not a range {family}:<a>-<b> with a <= b")
+            out += [f"{family}:{k}" for k in range(int(lo), int(tail) + 1)]
         else:
             out.append(spec)
     return out
