@@ -1,10 +1,11 @@
 """``python -m training.evaluation.any_team``: one policy for any team, team by team.
 
 Runs the benchmark's cases on each team (a built-in name, a drawn team ``random:<seed>``
-or a range ``random:<a>-<b>``) with the policy, the planners asked for and, where the team
-has them, its own shipped policies, then the best plan found (``trajopt`` from all their
-plans); then prints one table: per team, each method's mean TF and the policy's ratio to
-the cascaded optimisation, to the best team-specific policy and to the best plan.
+or a range ``random:<a>-<b>``, or the same with ``random_arms``) with the policy, the
+planners asked for and, where the team has them, its own shipped policies, then the best
+plan found (``trajopt`` from all their plans); then prints one table: per team, each
+method's mean TF and the policy's ratio to the cascaded optimisation, to the best
+team-specific policy and to the best plan.
 
     python -m training.evaluation.any_team --policy training/policies/any_team_bc.zip \\
         --teams mixed mobile random:1000000-1000007 --trajectories heldout:0-7 --seeds 1
@@ -140,7 +141,8 @@ def main(argv: list[str] | None = None) -> int:
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--policy", required=True, help="the policy file (trained with describe)")
     p.add_argument("--teams", nargs="+", required=True,
-                   help="built-in names, random:<seed>, random:<a>-<b>")
+                   help="built-in names, random:<seed>, random:<a>-<b> "
+                        "(random_arms: the same, arms drawn too)")
     p.add_argument("--trajectories", nargs="+", required=True,
                    help="trajectory specs; validation:0-7 style ranges are spelt out")
     p.add_argument("--seeds", type=int, default=1, help="starts per path (seed 0: mid-range)")
