@@ -477,3 +477,13 @@ def test_teams_of_other_sizes_are_refused_side_by_side():
     with pytest.raises(ValueError, match="describe=True"):
         SB3TeamsVecEnv([SB3ParallelVecEnv.make(1, scenario="paper"),
                         SB3ParallelVecEnv.make(1, scenario="mixed")])
+
+
+def test_a_ratio_over_a_reference_below_zero_is_left_out():
+    from training.evaluation.any_team import _ratio
+
+    assert _ratio(0.2, 0.4) == "0.50"
+    assert _ratio(-0.1, 0.4) == "-0.25"  # below zero over a positive reference still reads
+    # a policy further below zero than the best plan would read as 44.97x it (seen at stop 54)
+    assert _ratio(-0.421, -0.009) == "-"
+    assert _ratio(0.3, 0.0) == "-"  # and no ZeroDivisionError

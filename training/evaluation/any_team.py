@@ -112,9 +112,9 @@ def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str
         lines.append(f"| `{team}` | {mine:.3f} | {casc} | "
                      + (f"{m[best_own]:.3f} (`{best_own}`)" if best_own else "-")
                      + f" | {m[BEST]:.3f} | "
-                     + (f"{mine / m['cascaded']:.2f}" if ran_cascaded else "-") + " | "
-                     + (f"{mine / m[best_own]:.2f}" if best_own else "-")
-                     + f" | {mine / m[BEST]:.2f} |")
+                     + (_ratio(mine, m["cascaded"]) if ran_cascaded else "-") + " | "
+                     + (_ratio(mine, m[best_own]) if best_own else "-")
+                     + f" | {_ratio(mine, m[BEST])} |")
     mean = {k: float(np.mean([m[k] for _, m, _ in table])) for k in (name, BEST)}
     lines += ["", f"Mean over the {len(table)} teams: `{name}` {mean[name]:.3f}, best plan "
               f"{mean[BEST]:.3f}."]
@@ -123,11 +123,20 @@ def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str
         lines.append(f"Above cascaded on {beats} of {len(table)} teams.")
     else:  # no claim about a method that did not run
         lines.append("Cascaded was not run (it is not among --methods).")
+    if any(m[k] <= 0 for _, m, _ in table for k in m):
+        lines.append("A ratio is `-` where its reference's mean TF is <= 0 (it would not read"
+                     " as a fraction).")
     lines += [f"Wall time {time.perf_counter() - t0:.0f} s.", ""]
     text = "\n".join(lines)
     atomic_write_text(out / "any_team.md", text)
     log(text)
     return text
+
+
+def _ratio(mine: float, ref: float) -> str:
+    """``mine / ref`` to two places, or ``-`` where ``ref <= 0``: over a reference below zero
+    the quotient reads backwards (a policy further below zero would score above 1)."""
+    return f"{mine / ref:.2f}" if ref > 0 else "-"
 
 
 def _is_any_team(path: Path) -> bool:
