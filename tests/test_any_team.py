@@ -388,6 +388,16 @@ def test_a_teams_family_names_its_teams_and_a_bad_one_is_named(tmp_path):
         else:
             with pytest.raises(ConfigError, match=r"teams.family .*random_arms.*'arms'"):
                 load_config(path)
+    # a list: each family's teams over the same seed ranges, family by family
+    path.write_text(text.replace("[teams]\n", '[teams]\nfamily = ["random", "random_arms"]\n', 1))
+    cfg = load_config(path)
+    names = cfg.team_names("train")
+    assert len(names) == 128 and names[63] == "random:63" and names[64] == "random_arms:0"
+    assert cfg.team_names("validation")[8] == "random_arms:100000"
+    for bad in ('[]', '["random", "random"]', '["random", "arms"]', '[1]'):
+        path.write_text(text.replace("[teams]\n", f"[teams]\nfamily = {bad}\n", 1))
+        with pytest.raises(ConfigError, match=r"teams.family .*a list of distinct"):
+            load_config(path)
 
 
 def test_teams_need_the_described_observation_and_no_scenario(tmp_path):

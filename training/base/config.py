@@ -137,8 +137,14 @@ class TeamsConfig:
     #: the teams the best checkpoint is chosen on, each on every [eval] trajectory
     validation: list[int] = field(default_factory=list)
     #: the family drawn from (:data:`cable_envs.model.random_team.RANDOM_FAMILIES`):
-    #: ``"random_arms"`` draws revolute arms too
-    family: str = "random"
+    #: ``"random_arms"`` draws revolute arms too; a list trains (and validates) on each
+    #: family's teams of the same seed ranges, family by family
+    family: str | list[str] = "random"
+
+    @property
+    def families(self) -> list[str]:
+        """:attr:`family` as a list."""
+        return [self.family] if isinstance(self.family, str) else list(self.family)
 
 
 @dataclass
@@ -177,7 +183,7 @@ class TrainConfig:
     def team_names(self, use: str) -> list[str]:
         """The drawn teams of ``use`` (``"train"`` or ``"validation"``) as scenario names."""
         r = getattr(self.teams, use)
-        return [f"{self.teams.family}:{s}" for s in range(*r)] if r else []
+        return [f"{f}:{s}" for f in self.teams.families for s in range(*r)] if r else []
 
     def for_team(self, scenario: str) -> TrainConfig:
         """This config on one team: ``[env] scenario`` set to it (what a team's
@@ -370,8 +376,10 @@ def _validate_teams(cfg: TrainConfig, bad) -> None:
     t = cfg.teams
     from cable_envs.model.random_team import RANDOM_FAMILIES
 
-    if t.family not in RANDOM_FAMILIES:
-        raise bad("teams.family", f"must be one of {sorted(RANDOM_FAMILIES)}, got {t.family!r}")
+    fams = t.family if isinstance(t.family, list) else [t.family]
+    if not fams or len(set(map(str, fams))) < len(fams) or any(f not in RANDOM_FAMILIES for f in fams):
+        raise bad("teams.family", f"must be one of {sorted(RANDOM_FAMILIES)} or a list of distinct "
+                  f"ones, got {t.family!r}")
     for use in ("train", "validation"):
         r = getattr(t, use)
         lo, hi = TEAM_SEED_RANGES[use]
