@@ -352,6 +352,7 @@ def _teams_cfg(**teams):
     cfg.pretrain.expert, cfg.pretrain.expert_rivals = "greedy", []
     cfg.pretrain.plan_cache = ""
     cfg.teams.train, cfg.teams.validation = teams.get("train", [0, 2]), [100_000, 100_001]
+    cfg.teams.family = "random"  # one family: two teams keep the run small
     cfg.algo_kwargs.update(n_steps=16, batch_size=32, n_epochs=2)
     return cfg
 
@@ -376,10 +377,14 @@ def test_bad_teams_tables_are_named(tmp_path, edit, match):
 def test_a_teams_family_names_its_teams_and_a_bad_one_is_named(tmp_path):
     from training.base.config import CONFIG_DIR, ConfigError, load_config
 
-    cfg = load_config("teachers/any_team_bc")
-    assert cfg.teams.family == "random" and cfg.team_names("validation")[0] == "random:100000"
+    cfg = load_config("teachers/any_team_bc")  # the shipped recipe: both families
+    assert cfg.teams.families == ["random", "random_arms"]
+    assert cfg.team_names("validation")[::8] == ["random:100000", "random_arms:100000"]
     text = (CONFIG_DIR / "teachers" / "any_team_bc.toml").read_text()
+    text = "\n".join(x for x in text.split("\n") if not x.startswith("family ="))
     path = tmp_path / "arms.toml"
+    path.write_text(text)
+    assert load_config(path).teams.families == ["random"]  # the default
     for family, ok in (("random_arms", True), ("arms", False)):
         path.write_text(text.replace("[teams]\n", f'[teams]\nfamily = "{family}"\n', 1))
         if ok:
@@ -444,7 +449,7 @@ def test_a_teams_run_gives_one_policy_that_acts_for_teams_it_never_saw(tmp_path)
     assert o.shape == (venv.num_envs, venv.observation_space.shape[0])
     train(cfg, tmp_path, progress=False, log=lambda *a: None)
     meta = load_bundle(tmp_path / "policy.zip").meta
-    assert meta["teams"] == {"train": [0, 2], "validation": [100_000, 100_001]}
+    assert meta["teams"] == {"family": ["random"], "train": [0, 2], "validation": [100_000, 100_001]}
     assert meta["scenario_fingerprint"] is None and meta["env"]["describe"] is True
     for team in ("paper", "mixed", "mobile"):  # built-in teams, never trained on
         res = rollout(planner_from_file(tmp_path / "policy.zip"),

@@ -137,7 +137,7 @@ def _meta(cfg: TrainConfig, models: dict, timesteps: int, extra: dict | None = N
     except ValueError:
         fingerprint = None
     if cfg.teams.train:  # one policy for any planar team (the benchmark runs it on each)
-        extra = {"teams": {"train": list(cfg.teams.train),
+        extra = {"teams": {"family": cfg.teams.families, "train": list(cfg.teams.train),
                            "validation": list(cfg.teams.validation)}, **(extra or {})}
     return {"format": BUNDLE_FORMAT, "name": cfg.name, "algo": cfg.algo, "mode": cfg.mode,
             "scenario_fingerprint": fingerprint,
