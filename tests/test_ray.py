@@ -185,3 +185,22 @@ def test_a_sweep_on_a_simulated_two_node_cluster(tmp_path):
     finally:
         ray.shutdown()
         cluster.shutdown()
+
+
+def test_the_any_team_report_as_ray_tasks_is_the_serial_one(local_ray, tmp_path):
+    from training.base.paths import POLICY_DIR
+    from training.evaluation.any_team import any_team_report
+
+    kw = dict(teams=["random:0", "random_arms:1"], trajectories=["line"], methods=["static"])
+    lines: list[str] = []
+    serial = any_team_report(POLICY_DIR / "any_team_bc.zip", out=tmp_path / "s", log=lines.append, **kw)
+    remote = any_team_report(POLICY_DIR / "any_team_bc.zip", out=tmp_path / "r", log=lines.append,
+                             executor=local_ray, **kw)
+    def scores(folder):  # every column but the decision time
+        return [x.rsplit(",", 1)[0] for x in (folder / "any_team.csv").read_text().splitlines()]
+    assert scores(tmp_path / "s") == scores(tmp_path / "r") and len(scores(tmp_path / "s")) == 7
+    drop = ("Wall time",)  # the one line that differs
+    assert [x for x in serial.splitlines() if not x.startswith(drop)] \
+        == [x for x in remote.splitlines() if not x.startswith(drop)]
+    assert "  2 cases of 2 teams as ray tasks" in lines
+    assert any(x.startswith("  2/2 cases done") and "random_arms:1 line seed 0" in x for x in lines)

@@ -9,6 +9,9 @@ team-specific policy and to the best plan.
 
     python -m training.evaluation.any_team --policy training/policies/any_team_bc.zip \\
         --teams mixed mobile random:1000000-1000007 --trajectories heldout:0-7 --seeds 1
+
+``--ray`` runs every case of every team as a Ray task, all at once (a drawn six-robot
+team's cascaded optimisation takes minutes a case: the other teams need not wait for it).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import numpy as np
 from cable_envs.io import atomic_write_text, write_csv
 from cable_envs.model import load_scenario
 from cable_envs.model.random_team import random_team_family
+from training.base.parallel import Executor, make_executor, progress_log
 from training.evaluation.benchmark import (
     BEST,
     PLANNER_METHODS,
@@ -55,9 +59,12 @@ def expand_teams(specs: list[str]) -> list[str]:
 
 def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str], seeds: int = 1,
                     methods: list[str] | None = None, out: str | Path = "results/any_team",
-                    own_policies: str | Path = POLICY_DIR, log=print) -> str:
+                    own_policies: str | Path = POLICY_DIR, log=print,
+                    executor: Executor | None = None) -> str:
     """The report (see the module); returns its markdown, also written to
-    ``<out>/any_team.md`` with every case in ``<out>/any_team.csv``."""
+    ``<out>/any_team.md`` with every case in ``<out>/any_team.csv``. With an ``executor``
+    (:mod:`training.base.parallel`) every team's cases run as its tasks, all teams at once;
+    the numbers are the same."""
     policy = Path(policy)
     if not policy.is_file():
         raise ValueError(f"--policy: {policy} is not a policy file")
@@ -70,28 +77,38 @@ def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str
     out = Path(out)
     rows, table = [], []
     t0 = time.perf_counter()
-    for k, team in enumerate(teams, 1):
+    plan = []  # per team: (team, its own policies, the methods run, its cases)
+    for team in teams:
         scen = load_scenario(team)
         own = {m: p for m, p in load_policies(Path(own_policies), scen, lambda *a: None).items()
                if m != name and not _is_any_team(p)}
-        pol = {name: policy, **own}
-        run = [*methods, name, *own, BEST]
-        log(f"[{k}/{len(teams)}] {team}: {name}, {' '.join(methods)}"
+        plan.append((team, {name: policy, **own}, [*methods, name, *own, BEST],
+                     make_cases(trajectories, seeds, scen)))
+    parallel = executor is not None and executor.name != "serial"
+    if parallel:  # every case of every team at once: the slow teams do not hold the others
+        jobs = [(case, run, pol) for _, pol, run, cases in plan for case in cases]
+        names = [f"{team} {c.trajectory} seed {c.seed}" for team, _, _, cases in plan for c in cases]
+        log(f"  {len(jobs)} cases of {len(plan)} teams as {executor.name} tasks")
+        done = iter(executor.map(_team_case, jobs, progress_log(log, "cases", len(jobs),
+                                                                label=names.__getitem__)))
+    for k, (team, pol, run, cases) in enumerate(plan, 1):
+        own = [m for m in pol if m != name]
+        log(f"[{k}/{len(plan)}] {team}: {name}, {' '.join(methods)}"
             + (f", its own {' '.join(own)}" if own else ""))
         score: dict[str, list[float]] = {m: [] for m in run}
-        cases = make_cases(trajectories, seeds, scen)
         for i, case in enumerate(cases, 1):
-            res = _run_methods(_planners(run, 21, pol), run, case.task, ceiling=False)
+            res = next(done) if parallel else _team_case((case, run, pol))
             for m in run:
                 mt = res[m].metrics
                 score[m].append(mt.mean_tf)
                 rows.append([team, case.trajectory, case.seed, m, mt.mean_tf,
                              mt.closure_fraction, mt.ms_per_decision])
-            log(f"  case {i}/{len(cases)} {case.trajectory} seed {case.seed}: {name} "
-                f"{score[name][-1]:.3f}, best plan {score[BEST][-1]:.3f} "
-                f"({time.perf_counter() - t0:.0f} s)")
+            if not parallel:  # the tasks report as they arrive
+                log(f"  case {i}/{len(cases)} {case.trajectory} seed {case.seed}: {name} "
+                    f"{score[name][-1]:.3f}, best plan {score[BEST][-1]:.3f} "
+                    f"({time.perf_counter() - t0:.0f} s)")
         means = {m: float(np.mean(v)) for m, v in score.items()}
-        table.append((team, means, list(own)))
+        table.append((team, means, own))
         log(f"  {name} {means[name]:.3f}, "
             + ", ".join(f"{m} {means[m]:.3f}" for m in [*methods, *own, BEST])
             + f" ({time.perf_counter() - t0:.0f} s)")
@@ -133,6 +150,13 @@ def any_team_report(policy: str | Path, teams: list[str], trajectories: list[str
     return text
 
 
+def _team_case(job: tuple) -> dict:
+    """Every method of one team's case: ``job = (case, methods, policy files)``; the planners
+    built afresh, so the result is a pure function of the job (a Ray task, or run here)."""
+    case, run, pol = job
+    return _run_methods(_planners(run, 21, pol), run, case.task, ceiling=False)
+
+
 def _ratio(mine: float, ref: float) -> str:
     """``mine / ref`` to two places, or ``-`` where ``ref <= 0``: over a reference below zero
     the quotient reads backwards (a policy further below zero would score above 1)."""
@@ -159,10 +183,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="results/any_team")
     p.add_argument("--own-policies", default=str(POLICY_DIR),
                    help="folder of the teams' own policies (compared where they exist)")
+    p.add_argument("--ray", action="store_true",
+                   help="every team's cases as Ray tasks, all at once (a local Ray)")
+    p.add_argument("--address", default=None,
+                   help="with --ray: an existing Ray cluster ('auto' or host:port)")
     args = p.parse_args(argv)
     trajs = [t for spec in args.trajectories for t in expand_set(spec)]
     any_team_report(args.policy, expand_teams(args.teams), trajs, args.seeds, args.methods,
-                    args.out, args.own_policies)
+                    args.out, args.own_policies, executor=make_executor(args.ray, args.address))
     return 0
 
 
