@@ -794,6 +794,43 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert "unknown evaluation trajectory 'nowhere:1'" in capsys.readouterr().err
 
 
+def test_compare_offers_the_optimiser_every_plan_made_before_it_as_the_benchmark_does(
+        monkeypatch):
+    """``trajopt`` in ``compare`` runs last on each case, offered the other methods' plans
+    (a policy's too): it is the optimiser offered them by hand, on every case at least as
+    good as each of them, and a rival compared beside it is not planned again inside it."""
+    import agents
+    from agents import make_planner
+    from training.evaluation.compare import compare
+    from training.protocol.eval_sets import make_eval_tasks
+
+    env = {"scenario": "paper", "trajectory_length": 10}
+    policy = "training/policies/ppo_bc.zip"
+    made: list[str] = []  # the planners the optimiser (and the DP inside it) build
+
+    def counted(name, points):
+        made.append(name)
+        return make_planner_on_grid(name, points)
+
+    make_planner_on_grid = agents.make_planner_on_grid
+    monkeypatch.setattr(agents, "make_planner_on_grid", counted)
+    res = compare([policy, "trajopt", "cascaded"], ["validation:0", "validation_hard:0"], env,
+                  log=lambda *a: None)
+    monkeypatch.undo()
+    assert "cascaded" not in made and made.count("receding") == 2  # once a case: not compared
+    for s in ("validation:0", "validation_hard:0"):
+        task = make_eval_tasks([s], env)[0]
+        plans = {policy: rollout(planner_from_file(policy), task).plan.q,
+                 "cascaded": rollout(make_planner("cascaded"), task).plan.q}
+        opt = make_planner("trajopt", points=31)
+        opt.offer(task, plans)
+        want = rollout(opt, task).metrics.mean_tf
+        assert policy in opt.info["start_values"]  # the policy's plan was a start
+        assert res["trajopt"][s]["scores"] == pytest.approx([want], abs=1e-12)
+        for m in (policy, "cascaded"):
+            assert res["trajopt"][s]["scores"][0] >= res[m][s]["scores"][0] - 1e-9
+
+
 def test_compare_with_starts_scores_the_benchmarks_cases_of_each_seed():
     """``starts=2`` scores each path from its default start and from the start the
     benchmark gives its case of seed 1, so that a recipe can be validated on the starts it

@@ -55,41 +55,80 @@ def _method(name: str, dp_points: int) -> Planner:
     return make_planner_on_grid(name, dp_points)
 
 
-def _rollout_case(job: tuple[str, int, Task]):
+# run after the others on each case, each offered every plan made before it (the DP's
+# too, to the optimiser): what the benchmark does, so that ``trajopt`` here is its best
+# plan and no rival it starts from is planned twice
+LATER = ("dp", "trajopt")
+
+
+def _rollout_case(job: tuple):
     """One method on one case, its planner built afresh (a pure function of the job: a Ray
-    task gives what this process would)."""
-    name, dp_points, task = job
-    return rollout(_method(name, dp_points), task)
+    task gives what this process would): ``(name, dp_points, task)``, or with a fourth
+    item, the plans offered to it first (a DP's or the optimiser's)."""
+    name, dp_points, task, *offered = job
+    return _rollout(_method(name, dp_points), task, *offered)
 
 
-def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 21,
+def _rollout(planner: Planner, task: Task, offered: dict | None = None):
+    if offered and hasattr(planner, "offer"):
+        planner.offer(task, offered)
+    return rollout(planner, task)
+
+
+def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 31,
             log=print, starts: int = 1, executor: Executor | None = None
             ) -> dict[str, dict[str, dict[str, float]]]:
     """``{method: {set: evaluate() metrics}}``: each method over each set's trajectories
     with the limits of environment options ``env`` (e.g. a training config's ``[env]``),
     each path from ``starts`` starts: the problem's own, then the benchmark's random ones
-    of seeds 1, 2, ... (:func:`training.protocol.eval_sets.start_of`). With an
-    ``executor`` (:mod:`training.base.parallel`) every (method, case) is one of its tasks;
-    the numbers are the same."""
+    of seeds 1, 2, ... (:func:`training.protocol.eval_sets.start_of`). ``dp_points``: the
+    grid of the DP, greedy and the optimiser's rivals, the benchmark's by default.
+
+    As in the benchmark, the DP and then ``trajopt`` run last on each case, offered every
+    plan made before them (the policies' too): the optimiser starts from the best of its
+    own rivals' plans and theirs, a rival compared here is not planned again, and its plan
+    is at least as good as every method's. With an ``executor``
+    (:mod:`training.base.parallel`) every (method, case) is one of its tasks, the DP's and
+    the optimiser's after the others'; the numbers are the same."""
     problem = EnvConfig.from_kwargs(dict(env)).problem  # resolved once, every set a case of it
     tasks = {s: with_starts(make_eval_tasks(expand_set(s), problem), problem, starts)
              for s in sets}
     planners = {m: _method(m, dp_points) for m in methods}  # bad names fail before any work
     executor = executor or make_executor()
-    jobs = [(m, dp_points, t) for m in methods for ts in tasks.values() for t in ts]
-    if executor.name == "serial":  # the planners built once (a policy file loads once)
-        done = iter([rollout(planners[m], t) for m, _, t in jobs])
-    else:
-        log(f"  {len(jobs)} rollouts as {executor.name} tasks")
-        done = iter(executor.map(_rollout_case, jobs, progress_log(log, "rollouts", len(jobs))))
+    cases = [t for ts in tasks.values() for t in ts]
+    first = [m for m in methods if m not in LATER]
+    later = [m for m in LATER if m in methods]
+    done: dict[tuple[str, int], object] = {}
+    total = len(methods) * len(cases)
+    if executor.name != "serial":
+        log(f"  {total} rollouts as {executor.name} tasks")
+    step = progress_log(log, "rollouts", total)
+    for group in [first, *([m] for m in later)]:  # a later method after what it is offered
+        jobs = [(m, i) for m in group for i in range(len(cases))]
+        if not jobs:
+            continue
+        offered = [{m: done[m, i].plan.q for m in methods if (m, i) in done}
+                   for i in range(len(cases))]
+        if executor.name == "serial":  # the planners built once (a policy file loads once)
+            got = [_rollout(planners[m], cases[i], offered[i] if m in LATER else None)
+                   for m, i in jobs]
+        else:
+            base = len(done)  # the progress counts over every group
+            got = executor.map(
+                _rollout_case,
+                [(m, dp_points, cases[i], *([offered[i]] if m in LATER else [])) for m, i in jobs],
+                lambda i, finished, base=base: step(i, base + finished))
+        done.update(zip(jobs, got))
     out: dict[str, dict[str, dict[str, float]]] = {}
     for m in methods:
         out[m] = {}
+        k = 0
         for s, ts in tasks.items():
-            r = out[m][s] = summarise([next(done) for _ in ts], ts, per_task=True)
+            r = out[m][s] = summarise([done[m, k + j] for j in range(len(ts))], ts, per_task=True)
+            k += len(ts)
             what = "mean margin" if "feasible_fraction" in r else "mean TF"
-            cases = f"{len(ts)} paths" if starts == 1 else f"{len(ts) // starts} paths x {starts} starts"
-            log(f"  {m} on {s} ({cases}): {what} {r['score']:.4f}")
+            cases_ = f"{len(ts)} paths" if starts == 1 else f"{len(ts) // starts} paths x {starts} starts"
+            log(f"  {m} on {s} ({cases_}): {what} {r['score']:.4f}")
     return out
 
 
@@ -179,7 +218,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="evaluation specs, with ranges: validation:4-19")
     p.add_argument("--config", default="ppo_bc",
                    help="training config whose [env] sets dt, v_max, length and pace")
-    p.add_argument("--dp-points", type=int, default=21, help="DP / greedy grid points per stroke")
+    p.add_argument("--dp-points", type=int, default=31,
+                   help="DP / greedy / the optimiser's rivals' grid points per stroke (the "
+                        "benchmark's)")
     p.add_argument("--reference", default=None,
                    help="one of the methods (e.g. trajopt, the best plan): every method's "
                         "fraction of it, mean and worst case")
