@@ -70,7 +70,8 @@ def test_a_centralised_teacher_labels_each_robot_with_its_share_of_the_team_acti
     # the same paths in the single-agent env, driven by the same teacher: its observations
     # are the team's, its actions every robot's at once
     single = tiny("ppo_bc")
-    single.env.update({k: cfg.env[k] for k in ("horizon", "obs_include", "action_mode")})
+    single.env.update({k: cfg.env[k] for k in ("horizon", "obs_include", "action_mode",
+                                                "random_starts")})  # the same paths and starts
     team_obs, team_act = teacher_rollouts(single, bundle, _paths(single))["shared"]
     np.testing.assert_array_equal(act.reshape(-1, 4), team_act)  # robot i: coordinate i
     np.testing.assert_allclose(team_act, bundle.actors["shared"].reference(team_obs), atol=2e-5)
@@ -124,7 +125,7 @@ def test_distillation_fits_the_student_to_the_teacher_with_dagger(tmp_path):
     cfg = tiny("ma_shared_bc")
     cfg.pretrain.teacher = "ma_shared_bc"
     cfg.pretrain.demos, cfg.pretrain.epochs, cfg.pretrain.dagger_rounds = 3, 40, 2
-    cfg.policy.actor_arch = [16, 16]  # smaller than the shipped 32 x 32 teacher
+    cfg.policy.actor_arch = [16, 16]  # smaller than the shipped 48 x 48 teacher
     bundle = load_bundle(POLICY_DIR / "ma_shared_bc.zip")
     obs, act = teacher_rollouts(cfg, bundle, _paths(cfg, 3))["shared"]
     lines: list[str] = []
@@ -137,7 +138,7 @@ def test_distillation_fits_the_student_to_the_teacher_with_dagger(tmp_path):
     assert student.packed.dims[1:-1] == [16, 16]
     after = float(np.mean((student(obs) - act) ** 2))
     assert after < 0.5 * before, (before, after)
-    assert any("distilling" in x and "32x32" in x for x in lines)
+    assert any("distilling" in x and "48x48" in x for x in lines)
     rounds = [x for x in lines if "DAgger round" in x]
     T = cfg.env["trajectory_length"]
     assert len(rounds) == 2 and f"{3 * (T - 1) * 4} states of its own" in rounds[0]
