@@ -1,6 +1,7 @@
 """Training (every algorithm and both multi-agent modes), policy files, resume, benchmark."""
 
 import json
+import pickle
 import zipfile
 from pathlib import Path
 
@@ -787,7 +788,7 @@ def test_compare_scores_each_method_on_each_set_like_separate_rollouts(capsys):
     assert f"| cascaded | {diff:+.4f} ± {half:.4f} | {up} of 3 paths |" in table
     # the command line names what is wrong
     assert main(["compare", "no_such_planner", "--sets", "validation:0"]) == 2
-    assert "neither a policy file (.zip) nor a planner" in capsys.readouterr().err
+    assert "neither a policy file (.zip), a planner" in capsys.readouterr().err
     assert main(["compare", "cascaded", "--sets", "validation:5-3"]) == 2
     assert "'validation:<first>-<last>'" in capsys.readouterr().err
     assert main(["compare", "cascaded", "--sets", "nowhere:1"]) == 2
@@ -829,6 +830,52 @@ def test_compare_offers_the_optimiser_every_plan_made_before_it_as_the_benchmark
         assert res["trajopt"][s]["scores"] == pytest.approx([want], abs=1e-12)
         for m in (policy, "cascaded"):
             assert res["trajopt"][s]["scores"][0] >= res[m][s]["scores"][0] - 1e-9
+
+
+def test_compare_expert_is_the_configs_pretrain_planner_offered_nothing(capsys):
+    """``expert`` in ``compare`` is what a run clones: the ``--config``'s ``[pretrain]``
+    planner with its own rivals and grid, rolled out afresh (not offered the other methods'
+    plans, as ``trajopt`` is), the same on the command line and through a Ray-like executor;
+    without a ``[pretrain]`` it is a clear error."""
+    from agents import make_planner
+    from cable_cli.main import main
+    from training.base.config import expert_planner, load_config
+    from training.base.parallel import SerialExecutor
+    from training.evaluation.compare import compare
+    from training.protocol.eval_sets import make_eval_tasks
+
+    class Pickled(SerialExecutor):  # each job through pickle, as a Ray task gets it
+        name = "pickled"
+
+        def map(self, fn, items, done=None):
+            return super().map(lambda x: fn(pickle.loads(pickle.dumps(x))), items, done)
+
+    cfg = load_config("mobile_ppo_bc", pretrain={"expert": "trajopt", "dp_points": 11,
+                                                  "expert_rivals": ["static"]})
+    env = {"scenario": "paper", "trajectory_length": 10}
+    sets = ["validation:0", "validation_hard:0"]
+    res = compare(["expert", "trajopt", "cascaded"], sets, env, log=lambda *a: None,
+                  pretrain=cfg.pretrain)
+    threaded = compare(["expert"], sets, env, log=lambda *a: None, pretrain=cfg.pretrain,
+                       executor=Pickled())
+    for s in sets:
+        task = make_eval_tasks([s], env)[0]
+        # an independent build of the same planner: the optimiser from the static plan alone
+        opt = make_planner("trajopt", rivals=("static",), points=11)
+        want = rollout(opt, task).metrics.mean_tf
+        assert opt.info["from"] == "static" and list(opt.info["start_values"]) == ["static"]
+        assert res["expert"][s]["scores"] == pytest.approx([want], abs=1e-12)
+        assert threaded["expert"][s]["scores"] == pytest.approx([want], abs=1e-12)
+        assert res["trajopt"][s]["scores"][0] >= want - 1e-9  # offered the cascaded plan too
+    assert res["trajopt"]["validation_hard:0"]["scores"][0] > res["expert"]["validation_hard:0"]["scores"][0]
+    assert type(expert_planner(load_config("ppo_bc").pretrain)).__name__ == "DPPlanner"
+    with pytest.raises(ValueError, match="'expert' is a training config's \\[pretrain\\] expert"):
+        compare(["expert"], sets, env, log=lambda *a: None)
+    with pytest.raises(ValueError, match="nor 'expert'"):
+        compare(["expret"], sets, env, log=lambda *a: None)
+    assert main(["compare", "expert", "static", "--sets", "validation:0", "--config", "ppo_bc"]) == 0
+    out = capsys.readouterr().out
+    assert "| expert |" in out and "| static |" in out
 
 
 def test_compare_with_starts_scores_the_benchmarks_cases_of_each_seed():

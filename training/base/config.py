@@ -14,7 +14,7 @@ from __future__ import annotations
 import sys
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -27,7 +27,10 @@ from training.base.paths import resolve_policy_file
 from training.protocol.eval_sets import parse_eval_trajectory
 from training.protocol.seeds import MAX_DEMOS, REPORT_ONLY, TEAM_SEED_RANGES
 
-__all__ = ["CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config",
+if TYPE_CHECKING:
+    from agents import Planner
+
+__all__ = ["CONFIG_DIR", "MODES", "ConfigError", "TrainConfig", "dump_config", "expert_planner",
            "load_config"]
 
 CONFIG_DIR = Path(__file__).parent.parent / "configs"
@@ -104,6 +107,20 @@ class PretrainConfig:
     #: then the student does in each DAgger round, every mode; "": clone ``expert``
     teacher: str = ""
 
+
+def expert_planner(pretrain: PretrainConfig) -> Planner:
+    """The planner a run's ``[pretrain]`` clones (its ``expert``, ``expert_rivals`` and
+    ``dp_points``), built afresh: what the demonstrations and plan caches are made with,
+    and what ``cable-envs compare expert`` rolls out. The DP as the lattice DP alone
+    (``rivals=None``: the shipped demonstrations' expert, and fast)."""
+    from agents import make_planner, make_planner_on_grid
+
+    p = pretrain
+    if p.expert == "dp":
+        return make_planner("dp", points=p.dp_points, rivals=None)
+    if p.expert_rivals:
+        return make_planner(p.expert, rivals=tuple(p.expert_rivals), points=p.dp_points)
+    return make_planner_on_grid(p.expert, p.dp_points)
 
 @dataclass
 class SoupConfig:

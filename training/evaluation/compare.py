@@ -7,6 +7,12 @@ never draws, and which a run's own ``[eval]`` need not contain either::
 
     cable-envs compare training/policies/ppo_bc.zip results/runs/x/policy.zip cascaded \\
         --sets validation:4-19 validation_hard:4-19 validation_fast:4-19
+
+``expert`` is the planner the ``--config``'s ``[pretrain]`` clones: beside the policy and
+the best plan (``trajopt``) it says whether a policy is held back by fitting its expert or
+by the expert itself::
+
+    cable-envs compare expert training/policies/arms_ppo_bc.zip trajopt --config arms_ppo_bc
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ import numpy as np
 
 from agents import PLANNERS, Planner, Task, make_planner_on_grid, rollout
 from cable_envs.envs.config import EnvConfig
-from training.base.config import load_config
+from training.base.config import expert_planner, load_config
 from training.base.parallel import Executor, make_executor, progress_log
 from training.base.policy_file import PolicyFileError, planner_from_file
 from training.protocol.eval_sets import make_eval_tasks, parse_eval_trajectory, summarise, with_starts
@@ -45,13 +51,22 @@ def expand_set(spec: str) -> list[str]:
     return specs
 
 
-def _method(name: str, dp_points: int) -> Planner:
+#: the method name of a training config's ``[pretrain]`` expert (:func:`expert_planner`)
+EXPERT = "expert"
+
+
+def _method(name: str, dp_points: int, pretrain=None) -> Planner:
     if name.endswith(".zip"):
 
         return planner_from_file(name, Path(name).stem)
+    if name == EXPERT:
+        if pretrain is None:
+            raise ValueError("compare: 'expert' is a training config's [pretrain] expert: "
+                             "pass its [pretrain] (pretrain=; --config on the command line)")
+        return expert_planner(pretrain)
     if name not in PLANNERS:
-        raise ValueError(f"compare: {name!r} is neither a policy file (.zip) nor a planner "
-                         f"{sorted(PLANNERS)}")
+        raise ValueError(f"compare: {name!r} is neither a policy file (.zip), a planner "
+                         f"{sorted(PLANNERS)} nor {EXPERT!r} (the config's [pretrain] expert)")
     return make_planner_on_grid(name, dp_points)
 
 
@@ -63,10 +78,10 @@ LATER = ("dp", "trajopt")
 
 def _rollout_case(job: tuple):
     """One method on one case, its planner built afresh (a pure function of the job: a Ray
-    task gives what this process would): ``(name, dp_points, task)``, or with a fourth
-    item, the plans offered to it first (a DP's or the optimiser's)."""
-    name, dp_points, task, *offered = job
-    return _rollout(_method(name, dp_points), task, *offered)
+    task gives what this process would): ``(name, dp_points, pretrain, task)``, or with a
+    fifth item, the plans offered to it first (a DP's or the optimiser's)."""
+    name, dp_points, pretrain, task, *offered = job
+    return _rollout(_method(name, dp_points, pretrain), task, *offered)
 
 
 def _rollout(planner: Planner, task: Task, offered: dict | None = None):
@@ -76,8 +91,8 @@ def _rollout(planner: Planner, task: Task, offered: dict | None = None):
 
 
 def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 31,
-            log=print, starts: int = 1, executor: Executor | None = None
-            ) -> dict[str, dict[str, dict[str, float]]]:
+            log=print, starts: int = 1, executor: Executor | None = None,
+            pretrain=None) -> dict[str, dict[str, dict[str, float]]]:
     """``{method: {set: evaluate() metrics}}``: each method over each set's trajectories
     with the limits of environment options ``env`` (e.g. a training config's ``[env]``),
     each path from ``starts`` starts: the problem's own, then the benchmark's random ones
@@ -89,11 +104,15 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 31,
     own rivals' plans and theirs, a rival compared here is not planned again, and its plan
     is at least as good as every method's. With an ``executor``
     (:mod:`training.base.parallel`) every (method, case) is one of its tasks, the DP's and
-    the optimiser's after the others'; the numbers are the same."""
+    the optimiser's after the others'; the numbers are the same.
+
+    ``pretrain``: a training config's ``[pretrain]``, whose expert is the method
+    ``"expert"`` (planned afresh on each case, offered nothing: the plans a run clones).
+    """
     problem = EnvConfig.from_kwargs(dict(env)).problem  # resolved once, every set a case of it
     tasks = {s: with_starts(make_eval_tasks(expand_set(s), problem), problem, starts)
              for s in sets}
-    planners = {m: _method(m, dp_points) for m in methods}  # bad names fail before any work
+    planners = {m: _method(m, dp_points, pretrain) for m in methods}  # bad names fail first
     executor = executor or make_executor()
     cases = [t for ts in tasks.values() for t in ts]
     first = [m for m in methods if m not in LATER]
@@ -116,7 +135,8 @@ def compare(methods: list[str], sets: list[str], env: dict, dp_points: int = 31,
             base = len(done)  # the progress counts over every group
             got = executor.map(
                 _rollout_case,
-                [(m, dp_points, cases[i], *([offered[i]] if m in LATER else [])) for m, i in jobs],
+                [(m, dp_points, pretrain, cases[i], *([offered[i]] if m in LATER else []))
+                 for m, i in jobs],
                 lambda i, finished, base=base: step(i, base + finished))
         done.update(zip(jobs, got))
     out: dict[str, dict[str, dict[str, float]]] = {}
@@ -213,11 +233,14 @@ def fraction_table(results: dict[str, dict[str, dict[str, float]]], reference: s
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="planners and policy files side by side on validation sets")
-    p.add_argument("methods", nargs="+", help="policy .zip files and/or planner names")
+    p.add_argument("methods", nargs="+",
+                   help="policy .zip files, planner names, and 'expert': the planner the "
+                        "--config's [pretrain] clones")
     p.add_argument("--sets", nargs="+", default=["validation:4-19", "validation_hard:4-19"],
                    help="evaluation specs, with ranges: validation:4-19")
     p.add_argument("--config", default="ppo_bc",
-                   help="training config whose [env] sets dt, v_max, length and pace")
+                   help="training config whose [env] sets dt, v_max, length and pace (and "
+                        "whose [pretrain] is the method 'expert')")
     p.add_argument("--dp-points", type=int, default=31,
                    help="DP / greedy / the optimiser's rivals' grid points per stroke (the "
                         "benchmark's)")
@@ -239,12 +262,13 @@ def _run(args: argparse.Namespace) -> int:
     if args.reference is not None and args.reference not in args.methods:
         raise ValueError(f"compare: --reference {args.reference!r} must be one of the methods "
                          f"{args.methods}")
-    env = dict(load_config(args.config).env)
+    cfg = load_config(args.config)
     try:
-        results = compare(args.methods, args.sets, env, args.dp_points,
+        results = compare(args.methods, args.sets, dict(cfg.env), args.dp_points,
                           log=lambda msg: print(msg, file=sys.stderr, flush=True),
                           starts=args.starts,
-                          executor=make_executor(args.ray, args.address))
+                          executor=make_executor(args.ray, args.address),
+                          pretrain=cfg.pretrain)
     except PolicyFileError as exc:
         raise ValueError(str(exc)) from None
     print(format_table(results, "path" if args.starts == 1 else "case"))

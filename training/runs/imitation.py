@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 
-from agents import make_planner, make_planner_on_grid
 from agents.drive import action_for, task_of_core
 from cable_envs.multi.transport_v0 import pad
 from cable_envs.spatial_trajectories import SPATIAL_NAMED, draw_hard_spatial, random_smooth_spatial
@@ -32,6 +31,7 @@ from cable_envs.trajectories import (
     validate_trajectory,
 )
 from training.base.algos import actor_of, mean_action
+from training.base.config import expert_planner
 from training.base.parallel import SerialExecutor, progress_log
 from training.base.policy_file import obs_norm_stats
 from training.protocol.heldout import family_path
@@ -59,14 +59,8 @@ SPATIAL_SCALE = 6.0
 
 
 def _planner(cfg):
-    """The expert; the DP as the lattice DP alone (``rivals=None``: what the shipped
-    demonstrations and their plan caches were made with, and fast)."""
-    p = cfg.pretrain
-    if p.expert == "dp":
-        return make_planner("dp", points=p.dp_points, rivals=None)
-    if p.expert_rivals:
-        return make_planner(p.expert, rivals=tuple(p.expert_rivals), points=p.dp_points)
-    return make_planner_on_grid(p.expert, p.dp_points)
+    """The expert (:func:`training.base.config.expert_planner`)."""
+    return expert_planner(cfg.pretrain)
 
 
 def demo_paths(cfg, share: tuple[int, int] = (0, 1)) -> list[tuple[str, int, np.ndarray]]:
