@@ -233,6 +233,37 @@ def test_config_round_trip(tmp_path):
         assert load_config(p).as_dict() == cfg.as_dict()
 
 
+#: shipped files trained with [pretrain] options removed since (bc_steps, slow_demos, ...):
+#: their configs no longer reproduce them (`cable-envs retrain` would give other policies)
+_STALE_CONFIGS = {"teachers/ma_independent", "teachers/ma_shared"}
+
+
+def test_every_shipped_policy_was_trained_with_its_shipped_config():
+    """Each policy file's recorded config is the shipped config of its name, so that
+    ``cable-envs train --config <name>`` is the recipe of the file the docs measure (a
+    policy trained from a working copy of the config and shipped without it fails here)."""
+    import tomllib
+
+    from cable_envs.envs.observations import DEPRECATED_PARTS
+    from training.base.config import CONFIG_DIR
+    from training.base.paths import POLICY_DIR, shipped_policy_names
+
+    checked = 0
+    for name in shipped_policy_names():
+        with zipfile.ZipFile(POLICY_DIR / f"{name}.zip") as z:
+            if "config.toml" not in z.namelist():  # BenchMARL's ma_mappo: its own trainer
+                continue
+            recorded = tomllib.loads(z.read("config.toml").decode())
+        inc = recorded.get("env", {}).get("obs_include", [])
+        recorded.get("env", {})["obs_include"] = [DEPRECATED_PARTS.get(p, p) for p in inc]
+        if name in _STALE_CONFIGS:
+            with pytest.raises(ConfigError, match="unknown key"):
+                load_config(recorded)
+            continue
+        assert load_config(recorded).as_dict() == load_config(CONFIG_DIR / f"{name}.toml").as_dict(), name
+        checked += 1
+    assert checked >= 20
+
 @pytest.mark.parametrize("text,match", [
     ('algo = "dqn"', "algo must be one of"),
     ('colour = "red"', r"unknown key\(s\) \['colour'\]"),
