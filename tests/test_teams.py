@@ -410,7 +410,8 @@ def test_the_shipped_paper6_policies_move_the_six_gantries_within_their_limits(n
 @pytest.mark.parametrize("name", ["arms_ppo_bc", "arms_ma_shared_bc"])
 def test_the_shipped_arms_policies_turn_each_arm_within_its_tip_speed(name):
     """Both keep the arms' tips within their speed and are ahead of cascaded on this fast
-    path (-0.087 and -0.136 against -0.217; the 128 x 128 student of stop 40 was behind)."""
+    path (stop 59's pair -0.025 and -0.063 against -0.217; stop 42's -0.087 and -0.136; the
+    128 x 128 student of stop 40 was behind)."""
     from agents import make_planner, make_task, rollout
     from cable_envs.model import load_scenario
 
