@@ -438,6 +438,35 @@ def test_dagger_labels_the_policys_own_states_with_moves_toward_the_plan():
     assert strayed > 0.01  # the states are the student's, not the expert's
 
 
+@pytest.mark.parametrize("labels", ["plan", "refined"])
+def test_dagger_rollouts_start_where_their_plans_start_under_random_starts(labels):
+    """With ``[env] random_starts`` each plan starts where its episode was drawn to; a
+    DAgger rollout of that plan starts there too (not at one draw for every rollout), so
+    its first state is the plan's and its labels head for the plan from it."""
+    from training.base.algos import build_model
+    from training.runs.imitation import collect_demos, dagger_round
+
+    cfg = tiny("ppo")
+    cfg.env["random_starts"] = 1.0  # every demonstration from a random start
+    cfg.pretrain.demos, cfg.pretrain.expert, cfg.pretrain.dagger_rounds = 2, "cascaded", 1
+    plans: list = []
+    obs, act = collect_demos(cfg, log=lambda *a: None, plans=plans)["shared"]
+    starts = [track[0] for _, track, _ in plans]
+    assert np.abs(starts[0] - starts[1]).max() > 1e-3  # two draws, two starts
+    venv = Trainer(cfg, "/nonexistent-unused", progress=False).vec_env("shared")
+    model = build_model(cfg, venv, None)
+    cfg.pretrain.dagger_labels = labels
+    got_obs, got_act, _ = dagger_round(cfg, model, venv, plans)
+    steps = cfg.env["trajectory_length"] - 1
+    vstep = cfg.env["v_max"] * cfg.env["dt"]
+    for i, (_, track, _) in enumerate(plans):
+        np.testing.assert_array_equal(got_obs[i * steps], obs[i * steps])  # the plan's start
+        if labels == "plan":  # the expert's first move, from the same state
+            want = np.clip((track[1] - track[0]) / vstep, -1, 1)
+            np.testing.assert_allclose(got_act[i * steps], want, atol=1e-5)
+            np.testing.assert_allclose(got_act[i * steps], act[i * steps], atol=1e-6)
+
+
 def test_refined_dagger_labels_head_for_the_optimised_version_of_the_policys_own_path():
     import gymnasium as gym
 

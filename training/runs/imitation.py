@@ -293,7 +293,10 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
     actor = actor_of(model, obs_norm_stats(vecnorm)).packed
     obs_all, act_all, own_all, driven = [], [], [], []
     for traj, track, _ in plans:
-        obs, _ = env.reset(seed=0, options={"trajectory": traj})
+        # from where the plan starts: with [env] random_starts, half the plans start away
+        # from the default start (a reset with seed 0 alone would start every rollout at
+        # one draw, and label it with moves toward a plan that began elsewhere)
+        obs, _ = env.reset(seed=0, options={"trajectory": traj, "initial_positions": track[0]})
         own, path = [], [core.q[0].copy()]
         for t in range(len(traj) - 1):
             obs_all.append(obs)
@@ -326,7 +329,7 @@ def optimise_own_path(job: tuple) -> np.ndarray:
 
     env_kw, traj, path = job
     env = CableTransportEnv(**env_kw)
-    env.reset(seed=0, options={"trajectory": traj})
+    env.reset(seed=0, options={"trajectory": traj, "initial_positions": path[0]})
     better, _, _ = optimise_plan(task_of_core(env.core), path)
     return better
 
@@ -336,7 +339,7 @@ def _labels_toward(env, traj: np.ndarray, own: list, plan: np.ndarray) -> list:
     toward the next positions of ``plan``. The environment is deterministic: replaying
     ``own`` visits the same states again."""
     core = env.core
-    env.reset(seed=0, options={"trajectory": traj})
+    env.reset(seed=0, options={"trajectory": traj, "initial_positions": plan[0]})
     labels = []
     for t, a in enumerate(own):
         labels.append(action_for(core, plan[t + 1]))
