@@ -296,7 +296,8 @@ def dagger_round(cfg, model, vecnorm, plans: list, executor=None, log=None
         # from where the plan starts: with [env] random_starts, half the plans start away
         # from the default start (a reset with seed 0 alone would start every rollout at
         # one draw, and label it with moves toward a plan that began elsewhere)
-        obs, _ = env.reset(seed=0, options={"trajectory": traj, "initial_positions": track[0]})
+        start = {} if track is None else {"initial_positions": track[0]}  # None: no plan
+        obs, _ = env.reset(seed=0, options={"trajectory": traj, **start})
         own, path = [], [core.q[0].copy()]
         for t in range(len(traj) - 1):
             obs_all.append(obs)
